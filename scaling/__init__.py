@@ -1,0 +1,1 @@
+"""scaling package (see README)."""

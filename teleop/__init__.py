@@ -1,0 +1,1 @@
+"""Teleoperation: mapping, constrained slave controller, sessions, traces and the CLI."""
