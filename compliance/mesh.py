@@ -91,7 +91,7 @@ def write_obj(mesh: TriangleMesh, path: str | Path) -> None:
 def lumpy_sphere(
     radius: float, latitudes: int, longitudes: int, amplitude: float = 0.0, lobes: int = 5
 ) -> TriangleMesh:
-    """A closed latitude-longitude sphere with smooth radial bumps, 2 L (M - 1) triangles for
+    """A closed latitude-longitude sphere with smooth radial bumps, 2 M (L - 1) triangles for
     `latitudes` L and `longitudes` M; outward winding. For tests and benchmarks at any size."""
     if latitudes < 3 or longitudes < 3:
         raise FixtureError("lumpy_sphere: expected at least 3 latitudes and 3 longitudes")
@@ -116,7 +116,7 @@ def lumpy_sphere(
     a, b = index(rows, cols), index(rows + 1, cols)
     c, d = index(rows + 1, cols + 1), index(rows, cols + 1)
     band = np.concatenate((np.stack((a, b, c), axis=1), np.stack((a, c, d), axis=1)))
-    last = latitudes - 3
+    last = latitudes - 2
     south_cap = np.stack(
         (np.full_like(columns, south), index(last, columns + 1), index(last, columns)), axis=1
     )
@@ -137,19 +137,45 @@ class MeshSurface:
         self._bvh.addVertices(mesh.vertices)
         self._bvh.addTriangles(mesh.triangles)
         self._bvh.endModel()
-        self._distance = coal.ComputeDistance(self._bvh, coal.Sphere(0.0))
+        # ComputeDistance keeps raw pointers to both geometries: hold them for its lifetime.
+        self._query_point = coal.Sphere(0.0)
+        self._distance = coal.ComputeDistance(self._bvh, self._query_point)
         self._mesh_pose = coal.Transform3s()
         self._query_pose = coal.Transform3s()
         self._request = coal.DistanceRequest()
         self._result = coal.DistanceResult()
+        self._last_nearest: tuple[float, float, float] | None = None
         self._normals = mesh.face_normals.tolist()
 
     def closest_triangle(self, point: np.ndarray) -> tuple[np.ndarray, int]:
-        """Closest point (3,) on the mesh and the index of the triangle it lies on."""
+        """Closest point (3,) on the mesh and the index of the triangle it lies on.
+
+        A tool moves little between cycles, so the previous closest point bounds the new
+        distance from above: coal prunes every BV farther than the result's `min_distance`, and
+        seeding it with that bound instead of infinity cuts the search several-fold. The answer
+        is exact either way; if the bound finds nothing the query is repeated unbounded.
+        """
+        px, py, pz = point.tolist()
         self._query_pose.setTranslation(point)
-        self._result.clear()
-        self._distance(self._mesh_pose, self._query_pose, self._request, self._result)
-        return self._result.getNearestPoint1(), self._result.b1
+        result = self._result
+        last = self._last_nearest
+        if last is not None:
+            lx, ly, lz = last
+            bound = ((px - lx) ** 2 + (py - ly) ** 2 + (pz - lz) ** 2) ** 0.5 * (1.0 + 1e-9) + 1e-12
+            result.min_distance = bound
+            self._distance(self._mesh_pose, self._query_pose, self._request, result)
+            if result.min_distance >= bound:
+                last = None
+        if last is None:
+            result.clear()
+            self._distance(self._mesh_pose, self._query_pose, self._request, result)
+        nearest = result.getNearestPoint1()
+        self._last_nearest = tuple(nearest.tolist())
+        return nearest, result.b1
+
+    def forget(self) -> None:
+        """Drop the previous answer, so the next query searches unbounded (a jump elsewhere)."""
+        self._last_nearest = None
 
     def closest(self, point: np.ndarray) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         nearest, triangle = self.closest_triangle(point)

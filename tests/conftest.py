@@ -1,0 +1,26 @@
+"""Shared test helpers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from hypothesis import strategies as st
+
+finite = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False, allow_infinity=False)
+vector3 = st.tuples(finite, finite, finite).map(np.array)
+
+
+@st.composite
+def rotations(draw: st.DrawFn) -> np.ndarray:
+    """Uniform-ish rotations from a random axis and an angle below pi (log3 is unique there)."""
+    axis = draw(vector3)
+    if np.linalg.norm(axis) < 1e-3:
+        axis = np.array([0.0, 0.0, 1.0])
+    angle = draw(st.floats(min_value=0.0, max_value=3.1))
+    return pin.exp3(angle * axis / np.linalg.norm(axis))
+
+
+def rotation_about(axis: str, angle: float) -> np.ndarray:
+    vector = np.zeros(3)
+    vector["xyz".index(axis)] = angle
+    return pin.exp3(vector)
