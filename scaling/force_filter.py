@@ -1,0 +1,149 @@
+"""Tip-force filtering: a Kalman filter per axis on [F, dF/dt], run in its converged form.
+
+filterpy designs and validates the filter (REFERENCE.md §7: 17-31 us per predict+update); the
+loop runs the steady-state form x = F x; x += K_ss (z - H x), a few float operations per axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.common import Q_continuous_white_noise
+from filterpy.kalman import KalmanFilter
+
+from scaling.errors import ScalingError
+from scaling.params import check_number
+
+
+@dataclass(frozen=True)
+class FilterParams:
+    """rate_hz: sensor rate; measurement_noise: sensor noise, 1 sigma (N); process_noise:
+    spectral density of d2F/dt2 (N^2/s^3), how fast the true force may bend: larger follows
+    faster and smooths less (too small adds lag, and lag in force feedback adds energy);
+    gate_sigma: a reading whose innovation exceeds this many innovation sigmas is rejected;
+    max_misses: consecutive missing (NaN/None) readings that raise `sensor_fault`;
+    max_rejections: consecutive rejected readings after which the filter accepts a real step
+    (contact onset) and restarts from the reading."""
+
+    rate_hz: float = 1000.0
+    measurement_noise: float = 0.00025
+    process_noise: float = 0.01
+    gate_sigma: float = 6.0
+    max_misses: int = 10
+    max_rejections: int = 5
+
+    def __post_init__(self) -> None:
+        check_number(self.rate_hz, "rate_hz", positive=True)
+        check_number(self.measurement_noise, "measurement_noise", positive=True)
+        check_number(self.process_noise, "process_noise", positive=True)
+        check_number(self.gate_sigma, "gate_sigma", positive=True)
+        for name in ("max_misses", "max_rejections"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ScalingError(f"{name}: expected an integer >= 1, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SteadyStateDesign:
+    """The converged filter: transition F, steady gain K_ss = [k_force, k_rate] and the
+    innovation standard deviation sqrt(H P_prior H^T + R) (N), all per axis."""
+
+    transition: np.ndarray
+    gain: np.ndarray
+    innovation_sigma: float
+    iterations: int
+
+
+def make_kalman_filter(params: FilterParams) -> KalmanFilter:
+    """The filterpy filter for one axis: constant force-rate model, force measured."""
+    dt = 1.0 / params.rate_hz
+    kf = KalmanFilter(dim_x=2, dim_z=1)
+    kf.F = np.array([[1.0, dt], [0.0, 1.0]])
+    kf.H = np.array([[1.0, 0.0]])
+    kf.R = np.array([[params.measurement_noise**2]])
+    kf.Q = Q_continuous_white_noise(dim=2, dt=dt, spectral_density=params.process_noise)
+    kf.P = np.diag([params.measurement_noise**2 * 1e4, (params.measurement_noise * params.rate_hz) ** 2])
+    return kf
+
+
+def design_force_filter(params: FilterParams, max_iterations: int = 200_000) -> SteadyStateDesign:
+    """Iterate filterpy's covariance recursion (independent of the data) until it converges."""
+    kf = make_kalman_filter(params)
+    previous = None
+    for iteration in range(1, max_iterations + 1):
+        kf.predict()
+        kf.update(np.array([[0.0]]))
+        if previous is not None and np.max(np.abs(kf.P - previous)) <= 1e-14 * np.max(np.abs(kf.P)):
+            innovation = float(np.sqrt(kf.S[0, 0]))
+            return SteadyStateDesign(kf.F.copy(), kf.K[:, 0].copy(), innovation, iteration)
+        previous = kf.P.copy()
+    raise ScalingError(f"filter design: covariance did not converge in {max_iterations} steps")
+
+
+class TipForceFilter:
+    """Three axes of the steady-state filter with an outlier gate and missing-reading handling.
+
+    `step(reading)` predicts, then corrects with each axis whose innovation is within
+    gate_sigma innovation sigmas; a rejected axis keeps its prediction and is counted in
+    `outliers`. A reading that is None or has a NaN holds the prediction on all axes; after
+    `max_misses` in a row `sensor_fault` is raised, and it clears on the next valid reading.
+    The first valid reading initialises the state (force = reading, rate = 0).
+    """
+
+    def __init__(self, params: FilterParams, design: SteadyStateDesign | None = None) -> None:
+        self.params = params
+        self.design = design or design_force_filter(params)
+        self._dt = 1.0 / params.rate_hz
+        self._k_force, self._k_rate = (float(k) for k in self.design.gain)
+        self._gate = params.gate_sigma * self.design.innovation_sigma
+        self.force = [0.0, 0.0, 0.0]
+        self.rate = [0.0, 0.0, 0.0]
+        self._rejections = [0, 0, 0]
+        self.initialised = False
+        self.outliers = 0
+        self.step_restarts = 0
+        self.consecutive_misses = 0
+        self.sensor_fault = False
+
+    def step(self, reading: np.ndarray | None) -> list[float]:
+        """Filtered force (N, 3 floats; this filter's own list, read it before the next step)."""
+        force, rate, dt = self.force, self.rate, self._dt
+        if reading is None:
+            values = None
+        else:
+            values = reading.tolist()
+            if math.isnan(values[0] + values[1] + values[2]):
+                values = None
+        if values is None:
+            for axis in range(3):
+                force[axis] += dt * rate[axis]
+            self.consecutive_misses += 1
+            if self.consecutive_misses >= self.params.max_misses:
+                self.sensor_fault = True
+            return force
+        self.consecutive_misses = 0
+        self.sensor_fault = False
+        if not self.initialised:
+            force[:] = values
+            self.initialised = True
+            return force
+        for axis in range(3):
+            predicted = force[axis] + dt * rate[axis]
+            innovation = values[axis] - predicted
+            if abs(innovation) > self._gate:
+                self.outliers += 1
+                self._rejections[axis] += 1
+                if self._rejections[axis] >= self.params.max_rejections:
+                    # That many in a row is the force itself moving, not a spike: restart there.
+                    force[axis], rate[axis] = values[axis], 0.0
+                    self._rejections[axis] = 0
+                    self.step_restarts += 1
+                else:
+                    force[axis] = predicted
+                continue
+            self._rejections[axis] = 0
+            force[axis] = predicted + self._k_force * innovation
+            rate[axis] += self._k_rate * innovation
+        return force

@@ -1,0 +1,101 @@
+"""Tip-force filter: equals filterpy after convergence, reduces noise, gates outliers, holds on NaN."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scaling import FilterParams, ScalingError, TipForceFilter, design_force_filter
+from scaling.force_filter import make_kalman_filter
+
+NOISE = 0.00025
+TIME = np.arange(0.0, 3.0, 1e-3)
+
+
+def run(filter_: TipForceFilter, readings: np.ndarray) -> np.ndarray:
+    return np.array([list(filter_.step(reading)) for reading in readings])
+
+
+def test_fixed_gain_form_matches_filterpy_after_convergence() -> None:
+    params = FilterParams(gate_sigma=1e6)
+    rng = np.random.default_rng(1)
+    signal = 0.004 * np.sin(2 * np.pi * 1.5 * TIME) + rng.normal(0.0, NOISE, TIME.size)
+    kf = make_kalman_filter(params)
+    kf.x = np.array([[signal[0]], [0.0]])
+    reference = []
+    for z in signal[1:]:
+        kf.predict()
+        kf.update(np.array([[z]]))
+        reference.append(kf.x[0, 0])
+    ours = TipForceFilter(params)
+    ours.step(np.full(3, signal[0]))
+    estimates = run(ours, np.repeat(signal[1:, None], 3, axis=1))[:, 0]
+    np.testing.assert_allclose(estimates[1000:], np.array(reference)[1000:], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "truth", [0.005 * TIME, 0.005 * np.sin(2 * np.pi * 2.0 * TIME)], ids=["ramp 5 mN/s", "sine 2 Hz 5 mN"]
+)
+def test_rms_error_is_below_the_raw_noise(truth: np.ndarray) -> None:
+    rng = np.random.default_rng(2)
+    readings = truth[:, None] + rng.normal(0.0, NOISE, (truth.size, 3))
+    estimates = run(TipForceFilter(FilterParams()), readings)
+    settled = slice(500, None)
+    raw_rms = np.sqrt(np.mean((readings[settled] - truth[settled, None]) ** 2))
+    filtered_rms = np.sqrt(np.mean((estimates[settled] - truth[settled, None]) ** 2))
+    assert filtered_rms < 0.5 * raw_rms  # measured: about 0.09 mN against 0.25 mN
+
+
+def test_spikes_are_rejected_and_counted() -> None:
+    rng = np.random.default_rng(3)
+    truth = 0.003 + 0.001 * TIME
+    readings = truth[:, None] + rng.normal(0.0, NOISE, (TIME.size, 3))
+    spikes = np.arange(600, 2900, 250)
+    readings[spikes, 1] += 0.02  # 80 sigma on one axis
+    filter_ = TipForceFilter(FilterParams())
+    estimates = run(filter_, readings)
+    assert filter_.outliers == len(spikes)
+    assert np.max(np.abs(estimates[500:, 1] - truth[500:])) < 6 * NOISE
+    assert filter_.step_restarts == 0
+
+
+def test_a_real_step_is_accepted_after_max_rejections() -> None:
+    params = FilterParams(max_rejections=5)
+    filter_ = TipForceFilter(params)
+    for _ in range(200):
+        filter_.step(np.zeros(3))
+    for tick in range(10):
+        estimate = list(filter_.step(np.array([0.0, 0.0, 0.005])))
+        if tick < 4:
+            assert estimate[2] == pytest.approx(0.0, abs=1e-12)
+    assert filter_.step_restarts == 1
+    assert estimate[2] == pytest.approx(0.005, abs=1e-4)
+
+
+def test_missing_readings_hold_the_prediction_and_raise_a_fault() -> None:
+    params = FilterParams(max_misses=4)
+    filter_ = TipForceFilter(params)
+    for t in TIME[:300]:
+        filter_.step(np.full(3, 0.01 * t))  # a 10 mN/s ramp
+    before = list(filter_.force)
+    rate = list(filter_.rate)
+    held = list(filter_.step(np.array([np.nan, 0.0, 0.0])))
+    np.testing.assert_allclose(held, np.array(before) + 1e-3 * np.array(rate), atol=1e-15)
+    assert not filter_.sensor_fault
+    for _ in range(2):
+        filter_.step(None)
+    assert not filter_.sensor_fault and filter_.consecutive_misses == 3
+    filter_.step(None)
+    assert filter_.sensor_fault
+    filter_.step(np.full(3, 0.003))
+    assert not filter_.sensor_fault and filter_.consecutive_misses == 0
+
+
+def test_design_converges_and_params_are_validated() -> None:
+    design = design_force_filter(FilterParams())
+    assert 0.0 < design.gain[0] < 1.0 and design.gain[1] > 0.0
+    assert design.innovation_sigma > NOISE
+    with pytest.raises(ScalingError, match="max_misses"):
+        FilterParams(max_misses=0)
+    with pytest.raises(ScalingError, match="measurement_noise"):
+        FilterParams(measurement_noise=-1.0)
