@@ -1,0 +1,93 @@
+"""Compliant surface contact with the Hunt-Crossley law, computed in Python (REFERENCE.md §6:
+PyBullet soft bodies fail at mm/mN scale).
+
+F = k d^n + lambda d^n d_dot for penetration d >= 0 (m) and its rate d_dot (m/s): no force jump
+at touch-down, and damping that vanishes with the depth. A surface only pushes: when a fast
+withdrawal would make F negative the force is zero (the tissue does not pull the tool).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sims.errors import SimError
+
+
+@dataclass(frozen=True)
+class HuntCrossleyParams:
+    """stiffness k (N/m^n), exponent n (1 linear, 1.5 Hertzian), damping alpha (s/m), the
+    Hunt-Crossley lambda as a multiple of k: lambda = alpha k, so F = k d^n (1 + alpha d_dot).
+    Defaults: 10 mN at 1 mm depth; the damping term equals the spring term at an indentation
+    rate of 1/alpha = 0.5 m/s."""
+
+    stiffness: float = 316.227766
+    exponent: float = 1.5
+    damping: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name, low in (("stiffness", 0.0), ("exponent", 1.0), ("damping", 0.0)):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
+                or value < low
+            ):
+                raise SimError(f"tissue.{name}: expected a number >= {low:g}, got {value!r}")
+
+    def force(self, depth: float, rate: float) -> float:
+        """Normal force magnitude (N) pushing the tool out; 0 out of contact."""
+        if depth <= 0.0:
+            return 0.0
+        spring = self.stiffness * depth**self.exponent
+        return max(spring * (1.0 + self.damping * rate), 0.0)
+
+
+class SlabContact:
+    """A tissue slab filling the half-space below the plane through `point` with outward
+    `normal`."""
+
+    def __init__(self, point: np.ndarray, normal: np.ndarray, params: HuntCrossleyParams) -> None:
+        normal = np.asarray(normal, dtype=float)
+        if normal.shape != (3,) or np.linalg.norm(normal) < 1e-12:
+            raise SimError(f"tissue.normal: expected a non-zero 3-vector, got {normal!r}")
+        self.point = np.asarray(point, dtype=float)
+        self.normal = normal / np.linalg.norm(normal)
+        self._normal = tuple(self.normal.tolist())
+        self._point = tuple(self.point.tolist())
+        self.params = params
+        self.depth = 0.0
+        self.force_magnitude = 0.0
+
+    def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
+        nx, ny, nz = self._normal
+        ox, oy, oz = self._point
+        px, py, pz = tip.tolist()
+        vx, vy, vz = tip_velocity.tolist()
+        self.depth = nx * (ox - px) + ny * (oy - py) + nz * (oz - pz)
+        self.force_magnitude = force = self.params.force(self.depth, -(nx * vx + ny * vy + nz * vz))
+        return np.array((force * nx, force * ny, force * nz))
+
+
+class SphereContact:
+    """An eye or egg: a sphere of tissue pressed from outside."""
+
+    def __init__(self, center: np.ndarray, radius: float, params: HuntCrossleyParams) -> None:
+        if not (isinstance(radius, int | float) and radius > 0):
+            raise SimError(f"tissue.radius: expected metres > 0, got {radius!r}")
+        self.center = np.asarray(center, dtype=float)
+        self.radius = float(radius)
+        self.params = params
+        self.depth = 0.0
+        self.force_magnitude = 0.0
+
+    def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
+        offset = tip - self.center
+        distance = float(np.linalg.norm(offset))
+        normal = offset / distance if distance > 0 else np.array([0.0, 0.0, 1.0])
+        self.depth = self.radius - distance
+        self.force_magnitude = self.params.force(self.depth, -float(normal @ tip_velocity))
+        return self.force_magnitude * normal

@@ -1,0 +1,172 @@
+"""A peelable membrane: a flap grasped by the tool tip, attached to a substrate (seed slides 95-97).
+
+The detached flap is a string from the peel front to the tip, of natural length L (the peeled
+length plus the initial free length). Its stretch s = |tip - front| - L sets the tension by a
+toe - linear - failure law (fibrous tissue, slide 95):
+    T = 0                                    s <= 0 (slack)
+    T = T_toe (e^(b s) - 1) / (e^(b s_toe) - 1)   0 < s < s_toe (fibre recruitment)
+    T = T_toe + E (s - s_toe)                s >= s_toe, E = the toe's slope at s_toe (C1)
+When T exceeds the local adhesion strength A the front advances along its path at
+du/dt = (T - A) / viscosity (peeling, the intended outcome). When T exceeds the tensile strength
+the flap tears (the harm to avoid): one tear event, and the flap pulls no more.
+Adhesion may be anisotropic: A = A_soft + (A_hard - A_soft) sin^2(phi), phi the angle between the
+pull (in the substrate plane) and the soft direction (the strip experiment, slide 96). The front
+follows a line or a circle (capsulorhexis, slide 97). Forces in N, lengths in m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sims.errors import SimError
+
+
+def _positive(value: object, name: str) -> float:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise SimError(f"tissue.{name}: expected a number > 0, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class MembraneParams:
+    toe_tension: float = 0.002  # N at the end of the toe
+    toe_stretch: float = 0.0005  # m
+    toe_curvature: float = 8000.0  # 1/m
+    adhesion_hard: float = 0.004  # N
+    adhesion_soft: float = 0.004  # N; lower than hard for an anisotropic membrane
+    soft_direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    tensile_strength: float = 0.009  # N
+    peel_viscosity: float = 1.0  # N s/m: 1 mN over the adhesion peels 1 mm/s
+    width: float = 0.002  # m, for the peeled area
+
+    def __post_init__(self) -> None:
+        for name in (
+            "toe_tension",
+            "toe_stretch",
+            "toe_curvature",
+            "adhesion_hard",
+            "adhesion_soft",
+            "tensile_strength",
+            "peel_viscosity",
+            "width",
+        ):
+            _positive(getattr(self, name), name)
+        if self.tensile_strength <= max(self.adhesion_hard, self.adhesion_soft):
+            raise SimError(
+                "tissue.tensile_strength: expected above the adhesion strengths, or it could never peel"
+            )
+
+    @property
+    def linear_modulus(self) -> float:
+        """E (N/m), the slope of the linear region, equal to the toe's slope at s_toe."""
+        b, s = self.toe_curvature, self.toe_stretch
+        return self.toe_tension * b * math.exp(b * s) / (math.exp(b * s) - 1.0)
+
+    def tension(self, stretch: float) -> float:
+        if stretch <= 0.0:
+            return 0.0
+        b, s_toe, t_toe = self.toe_curvature, self.toe_stretch, self.toe_tension
+        if stretch < s_toe:
+            return t_toe * math.expm1(b * stretch) / math.expm1(b * s_toe)
+        return t_toe + self.linear_modulus * (stretch - s_toe)
+
+    def stretch_for(self, tension: float) -> float:
+        """Inverse of `tension` (for force-controlled protocols)."""
+        if tension <= 0.0:
+            return 0.0
+        if tension < self.toe_tension:
+            b = self.toe_curvature
+            return math.log1p(tension / self.toe_tension * math.expm1(b * self.toe_stretch)) / b
+        return self.toe_stretch + (tension - self.toe_tension) / self.linear_modulus
+
+
+class FrontPath:
+    """Where the peel front is after peeling u metres: along a line or around a circle."""
+
+    def __init__(
+        self, start: np.ndarray, direction: np.ndarray | None = None, center: np.ndarray | None = None
+    ) -> None:
+        self.start = np.asarray(start, dtype=float)
+        if (direction is None) == (center is None):
+            raise SimError("tissue.path: expected either a line direction or a circle center")
+        if direction is not None:
+            direction = np.asarray(direction, dtype=float)
+            self.direction = direction / np.linalg.norm(direction)
+            self.center = None
+        else:
+            self.center = np.asarray(center, dtype=float)
+            self.radius = float(np.linalg.norm(self.start - self.center))
+            if self.radius <= 0:
+                raise SimError("tissue.path.center: expected a point away from the front's start")
+            self._start_angle = math.atan2(*(self.start - self.center)[1::-1])
+
+    def at(self, u: float) -> np.ndarray:
+        if self.center is None:
+            return self.start + u * self.direction
+        angle = self._start_angle + u / self.radius  # counter-clockwise seen from +z
+        return (
+            self.center
+            + self.radius * np.array((math.cos(angle), math.sin(angle), 0.0))
+            + np.array((0, 0, self.start[2] - self.center[2]))
+        )
+
+
+class PeelableMembrane:
+    """The flap and its peel front; `force_on_tool` advances the state by one step."""
+
+    def __init__(self, params: MembraneParams, path: FrontPath, grasp: np.ndarray) -> None:
+        self.params = params
+        self.path = path
+        self.peeled_length = 0.0
+        self.front = path.at(0.0)
+        self.free_length = float(np.linalg.norm(np.asarray(grasp, dtype=float) - self.front))
+        soft = np.asarray(params.soft_direction, dtype=float)
+        self._soft = soft / np.linalg.norm(soft)
+        self.tension = 0.0
+        self.torn = False
+        self.tear_events = 0
+        self.peak_tension = 0.0
+
+    @property
+    def peeled_area(self) -> float:
+        return self.peeled_length * self.params.width
+
+    def adhesion(self, pull: np.ndarray) -> float:
+        p = self.params
+        planar = np.array((pull[0], pull[1], 0.0))
+        norm = float(np.linalg.norm(planar))
+        if norm == 0.0 or p.adhesion_hard == p.adhesion_soft:
+            return p.adhesion_hard if norm == 0.0 else p.adhesion_soft
+        cos_phi = float(planar @ self._soft) / norm
+        return p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)
+
+    def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
+        if self.torn:
+            self.tension = 0.0
+            return np.zeros(3)
+        pull = tip - self.front
+        distance = float(np.linalg.norm(pull))
+        stretch = distance - (self.free_length + self.peeled_length)
+        tension = self.params.tension(stretch)
+        if tension > self.params.tensile_strength:
+            self.torn = True
+            self.tear_events += 1
+            self.tension = 0.0
+            return np.zeros(3)
+        self.tension = tension
+        self.peak_tension = max(self.peak_tension, tension)
+        excess = tension - self.adhesion(pull)
+        if excess > 0.0:
+            self.peeled_length += excess / self.params.peel_viscosity * dt
+            self.front = self.path.at(self.peeled_length)
+        if distance == 0.0:
+            return np.zeros(3)
+        return -tension * pull / distance  # the flap pulls the tip back toward the front

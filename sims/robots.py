@@ -1,0 +1,280 @@
+"""Slave robots in PyBullet with CRTK-named access, and their pinocchio twins.
+
+Both robots carry the same tool: handle F/T sensor -> handle -> shaft -> tip F/T sensor -> tip.
+Sign convention (the one of `scaling`): `measured_cf()` is the wrench the tool tip exerts ON the
+environment; `handle_cf()` is the wrench the operator exerts ON the handle. Both world frame,
+[N, N, N, N m, N m, N m], tared for the weight of the links beyond each sensor.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pybullet
+
+from sims.errors import SimError
+from sims.urdf import DEFAULT_TOOL, ToolParams, iiwa_tool_urdf, steady_hand_urdf
+from sims.world import GRAVITY, World
+
+Vector = tuple[float, float, float]
+
+
+def _rotation_rows(x: float, y: float, z: float, w: float) -> tuple[Vector, Vector, Vector]:
+    """Rows of the rotation of a unit quaternion (x, y, z, w), in plain floats."""
+    return (
+        (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+        (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+        (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
+    )
+
+
+def _apply(rows: tuple[Vector, Vector, Vector], v: Vector) -> Vector:
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    x, y, z = v
+    return (a * x + b * y + c * z, d * x + e * y + f * z, g * x + h * y + i * z)
+
+
+def _neg(v: Vector) -> Vector:
+    return (-v[0], -v[1], -v[2])
+
+
+def _add(a: Vector, b: Vector) -> Vector:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _sub(a: Vector, b: Vector) -> Vector:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _cross(a: Vector, b: Vector) -> Vector:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def urdf_file(text: str) -> Path:
+    """Write a generated URDF once per content to the temp directory (PyBullet reads files)."""
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    path = Path(tempfile.gettempdir()) / f"vfteleop_{digest}.urdf"
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+    return path
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """The pinocchio model of a robot and the frame id of its tool tip."""
+
+    model: pin.Model
+    tip_frame: int
+
+
+class SlaveRobot:
+    """A position-controlled robot holding the tool.
+
+    `servo_jp(q)` sets stiff joint position servos (PyBullet POSITION_CONTROL with unit gains,
+    the URDF's effort limits); targets outside the URDF limits raise SimError.
+    """
+
+    def __init__(self, world: World, urdf: str, initial_q: np.ndarray, tool: ToolParams) -> None:
+        self.world = world
+        self.urdf = urdf
+        self.tool = tool
+        client = world.client
+        self._client = client
+        self.body = client.loadURDF(
+            str(urdf_file(urdf)), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE
+        )
+        joints = [client.getJointInfo(self.body, j) for j in range(client.getNumJoints(self.body))]
+        self.joint_indices = [info[0] for info in joints if info[2] != pybullet.JOINT_FIXED]
+        self.joint_names = [joints[j][1].decode() for j in self.joint_indices]
+        links = {info[12].decode(): info[0] for info in joints}
+        self.tip_link, self.handle_link = links["tool_tip"], links["handle"]
+        self.tip_sensor = self.tip_link  # a link's index is its parent joint's
+        self.handle_sensor = self.handle_link
+        self._sensor_links = [self.tip_link, self.handle_link]
+        self.lower = np.array([joints[j][8] for j in self.joint_indices])
+        self.upper = np.array([joints[j][9] for j in self.joint_indices])
+        self.velocity_limit = np.array([joints[j][11] for j in self.joint_indices])
+        self._effort = [joints[j][10] for j in self.joint_indices]
+        self._unit_gains = [1.0] * len(self.joint_indices)
+        for sensor in (self.tip_sensor, self.handle_sensor):
+            client.enableJointForceTorqueSensor(self.body, sensor, True)
+        self._cache_step = -1
+
+        # Weight beyond each sensor, and where it acts in the sensor's (child link) frame.
+        tip_mass = tool.tip_mass
+        distal = tool.handle_mass + tool.shaft_mass + tool.tip_mass
+        centre = (
+            tool.handle_mass * tool.handle_length / 2
+            + tool.shaft_mass * (tool.handle_length + tool.shaft_length / 2)
+            + tool.tip_mass * (tool.handle_length + tool.shaft_length)
+        ) / distal
+        self._tip_weight_z = tip_mass * GRAVITY[2]
+        self._handle_weight_z = distal * GRAVITY[2]
+        self._handle_weight_arm = (0.0, 0.0, centre)
+        self.reset(np.asarray(initial_q, dtype=float))
+
+    @property
+    def dof(self) -> int:
+        return len(self.joint_indices)
+
+    def reset(self, q: np.ndarray) -> None:
+        """Teleport to q at rest and hold it there (not for use inside a running session)."""
+        self._check(q)
+        for index, value in zip(self.joint_indices, q.tolist(), strict=True):
+            self._client.resetJointState(self.body, index, value, 0.0)
+        self._cache_step = -1
+        self.servo_jp(q)
+
+    def _check(self, q: np.ndarray) -> None:
+        if q.shape != (self.dof,) or not np.all(np.isfinite(q)):
+            raise SimError(f"joint positions: expected {self.dof} finite values, got {q!r}")
+        if np.any(q < self.lower - 1e-12) or np.any(q > self.upper + 1e-12):
+            raise SimError(
+                f"joint positions {q.tolist()} outside the limits "
+                f"[{self.lower.tolist()}, {self.upper.tolist()}]"
+            )
+
+    def servo_jp(self, q: np.ndarray) -> None:
+        """Command joint positions (rad or m); checked against the URDF's limits."""
+        self._check(q)
+        self._client.setJointMotorControlArray(
+            self.body,
+            self.joint_indices,
+            pybullet.POSITION_CONTROL,
+            targetPositions=q.tolist(),
+            forces=self._effort,
+            positionGains=self._unit_gains,
+            velocityGains=self._unit_gains,
+        )
+
+    def measured_jp(self) -> np.ndarray:
+        return np.array([s[0] for s in self._client.getJointStates(self.body, self.joint_indices)])
+
+    def measured_jv(self) -> np.ndarray:
+        return np.array([s[1] for s in self._client.getJointStates(self.body, self.joint_indices)])
+
+    def _link_pose(self, link: int) -> tuple[np.ndarray, np.ndarray]:
+        # PyBullet rounds the link frame (index 4/5) to single precision, but gives the inertial
+        # frame (0/1) and its offset in the link (2) in double: our URDFs never rotate an
+        # inertial frame, so the link frame is the inertial one moved back by that offset.
+        state = self._client.getLinkState(self.body, link, computeForwardKinematics=True)
+        rotation = np.array(_rotation_rows(*state[1]))
+        return np.array(state[0]) - rotation @ np.array(state[2]), rotation
+
+    def _refresh(self) -> None:
+        """Read both sensor links and joints once per physics step, in plain floats."""
+        if self._cache_step == self.world.steps:
+            return
+        # Straight to pybullet with the client id: BulletClient's wrapper costs a few us a call.
+        client_id = self.world.client_id
+        tip_state, handle_state = pybullet.getLinkStates(
+            self.body, self._sensor_links, computeForwardKinematics=True, physicsClientId=client_id
+        )
+        tip_raw, handle_raw = (
+            s[2] for s in pybullet.getJointStates(self.body, self._sensor_links, physicsClientId=client_id)
+        )
+        # The tip link's frame is its centre of mass (see _link_pose).
+        tip_rows = _rotation_rows(*tip_state[1])
+        self._tip_position = tip_state[0]
+        self._tip_rows = tip_rows
+        # PyBullet reports, in the child link's frame, minus the loads the distal links put on
+        # the joint (gravity included), the moment about the child's centre of mass.
+        on_tip = _neg(_apply(tip_rows, tip_raw[:3]))
+        tip_moment = _neg(_apply(tip_rows, tip_raw[3:]))
+        # The tip's load is its weight plus the environment's push, -F_t: remove the weight.
+        weight = self._tip_weight_z
+        tip_force = (-on_tip[0], -on_tip[1], -(on_tip[2] - weight))
+        self._tip_wrench = (*tip_force, -tip_moment[0], -tip_moment[1], -tip_moment[2])
+
+        handle_rows = _rotation_rows(*handle_state[1])
+        centre = _apply(handle_rows, handle_state[2])  # sensor point -> handle's centre of mass
+        sensor_point = _sub(handle_state[0], centre)
+        self._handle_point = sensor_point
+        on_handle = _neg(_apply(handle_rows, handle_raw[:3]))
+        moment = _add(_neg(_apply(handle_rows, handle_raw[3:])), _cross(centre, on_handle))
+        # Remove the tool's weight (at its centre) and the tip's load (at the tip point).
+        weight_arm = _apply(handle_rows, self._handle_weight_arm)
+        weight_force = (0.0, 0.0, self._handle_weight_z)
+        tip_arm = _sub(tip_state[0], sensor_point)
+        hand_force = _add(_sub(on_handle, weight_force), tip_force)
+        hand_moment = _sub(
+            _sub(moment, _cross(weight_arm, weight_force)),
+            _sub(_cross(tip_arm, _neg(tip_force)), self._tip_wrench[3:]),
+        )
+        self._handle_wrench = (*hand_force, *hand_moment)
+        self._cache_step = self.world.steps
+
+    def measured_cp(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tip pose in the world: (position (3,) m, rotation (3, 3)); tool z along the shaft."""
+        self._refresh()
+        return np.array(self._tip_position), np.array(self._tip_rows)
+
+    def tip_point(self) -> np.ndarray:
+        """Tip position (3,) in the world, m (measured_cp without the rotation)."""
+        self._refresh()
+        return np.array(self._tip_position)
+
+    def measured_cf(self) -> np.ndarray:
+        """Exact tip wrench on the environment (world, about the tip point), weight tared."""
+        self._refresh()
+        return np.array(self._tip_wrench)
+
+    def handle_cf(self) -> np.ndarray:
+        """Exact operator wrench on the handle (world, about the handle sensor point), tared for
+        the tool's weight and for the tip load carried through the tool."""
+        self._refresh()
+        return np.array(self._handle_wrench)
+
+    def tip_velocity(self) -> np.ndarray:
+        state = self._client.getLinkState(self.body, self.tip_link, computeLinkVelocity=True)
+        return np.array(state[6])
+
+    def apply_tip_force(self, force_on_tool: np.ndarray) -> None:
+        """Apply a world force (N) at the tip point for the next step (tissue models use this)."""
+        self._refresh()
+        pybullet.applyExternalForce(
+            self.body,
+            self.tip_link,
+            force_on_tool.tolist(),
+            self._tip_position,
+            pybullet.WORLD_FRAME,
+            physicsClientId=self.world.client_id,
+        )
+
+    def apply_handle_wrench(self, wrench: np.ndarray) -> None:
+        """Apply the operator's world wrench on the handle (at its sensor point) for the next step."""
+        self._refresh()
+        values = wrench.tolist()
+        self._client.applyExternalForce(
+            self.body, self.handle_link, values[:3], self._handle_point, pybullet.WORLD_FRAME
+        )
+        self._client.applyExternalTorque(self.body, self.handle_link, values[3:], pybullet.WORLD_FRAME)
+
+    def kinematics(self) -> Kinematics:
+        """The pinocchio model built from the same URDF, and the tip frame id."""
+        model = pin.buildModelFromXML(self.urdf)
+        names = [model.names[i] for i in range(1, model.njoints)]
+        if names != self.joint_names:
+            raise SimError(f"pinocchio joint order {names} differs from PyBullet's {self.joint_names}")
+        return Kinematics(model, model.getFrameId("tool_tip"))
+
+
+ARM_HOME = np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.1, 0.0])  # tool pointing down, tip ~0.6 m out
+STEADY_HAND_HOME = np.zeros(5)
+
+
+def make_arm(world: World, tool: ToolParams = DEFAULT_TOOL, q: np.ndarray | None = None) -> SlaveRobot:
+    """The 7-DOF arm (KUKA LBR iiwa) with the instrument on its flange."""
+    return SlaveRobot(world, iiwa_tool_urdf(tool), ARM_HOME if q is None else q, tool)
+
+
+def make_steady_hand(
+    world: World, tool: ToolParams = DEFAULT_TOOL, q: np.ndarray | None = None
+) -> SlaveRobot:
+    """The steady-hand eye robot: XYZ stages, roll and tilt, tool pointing down."""
+    return SlaveRobot(world, steady_hand_urdf(tool), STEADY_HAND_HOME if q is None else q, tool)

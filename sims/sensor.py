@@ -1,0 +1,79 @@
+"""Force-sensor model on top of PyBullet's exact reading: noise, drift, quantization, dropouts,
+spikes. Seeded: the same seed gives the same corruption, and the physics never sees it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sims.errors import SimError
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """noise: white noise, 1 sigma (N; tools in the field 0.15-0.5 mN, REFERENCE.md §2);
+    bias_drift: random-walk bias, N per sqrt(s); quantization: resolution (N, 0 = none);
+    dropout_probability: chance per reading of a missing sample (NaN);
+    spike_probability, spike_magnitude: chance per reading of a spike of that size (N) on one
+    random axis."""
+
+    noise: float = 0.00025
+    bias_drift: float = 0.0
+    quantization: float = 0.0
+    dropout_probability: float = 0.0
+    spike_probability: float = 0.0
+    spike_magnitude: float = 0.005
+
+    def __post_init__(self) -> None:
+        for name in ("noise", "bias_drift", "quantization", "spike_magnitude"):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
+                or value < 0
+            ):
+                raise SimError(f"sensor.{name}: expected a number >= 0, got {value!r}")
+        for name in ("dropout_probability", "spike_probability"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
+                raise SimError(f"sensor.{name}: expected a probability in [0, 1], got {value!r}")
+
+
+class SensorModel:
+    """Corrupts exact 3-axis force readings; one seeded generator per sensor."""
+
+    def __init__(self, params: SensorParams, seed: int, timestep: float) -> None:
+        self.params = params
+        self._rng = np.random.default_rng(seed)
+        self._drift_step = params.bias_drift * math.sqrt(timestep)
+        self.bias = np.zeros(3)
+        self.dropouts = 0
+        self.spikes = 0
+
+    def read(self, exact: np.ndarray) -> np.ndarray:
+        params, rng = self.params, self._rng
+        # Draw every random number every time, so that the stream (and so every later reading)
+        # does not depend on which corruptions happened to fire.
+        nx, ny, nz, dx, dy, dz = rng.standard_normal(6).tolist()
+        dropout, spike, spike_axis, spike_sign = rng.random(4).tolist()
+        bias = self.bias
+        if self._drift_step:
+            step = self._drift_step
+            bias += (step * dx, step * dy, step * dz)
+        bx, by, bz = bias.tolist()
+        sigma = params.noise
+        ex, ey, ez = exact.tolist()
+        reading = [ex + sigma * nx + bx, ey + sigma * ny + by, ez + sigma * nz + bz]
+        if spike < params.spike_probability:
+            reading[int(spike_axis * 3)] += params.spike_magnitude * (1.0 if spike_sign < 0.5 else -1.0)
+            self.spikes += 1
+        if params.quantization:
+            q = params.quantization
+            reading = [round(value / q) * q for value in reading]
+        if dropout < params.dropout_probability:
+            self.dropouts += 1
+            return np.full(3, np.nan)
+        return np.array(reading)

@@ -1,0 +1,79 @@
+"""The PyBullet world: DIRECT by default, 1 ms steps, contact settings for sub-millimetre work.
+
+Determinism: the world is built after `resetSimulation` with deterministic overlapping pairs,
+so the same construction and the same calls give bit-identical states (REFERENCE.md §6).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from sims.errors import SimError
+
+GRAVITY = (0.0, 0.0, -9.81)
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """timestep (s, 1 ms by default: PyBullet's own default is 1/240 s); solver_iterations;
+    contact_slop (m): the penetration PyBullet tolerates before pushing bodies apart (default
+    1e-5 leaves 10 um, 1e-6 leaves 1 um, REFERENCE.md §6); friction: lateral coefficient given to
+    phantoms (coefficients multiply between bodies, so the tool's is 1)."""
+
+    timestep: float = 0.001
+    solver_iterations: int = 100
+    contact_slop: float = 1e-6
+    friction: float = 0.3
+    gui: bool = False
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.timestep, float | int) and 0 < self.timestep <= 0.01):
+            raise SimError(f"timestep: expected seconds in (0, 0.01], got {self.timestep!r}")
+        if not (isinstance(self.solver_iterations, int) and self.solver_iterations >= 1):
+            raise SimError(f"solver_iterations: expected an integer >= 1, got {self.solver_iterations!r}")
+        if not (isinstance(self.contact_slop, float | int) and self.contact_slop >= 0):
+            raise SimError(f"contact_slop: expected metres >= 0, got {self.contact_slop!r}")
+
+
+class World:
+    """A PyBullet client configured for the slave side. Use as a context manager or `close()`."""
+
+    def __init__(self, params: WorldParams | None = None) -> None:
+        params = params or WorldParams()
+        self.params = params
+        mode = pybullet.GUI if params.gui else pybullet.DIRECT
+        self.client = BulletClient(connection_mode=mode)
+        self.client.resetSimulation()
+        self.client.setPhysicsEngineParameter(
+            fixedTimeStep=params.timestep,
+            numSolverIterations=params.solver_iterations,
+            numSubSteps=0,
+            contactSlop=params.contact_slop,
+            deterministicOverlappingPairs=1,
+        )
+        self.client.setGravity(*GRAVITY)
+        self.client_id: int = self.client._client  # for direct pybullet calls in hot paths
+        self.timestep = params.timestep
+        self.steps = 0
+
+    def step(self) -> None:
+        pybullet.stepSimulation(physicsClientId=self.client_id)
+        self.steps += 1
+
+    @property
+    def time(self) -> float:
+        return self.steps * self.timestep
+
+    def close(self) -> None:
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None  # type: ignore[assignment]
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
