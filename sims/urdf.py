@@ -131,11 +131,16 @@ def _link(name: str, mass: float, com: tuple, inertia: tuple, shape: str = "") -
 """
 
 
-def _cylinder(radius: float, length: float, center_z: float, collide: bool = True) -> str:
-    origin = f'<origin xyz="0 0 {center_z:.12g}" rpy="0 0 0"/>'
-    geometry = f'{origin}<geometry><cylinder radius="{radius:.12g}" length="{length:.12g}"/></geometry>'
-    collision = f"\n    <collision>{geometry}</collision>" if collide else ""
-    return f"\n    <visual>{geometry}</visual>{collision}"
+def _cylinder(radius: float, length: float, center_z: float, collision_trim: float = 0.0) -> str:
+    """A cylinder along z; the collision cylinder may stop `collision_trim` short of the +z end."""
+
+    def geometry(span: float, center: float) -> str:
+        origin = f'<origin xyz="0 0 {center:.12g}" rpy="0 0 0"/>'
+        return f'{origin}<geometry><cylinder radius="{radius:.12g}" length="{span:.12g}"/></geometry>'
+
+    visual = geometry(length, center_z)
+    collision = geometry(length - collision_trim, center_z - collision_trim / 2)
+    return f"\n    <visual>{visual}</visual>\n    <collision>{collision}</collision>"
 
 
 def _sphere(radius: float) -> str:
@@ -187,7 +192,9 @@ def _tool(parent: str, mount_xyz: tuple, mount_rpy: tuple, tool: ToolParams) -> 
             tool.shaft_mass,
             (0, 0, tool.shaft_length / 2),
             _cylinder_inertia(tool.shaft_mass, shaft_r, tool.shaft_length),
-            _cylinder(shaft_r, tool.shaft_length, tool.shaft_length / 2),
+            # Stop the shaft's collision shape short of the tip bead, so that contact at the end
+            # of the tool goes through the tip and its sensor.
+            _cylinder(shaft_r, tool.shaft_length, tool.shaft_length / 2, collision_trim=2 * shaft_r),
         )
         + _joint("tip_sensor_joint", "fixed", "shaft", "tool_tip", (0, 0, tool.shaft_length))
         + _link("tool_tip", tool.tip_mass, (0, 0, 0), tip_inertia, _sphere(tip_r))

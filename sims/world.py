@@ -6,6 +6,10 @@ so the same construction and the same calls give bit-identical states (REFERENCE
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import pybullet
@@ -38,6 +42,25 @@ class WorldParams:
             raise SimError(f"contact_slop: expected metres >= 0, got {self.contact_slop!r}")
 
 
+@contextlib.contextmanager
+def _silenced_stdout() -> Iterator[None]:
+    """PyBullet's C code prints 'argv[0]=' on stdout when it connects; keep stdout clean for
+    tools that read it (JSON summaries, benchmarks)."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no file descriptor 1 (embedded interpreters): nothing to protect
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as sink:
+            os.dup2(sink.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class World:
     """A PyBullet client configured for the slave side. Use as a context manager or `close()`."""
 
@@ -45,7 +68,8 @@ class World:
         params = params or WorldParams()
         self.params = params
         mode = pybullet.GUI if params.gui else pybullet.DIRECT
-        self.client = BulletClient(connection_mode=mode)
+        with _silenced_stdout():
+            self.client = BulletClient(connection_mode=mode)
         self.client.resetSimulation()
         self.client.setPhysicsEngineParameter(
             fixedTimeStep=params.timestep,

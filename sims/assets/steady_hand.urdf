@@ -117,7 +117,7 @@
       <inertia ixx="7.5050625e-08" ixy="0" ixz="0" iyy="7.5050625e-08" iyz="0" izz="1.0125e-10"/>
     </inertial>
     <visual><origin xyz="0 0 0.015" rpy="0 0 0"/><geometry><cylinder radius="0.00045" length="0.03"/></geometry></visual>
-    <collision><origin xyz="0 0 0.015" rpy="0 0 0"/><geometry><cylinder radius="0.00045" length="0.03"/></geometry></collision>
+    <collision><origin xyz="0 0 0.01455" rpy="0 0 0"/><geometry><cylinder radius="0.00045" length="0.0291"/></geometry></collision>
   </link>
   <joint name="tip_sensor_joint" type="fixed">
     <parent link="shaft"/>

@@ -1,0 +1,149 @@
+"""Tissue surrogates: the membrane's characterization curve (slide 95), peeling, tearing;
+Hunt-Crossley contact; phantoms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from compliance import MeshSurface, TriangleMesh
+from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
+from sims.errors import SimError
+from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
+from sims.phantoms import icosphere, sinus_cavity, skull_phantom
+
+DT = 1e-3
+PARAMS = MembraneParams(adhesion_hard=0.006, adhesion_soft=0.006, tensile_strength=0.0095)
+
+
+def characterize(params: MembraneParams) -> tuple[list[float], list[float], PeelableMembrane]:
+    """Slide 95: constant force 1-10 mN in 1 mN steps, 10 s holds; the tip displacement at the
+    end of each hold. The force is held by placing the tip where the flap's tension equals it."""
+    front = np.zeros(3)
+    pull = np.array([0.0, 0.0, 1.0])  # a 90-degree peel: lift the flap, the front runs along +x
+    membrane = PeelableMembrane(
+        params, FrontPath(front, direction=[1.0, 0.0, 0.0]), grasp=front + 0.002 * pull
+    )
+    forces, displacements = [], []
+    start = membrane.front + membrane.free_length * pull
+    for millinewtons in range(1, 11):
+        target = millinewtons * 1e-3
+        for _ in range(10_000):
+            length = membrane.free_length + membrane.peeled_length + params.stretch_for(target)
+            tip = membrane.front + length * pull
+            membrane.force_on_tool(tip, np.zeros(3), DT)
+        forces.append(target)
+        displacements.append(float(np.linalg.norm(tip - start)))
+    return forces, displacements, membrane
+
+
+def test_characterization_shows_toe_linear_and_failure_regions() -> None:
+    forces, displacement, membrane = characterize(PARAMS)
+    np.testing.assert_allclose(forces, np.arange(1, 11) * 1e-3)
+    steps = np.diff(np.r_[0.0, displacement])
+    toe = steps[:2]  # 1, 2 mN: below the 2 mN toe tension
+    linear = steps[2:6]  # 3-6 mN: stiff, equal steps
+    failure = steps[6:9]  # 7-9 mN: over the 6 mN adhesion, the front peels during the hold
+    assert toe[0] > toe[1] > linear[0]  # stiffening: fibre recruitment
+    np.testing.assert_allclose(linear, linear[0], rtol=1e-6)
+    assert np.all(failure > 10 * linear[0])  # creep: peeling, the displacement runs away
+    assert np.all(np.diff(failure) > 0)  # faster peeling at higher force
+    assert membrane.tear_events == 1  # at 10 mN, over the 9.5 mN tensile strength, once
+    assert membrane.torn
+
+
+def test_peeling_advances_only_above_the_adhesion_strength() -> None:
+    params = PARAMS
+    for tension, peels in ((0.0059, False), (0.0061, True)):
+        membrane = PeelableMembrane(params, FrontPath(np.zeros(3), direction=[1, 0, 0]), grasp=[-0.002, 0, 0])
+        for _ in range(2000):
+            length = membrane.free_length + membrane.peeled_length + params.stretch_for(tension)
+            membrane.force_on_tool(membrane.front + length * np.array([-1.0, 0, 0]), np.zeros(3), DT)
+        assert (membrane.peeled_length > 0) == peels
+        if peels:  # (T - A) / viscosity for 2 s: 0.1 mN / (1 N s/m) = 0.1 mm/s
+            assert membrane.peeled_length == pytest.approx(0.0001 * 2.0, rel=1e-6)
+            assert membrane.peeled_area == pytest.approx(membrane.peeled_length * params.width)
+
+
+def test_tension_law_is_continuous_and_its_inverse_holds() -> None:
+    p = PARAMS
+    below, above = p.tension(p.toe_stretch - 1e-12), p.tension(p.toe_stretch + 1e-12)
+    assert above - below < 1e-9
+    for tension in np.linspace(1e-5, 0.02, 50):
+        assert p.tension(p.stretch_for(tension)) == pytest.approx(tension, rel=1e-9)
+    assert p.tension(-0.001) == 0.0  # a slack flap pulls nothing
+
+
+def test_anisotropic_adhesion_is_lower_along_the_soft_direction() -> None:
+    params = MembraneParams(adhesion_hard=0.006, adhesion_soft=0.002, soft_direction=(1.0, 0.0, 0.0))
+    membrane = PeelableMembrane(params, FrontPath(np.zeros(3), direction=[1, 0, 0]), grasp=[-0.001, 0, 0])
+    assert membrane.adhesion(np.array([1.0, 0.0, 0.0])) == pytest.approx(0.002)
+    assert membrane.adhesion(np.array([0.0, 1.0, 0.3])) == pytest.approx(0.006)
+    assert membrane.adhesion(np.array([1.0, 1.0, 0.0])) == pytest.approx(0.004)
+
+
+def test_capsulorhexis_front_follows_a_circle() -> None:
+    path = FrontPath(np.array([0.003, 0.0, 0.001]), center=np.array([0.0, 0.0, 0.001]))
+    quarter = path.at(0.003 * np.pi / 2)
+    np.testing.assert_allclose(quarter, [0.0, 0.003, 0.001], atol=1e-15)
+    with pytest.raises(SimError):
+        FrontPath(np.zeros(3))
+
+
+def test_membrane_params_are_validated() -> None:
+    with pytest.raises(SimError, match="tensile_strength"):
+        MembraneParams(adhesion_hard=0.01, tensile_strength=0.005)
+    with pytest.raises(SimError, match="toe_tension"):
+        MembraneParams(toe_tension=0.0)
+
+
+def test_hunt_crossley_has_no_force_jump_and_only_pushes() -> None:
+    params = HuntCrossleyParams(stiffness=300.0, exponent=1.5, damping=2.0)
+    slab = SlabContact(np.zeros(3), [0, 0, 1], params)
+    approaching = np.array([0.0, 0.0, -0.01])
+    assert not np.any(slab.force_on_tool(np.array([0, 0, 1e-4]), approaching, DT))
+    touching = slab.force_on_tool(np.array([0, 0, -1e-9]), approaching, DT)
+    assert 0 < touching[2] < 1e-9  # continuous at touch-down, damping included
+    deep = slab.force_on_tool(np.array([0, 0, -0.001]), approaching, DT)
+    assert deep[2] == pytest.approx(300.0 * 0.001**1.5 * (1 + 2.0 * 0.01))
+    withdrawing_fast = slab.force_on_tool(np.array([0, 0, -0.001]), np.array([0, 0, 1.0]), DT)
+    assert not np.any(withdrawing_fast)  # 1 + alpha d_dot < 0: no pull
+
+
+def test_sphere_contact_pushes_radially() -> None:
+    sphere = SphereContact(np.zeros(3), 0.012, HuntCrossleyParams())
+    direction = np.array([1.0, 2.0, 2.0]) / 3.0
+    force = sphere.force_on_tool(direction * 0.0115, np.zeros(3), DT)
+    np.testing.assert_allclose(force, HuntCrossleyParams().force(0.0005, 0.0) * direction, rtol=1e-12)
+
+
+def test_sinus_cavity_is_large_closed_inward_and_seeded() -> None:
+    cavity = sinus_cavity(seed=3)
+    assert len(cavity.triangles) >= 182_000
+    edges = np.sort(cavity.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    assert set(np.unique(edges, axis=0, return_counts=True)[1].tolist()) == {2}
+    a, b, c = (cavity.vertices[cavity.triangles[:, i]] for i in range(3))
+    signed_volume = np.sum(np.einsum("ij,ij->i", a, np.cross(b, c))) / 6.0
+    assert signed_volume < 0  # triangles face into the cavity
+    np.testing.assert_array_equal(sinus_cavity(seed=3).vertices, cavity.vertices)
+    assert not np.array_equal(sinus_cavity(seed=4).vertices, cavity.vertices)
+
+
+def test_skull_wire_is_embedded_under_the_surface() -> None:
+    skull = skull_phantom(seed=1, wire_depth=0.001)
+    assert skull.wire.shape[1] == 3 and len(skull.fiducials) >= 4
+    # Every wire point lies 1 mm inside the surface along its radius, so its distance to the
+    # surface is 1 mm times the cosine between radius and normal (over 0.9 on this skull).
+    surface = MeshSurface(TriangleMesh(skull.mesh.vertices, skull.mesh.triangles))
+    for point in skull.wire[::10]:
+        nearest, _ = surface.closest_triangle(point)
+        outward = nearest - point
+        assert 0.0009 < np.linalg.norm(outward) < 0.00101
+        assert outward @ point > 0  # the surface lies outward of the wire: it is embedded
+
+
+def test_icosphere_counts() -> None:
+    for level in range(4):
+        vertices, faces = icosphere(level)
+        assert len(faces) == 20 * 4**level
+        np.testing.assert_allclose(np.linalg.norm(vertices, axis=1), 1.0)
