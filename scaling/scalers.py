@@ -43,6 +43,15 @@ class ScalerStatus:
         self.sensor_fault = False
 
 
+def _filter_tip(filter_: TipForceFilter, reading: np.ndarray | None, status: ScalerStatus) -> list[float]:
+    force = filter_.step(reading)
+    status.filtered_force = (force[0], force[1], force[2])
+    status.outliers = filter_.outliers
+    status.consecutive_misses = filter_.consecutive_misses
+    status.sensor_fault = filter_.sensor_fault
+    return force
+
+
 def _limit(
     velocity: tuple[float, float, float],
     force: list[float],
@@ -88,11 +97,7 @@ class CooperativeScaler:
 
     def step(self, handle_wrench: np.ndarray, tip_reading: np.ndarray | None) -> np.ndarray:
         status = self.status
-        force = self.filter.step(tip_reading)
-        status.filtered_force = (force[0], force[1], force[2])
-        status.outliers = self.filter.outliers
-        status.consecutive_misses = self.filter.consecutive_misses
-        status.sensor_fault = self.filter.sensor_fault
+        force = _filter_tip(self.filter, tip_reading, status)
         if status.sensor_fault:
             return np.zeros(6)
         hx, hy, hz, mx, my, mz = handle_wrench.tolist()
@@ -127,11 +132,7 @@ class TeleopScaler:
         self, slave_velocity: np.ndarray, tip_reading: np.ndarray | None, master_R_slave: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         status = self.status
-        force = self.filter.step(tip_reading)
-        status.filtered_force = (force[0], force[1], force[2])
-        status.outliers = self.filter.outliers
-        status.consecutive_misses = self.filter.consecutive_misses
-        status.sensor_fault = self.filter.sensor_fault
+        force = _filter_tip(self.filter, tip_reading, status)
         if status.sensor_fault:
             return np.zeros(3), np.zeros(3)
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = master_R_slave.tolist()

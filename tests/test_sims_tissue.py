@@ -147,3 +147,22 @@ def test_icosphere_counts() -> None:
         vertices, faces = icosphere(level)
         assert len(faces) == 20 * 4**level
         np.testing.assert_allclose(np.linalg.norm(vertices, axis=1), 1.0)
+
+
+def test_phantoms_load_into_pybullet_as_the_same_geometry() -> None:
+    from sims.world import World
+
+    cavity = sinus_cavity(seed=2, subdivisions=5)
+    with World() as world:
+        body = cavity.load_into(world, position=(0.1, 0.0, 0.0))
+        # Rays from inside the cavity hit the walls where the arrays put them.
+        directions = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0], [-0.6, 0.8, 0]])
+        origin = np.array([0.1, 0.0, 0.0])
+        hits = world.client.rayTestBatch([origin.tolist()] * 4, (origin + 0.1 * directions).tolist())
+        for direction, hit in zip(directions, hits, strict=True):
+            assert hit[0] == body
+            distance = np.linalg.norm(np.array(hit[3]) - origin)
+            # The wall along this ray, from the arrays: the closest radius among nearby vertices.
+            radii = np.linalg.norm(cavity.vertices, axis=1)
+            along = cavity.vertices @ direction / radii
+            assert abs(distance - radii[np.argmax(along)]) < 0.001
