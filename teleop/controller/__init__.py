@@ -1,0 +1,56 @@
+"""The constrained slave controller and its virtual-fixture constraint library."""
+
+from teleop.controller.constraints import (
+    BoundaryPlanes,
+    Constraint,
+    MoveAlongCurve,
+    MoveAlongLine,
+    RemoteCenterOfMotion,
+    RotateAboutLine,
+    Rows,
+    SlaveCollision,
+    Softness,
+    StayOnPlane,
+    StayOnPoint,
+    StayWithinSphere,
+    TipDirection,
+    polyhedron_directions,
+)
+from teleop.controller.controller import ConstrainedController, ControlProblem, ControlSolution, SolveStatus
+from teleop.controller.objectives import (
+    JointMotion,
+    KeepToolDirection,
+    SingularityRegularization,
+    StayFromJointLimits,
+    Term,
+    TipTracking,
+)
+from teleop.controller.state import CycleState
+
+__all__ = [
+    "BoundaryPlanes",
+    "ConstrainedController",
+    "Constraint",
+    "ControlProblem",
+    "ControlSolution",
+    "CycleState",
+    "JointMotion",
+    "KeepToolDirection",
+    "MoveAlongCurve",
+    "MoveAlongLine",
+    "RemoteCenterOfMotion",
+    "RotateAboutLine",
+    "Rows",
+    "SingularityRegularization",
+    "SlaveCollision",
+    "Softness",
+    "SolveStatus",
+    "StayFromJointLimits",
+    "StayOnPlane",
+    "StayOnPoint",
+    "StayWithinSphere",
+    "Term",
+    "TipDirection",
+    "TipTracking",
+    "polyhedron_directions",
+]

@@ -1,0 +1,114 @@
+"""Anatomy boundary constraints (seed slides 49-54): the tool shaft against a triangle mesh.
+
+Each cycle, for sample points along the shaft (tip first), coal's BVH gives the nearest triangle
+(a distance query seeded with the last answer, never a loop over triangles). Where it is closer
+than `threshold`, that triangle and its one-ring neighbours (triangles sharing a vertex, found
+through a precomputed vertex-to-triangle index) are candidate features: those whose plane lies
+within the threshold of the point. Near-duplicate planes are pruned (normals within
+`merge_angle`, offsets within `merge_distance`: the most restrictive survives), and each feature
+becomes a boundary row n^T (P_k + dP_k - c) >= margin for its shaft point P_k, n the triangle's
+normal (the mesh's triangles face the free space the tool moves in).
+
+Features far along the surface from every sample's nearest point are not collected: space the
+samples closer than the threshold (`sample_spacing`) so that each wall near the shaft is some
+sample's nearest.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from compliance import MeshSurface, TriangleMesh
+from teleop.controller.constraints import Constraint, Rows, Softness
+from teleop.controller.state import CycleState
+
+
+class MeshBoundary(Constraint):
+    def __init__(
+        self,
+        name: str,
+        vertices: np.ndarray,
+        triangles: np.ndarray,
+        shaft_length: float,
+        *,
+        threshold: float = 0.002,
+        margin: float = 0.0005,
+        sample_spacing: float = 0.002,
+        merge_angle: float = math.radians(10.0),
+        merge_distance: float = 0.0002,
+        soft: Softness | None = None,
+    ) -> None:
+        self.name = name
+        self.mesh = TriangleMesh(vertices, triangles)
+        self.threshold, self.margin = threshold, margin
+        self.soft = soft
+        self.samples = np.arange(0.0, shaft_length + 1e-12, sample_spacing)
+        self._surfaces = [MeshSurface(self.mesh) for _ in self.samples]  # one tracking query each
+        self._cos_merge = math.cos(merge_angle)
+        self._merge_distance = merge_distance
+        tris = self.mesh.triangles
+        self._anchor = self.mesh.vertices[tris[:, 0]]
+        self._offsets = np.einsum("ij,ij->i", self.mesh.face_normals, self._anchor)
+        # vertex -> triangles (CSR), for the one-ring of a triangle
+        order = np.argsort(tris.reshape(-1), kind="stable")
+        self._ring_triangles = order // 3
+        self._ring_start = np.searchsorted(tris.reshape(-1)[order], np.arange(len(self.mesh.vertices) + 1))
+        self.last_features = 0
+        self._last_points = np.zeros((len(self.samples), 3))
+        self._last_distances = np.full(len(self.samples), -np.inf)  # unknown: query first
+
+    def _one_ring(self, triangle: int) -> np.ndarray:
+        corners = self.mesh.triangles[triangle]
+        return np.unique(
+            np.concatenate(
+                [self._ring_triangles[self._ring_start[v] : self._ring_start[v + 1]] for v in corners]
+            )
+        )
+
+    def features(self, state: CycleState) -> list[tuple[int, np.ndarray]]:
+        """(triangle, shaft point) pairs that become rows, most restrictive first."""
+        normals = self.mesh.face_normals
+        found: list[tuple[float, int, np.ndarray]] = []
+        for k, (distance_from_tip, surface) in enumerate(zip(self.samples, self._surfaces, strict=True)):
+            point = state.shaft_point(float(distance_from_tip))
+            # The wall was `clearance` away last cycle and the point moved by `moved`: if it is
+            # still beyond the threshold by that bound, no query is needed.
+            moved = float(np.linalg.norm(point - self._last_points[k]))
+            if self._last_distances[k] - moved >= self.threshold:
+                continue
+            nearest, triangle = surface.closest_triangle(point)
+            distance = float(np.linalg.norm(point - nearest))
+            self._last_points[k], self._last_distances[k] = point, distance
+            if distance >= self.threshold:
+                continue
+            ring = self._one_ring(triangle)
+            clearance = normals[ring] @ point - self._offsets[ring]
+            near = ring[np.abs(clearance) < self.threshold]
+            found.extend(
+                (float(c), int(t), point)
+                for c, t in zip(normals[near] @ point - self._offsets[near], near, strict=True)
+            )
+        found.sort(key=lambda item: item[0])
+        kept: list[tuple[float, int, np.ndarray]] = []
+        for clearance, triangle, point in found:
+            normal = normals[triangle]
+            if not any(
+                normals[other] @ normal > self._cos_merge
+                and abs(clearance - other_clearance) < self._merge_distance
+                for other_clearance, other, _ in kept
+            ):
+                kept.append((clearance, triangle, point))
+        self.last_features = len(kept)
+        return [(triangle, point) for _, triangle, point in kept]
+
+    def rows(self, state: CycleState) -> Rows:
+        features = self.features(state)
+        n = state.q.shape[0]
+        if not features:
+            return Rows(np.zeros((0, n)), np.zeros(0), ())
+        normals = self.mesh.face_normals
+        matrix = np.array([normals[t] @ state.point_jacobian(p) for t, p in features])
+        bound = np.array([self.margin - (normals[t] @ p - self._offsets[t]) for t, p in features])
+        return Rows(matrix, bound, tuple(f"{self.name}[triangle {t}]" for t, _ in features))

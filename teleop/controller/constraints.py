@@ -1,0 +1,283 @@
+"""Constraints in the seed's form H J dq >= h (slides 56, 62-65, 74, 86, 89), as rows per cycle.
+
+Each constraint returns `Rows(H_J, h, labels)` with H_J (k, n) acting on the joint increment dq
+(rad or m over one cycle). Hard rows must hold; soft rows get a slack s >= 0 (slides 69-70):
+H J dq + s >= h, 0 <= s <= s_up, cost eta s^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from teleop.controller.state import CycleState
+
+
+@dataclass(frozen=True)
+class Rows:
+    matrix: np.ndarray  # (k, n): H J
+    bound: np.ndarray  # (k,): h
+    labels: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Softness:
+    """How a soft constraint yields: slack cost eta (per unit of the row, squared) and bound."""
+
+    cost: float
+    slack_limit: float
+
+
+class Constraint:
+    name: str
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        raise NotImplementedError
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def _perpendicular_basis(axis: np.ndarray) -> np.ndarray:
+    """Two unit vectors (2, 3) completing the unit `axis` to a right-handed frame."""
+    ax, ay, az = axis.tolist()
+    if abs(ax) <= abs(ay) and abs(ax) <= abs(az):
+        ux, uy, uz = 0.0, az, -ay  # axis x e_x
+    elif abs(ay) <= abs(az):
+        ux, uy, uz = -az, 0.0, ax  # axis x e_y
+    else:
+        ux, uy, uz = ay, -ax, 0.0  # axis x e_z
+    length = (ux * ux + uy * uy + uz * uz) ** 0.5
+    ux, uy, uz = ux / length, uy / length, uz / length
+    return np.array(((ux, uy, uz), (ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux)))
+
+
+@dataclass(frozen=True)
+class TipDirection(Constraint):
+    """Slide 56: dP_des^T dP_tip >= threshold (m^2): the tip may not move against the desired
+    motion direction. `desired` is the desired tip displacement this cycle (m)."""
+
+    name: str
+    desired: np.ndarray
+    threshold: float = 0.0
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        return Rows(
+            (self.desired @ state.jacobian[:3])[None, :], np.array([self.threshold]), (f"{self.name}",)
+        )
+
+
+@dataclass(frozen=True)
+class BoundaryPlanes(Constraint):
+    """Slide 56: n_b^T (P_k + dP_k - P_b) >= d for tool points k (distances behind the tip along
+    the shaft, m) against planes (point P_b, unit normal n_b pointing to the allowed side)."""
+
+    name: str
+    points: np.ndarray  # (B, 3)
+    normals: np.ndarray  # (B, 3)
+    margin: float = 0.0
+    shaft_points: tuple[float, ...] = (0.0,)
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        matrices, bounds = [], []
+        for distance in self.shaft_points:
+            point = state.shaft_point(distance)
+            matrices.append(self.normals @ state.point_jacobian(point))
+            bounds.append(self.margin - (self.normals @ point - self._offsets))
+        return Rows(np.concatenate(matrices), np.concatenate(bounds), self._labels)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_offsets", np.einsum("ij,ij->i", self.normals, self.points))
+        labels = [
+            f"{self.name}[plane {b}, point {k}]"
+            for k in range(len(self.shaft_points))
+            for b in range(len(self.normals))
+        ]
+        object.__setattr__(self, "_labels", tuple(labels))
+
+
+def polyhedron_directions(latitudes: int, longitudes: int) -> np.ndarray:
+    """n x m unit directions on a sphere (slide 74), latitude bands excluding the poles, plus
+    the two poles, so that the polyhedron is bounded."""
+    polar = np.pi * (np.arange(latitudes) + 0.5) / latitudes
+    azimuth = 2 * np.pi * np.arange(longitudes) / longitudes
+    theta, phi = np.meshgrid(polar, azimuth, indexing="ij")
+    band = np.stack((np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)), -1).reshape(
+        -1, 3
+    )
+    return np.vstack((band, [[0, 0, 1.0], [0, 0, -1.0]]))
+
+
+@dataclass(frozen=True)
+class StayWithinSphere(Constraint):
+    """Slides 36-37, 74: the tip within `radius` (m) of `center`, the sphere replaced by the
+    circumscribed polyhedron of n x m (+2 polar) faces: u_j^T (P + dP - c) <= r for each
+    direction u_j. Finer polyhedra cut less of the corners: the error shrinks with n x m."""
+
+    name: str
+    center: np.ndarray
+    radius: float
+    latitudes: int = 4
+    longitudes: int = 4
+    soft: Softness | None = None
+    directions: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "directions", polyhedron_directions(self.latitudes, self.longitudes))
+        object.__setattr__(self, "_labels", tuple(f"{self.name}[{j}]" for j in range(len(self.directions))))
+
+    def rows(self, state: CycleState) -> Rows:
+        u = self.directions
+        matrix = -u @ state.jacobian[:3]
+        bound = u @ (state.tip_position - self.center) - self.radius
+        return Rows(matrix, bound, self._labels)
+
+
+@dataclass(frozen=True)
+class StayOnPoint(Constraint):
+    """Slide 62: the tip stays at (moves onto) `point`: |P + dP - point| <= tolerance per axis,
+    as two-sided rows. The tolerance (m) keeps the fixture a band rather than an equality that
+    rounding alone could violate."""
+
+    name: str
+    point: np.ndarray
+    tolerance: float = 1e-6
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        return _band(self.name, "xyz", state.jacobian[:3], self.point - state.tip_position, self.tolerance)
+
+
+def _band(name: str, axes: str, matrix: np.ndarray, error: np.ndarray, tolerance: float) -> Rows:
+    """error - tol <= M dq <= error + tol as rows M dq >= error - tol, -M dq >= -error - tol."""
+    labels = tuple(f"{name}[{a}>=]" for a in axes) + tuple(f"{name}[{a}<=]" for a in axes)
+    return Rows(
+        np.concatenate((matrix, -matrix)), np.concatenate((error - tolerance, -error - tolerance)), labels
+    )
+
+
+@dataclass(frozen=True)
+class MoveAlongLine(Constraint):
+    """Slide 62: the tip stays on the line through `point` along `direction`: its two lateral
+    errors stay within `tolerance` (m) and go there if outside; motion along the line is free."""
+
+    name: str
+    point: np.ndarray
+    direction: np.ndarray
+    tolerance: float = 1e-6
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        basis = _perpendicular_basis(_unit(self.direction))
+        error = basis @ (self.point - state.tip_position)
+        return _band(self.name, "uv", basis @ state.jacobian[:3], error, self.tolerance)
+
+
+@dataclass(frozen=True)
+class MoveAlongCurve(Constraint):
+    """Slide 62: a polyline curve (N, 3), linearized each cycle as the line along the segment
+    nearest the tip."""
+
+    name: str
+    curve: np.ndarray
+    tolerance: float = 1e-6
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        starts, ends = self.curve[:-1], self.curve[1:]
+        segment = ends - starts
+        t = np.clip(
+            np.einsum("ij,ij->i", state.tip_position - starts, segment)
+            / np.einsum("ij,ij->i", segment, segment),
+            0,
+            1,
+        )
+        nearest = starts + t[:, None] * segment
+        i = int(np.argmin(np.linalg.norm(nearest - state.tip_position, axis=1)))
+        return MoveAlongLine(self.name, nearest[i], segment[i], self.tolerance, self.soft).rows(state)
+
+
+@dataclass(frozen=True)
+class StayOnPlane(Constraint):
+    """Slide 62: |n^T (P + dP - p0)| <= tolerance (m)."""
+
+    name: str
+    point: np.ndarray
+    normal: np.ndarray
+    tolerance: float = 1e-6
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        n = _unit(self.normal)
+        error = np.array([n @ (self.point - state.tip_position)])
+        return _band(self.name, "n", (n @ state.jacobian[:3])[None, :], error, self.tolerance)
+
+
+@dataclass(frozen=True)
+class RotateAboutLine(Constraint):
+    """Slide 62: the tool may rotate only about `axis` (world): the angular motion across the
+    axis stays within `tolerance` rad per cycle."""
+
+    name: str
+    axis: np.ndarray
+    tolerance: float = 1e-6  # rad per cycle
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        basis = _perpendicular_basis(_unit(self.axis))
+        return _band(self.name, "uv", basis @ state.jacobian[3:], np.zeros(2), self.tolerance)
+
+
+@dataclass(frozen=True)
+class RemoteCenterOfMotion(Constraint):
+    """Slide 34: the shaft passes within `tolerance` (m) of the entry `port`. The shaft point
+    nearest the port must stay within the tolerance laterally, as a 4-face polyhedron (a square
+    of half-width tolerance, inscribed so the true distance never exceeds sqrt(2) tolerance)."""
+
+    name: str
+    port: np.ndarray
+    tolerance: float
+    shaft_length: float
+    soft: Softness | None = None
+
+    def rows(self, state: CycleState) -> Rows:
+        axis = state.tool_axis
+        along = min(max(float((state.tip_position - self.port) @ axis), 0.0), self.shaft_length)
+        point = state.tip_position - along * axis
+        basis = _perpendicular_basis(axis)
+        directions = np.concatenate((basis, -basis))
+        jacobian = state.point_jacobian(point)
+        matrix = -directions @ jacobian
+        bound = directions @ (point - self.port) - self.tolerance
+        return Rows(
+            matrix, bound, (f"{self.name}[+u]", f"{self.name}[+v]", f"{self.name}[-u]", f"{self.name}[-v]")
+        )
+
+
+@dataclass(frozen=True)
+class SlaveCollision(Constraint):
+    """Slide 89: ||d|| + dx_b . d_hat + v . d_hat + s >= d_safe, 0 <= s <= s_lim, for a point
+    on this tool (distance behind the tip) and the nearest point of the other slave, which moves
+    by `other_motion` (m) this cycle. Soft by the seed's own definition."""
+
+    name: str
+    other_point: np.ndarray
+    other_motion: np.ndarray
+    safe_distance: float
+    shaft_point: float = 0.0
+    soft: Softness | None = Softness(cost=1e6, slack_limit=0.001)
+
+    def rows(self, state: CycleState) -> Rows:
+        point = state.shaft_point(self.shaft_point)
+        separation = point - self.other_point
+        distance = float(separation @ separation) ** 0.5
+        d_hat = separation / distance
+        matrix = (d_hat @ state.point_jacobian(point))[None, :]
+        bound = np.array([self.safe_distance - distance + float(self.other_motion @ d_hat)])
+        return Rows(matrix, bound, (self.name,))
