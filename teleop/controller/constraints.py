@@ -87,8 +87,8 @@ class BoundaryPlanes(Constraint):
     def rows(self, state: CycleState) -> Rows:
         matrices, bounds = [], []
         for distance in self.shaft_points:
-            point = state.shaft_point(distance)
-            matrices.append(self.normals @ state.point_jacobian(point))
+            point, jacobian = state.shaft_point_and_jacobian(distance)
+            matrices.append(self.normals @ jacobian)
             bounds.append(self.margin - (self.normals @ point - self._offsets))
         return Rows(np.concatenate(matrices), np.concatenate(bounds), self._labels)
 
@@ -262,22 +262,28 @@ class RemoteCenterOfMotion(Constraint):
 
 @dataclass(frozen=True)
 class SlaveCollision(Constraint):
-    """Slide 89: ||d|| + dx_b . d_hat + v . d_hat + s >= d_safe, 0 <= s <= s_lim, for a point
-    on this tool (distance behind the tip) and the nearest point of the other slave, which moves
-    by `other_motion` (m) this cycle. Soft by the seed's own definition."""
+    """Slide 89: ||d|| + dx_b . d_hat + v . d_hat + s >= d_safe, 0 <= s <= s_lim, between a
+    point on this tool (`shaft_point` m behind the tip) and the nearest points of the other
+    slave, (k, 3), which move by `other_motions` (k, 3) m this cycle. d points from the other
+    slave to us, so the seed's v is minus the other's motion: the row is
+    d_hat^T J dq + s >= d_safe - ||d|| + d_hat . (other's motion). Soft by the seed's definition."""
 
     name: str
-    other_point: np.ndarray
-    other_motion: np.ndarray
+    other_points: np.ndarray
+    other_motions: np.ndarray
     safe_distance: float
     shaft_point: float = 0.0
-    soft: Softness | None = Softness(cost=1e6, slack_limit=0.001)
+    soft: Softness | None = Softness(cost=1e4, slack_limit=0.001)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "other_points", np.atleast_2d(np.asarray(self.other_points, dtype=float)))
+        object.__setattr__(self, "other_motions", np.atleast_2d(np.asarray(self.other_motions, dtype=float)))
+        object.__setattr__(self, "_labels", tuple(f"{self.name}[{i}]" for i in range(len(self.other_points))))
 
     def rows(self, state: CycleState) -> Rows:
-        point = state.shaft_point(self.shaft_point)
-        separation = point - self.other_point
-        distance = float(separation @ separation) ** 0.5
-        d_hat = separation / distance
-        matrix = (d_hat @ state.point_jacobian(point))[None, :]
-        bound = np.array([self.safe_distance - distance + float(self.other_motion @ d_hat)])
-        return Rows(matrix, bound, (self.name,))
+        point, jacobian = state.shaft_point_and_jacobian(self.shaft_point)
+        separation = point - self.other_points
+        distance = np.sqrt(np.einsum("ij,ij->i", separation, separation))
+        d_hat = separation / distance[:, None]
+        bound = self.safe_distance - distance + np.einsum("ij,ij->i", self.other_motions, d_hat)
+        return Rows(d_hat @ jacobian, bound, self._labels)

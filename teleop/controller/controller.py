@@ -22,6 +22,7 @@ import time
 from dataclasses import dataclass
 from enum import Enum
 
+import daqp
 import numpy as np
 import pinocchio as pin
 import qpsolvers
@@ -31,6 +32,7 @@ from teleop.controller.objectives import Term
 from teleop.controller.state import CycleState
 
 RELAXED_COST = 1e9  # per (row unit)^2: steeper than any configured soft layer
+_RELAXED = Softness(RELAXED_COST, np.inf)
 ACTIVE_TOLERANCE = 1e-9
 
 
@@ -78,7 +80,13 @@ class ConstrainedController:
         dt: float = 0.001,
         solver: str = "daqp",
         solver_settings: dict | None = None,
+        limit_gain: float = 1.0,
     ) -> None:
+        """`limit_gain` in (0, 1]: the share of the distance to a joint position limit that one
+        cycle may cover (1: right up to it; Pink's default is 0.5)."""
+        if not 0.0 < limit_gain <= 1.0:
+            raise ValueError(f"limit_gain: expected a number in (0, 1], got {limit_gain!r}")
+        self.limit_gain = limit_gain
         if solver not in qpsolvers.available_solvers:
             raise ValueError(f"solver: {solver!r} is not installed; available: {qpsolvers.available_solvers}")
         self.model = model
@@ -92,18 +100,22 @@ class ConstrainedController:
         self.lower = model.lowerPositionLimit.copy()
         self.upper = model.upperPositionLimit.copy()
         self.velocity_limit = model.velocityLimit.copy()
+        self._minus_velocity_limit = -self.velocity_limit
 
     def joint_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on q_dot from the position limits (over one cycle) and the velocity limits."""
-        v, dt = self.velocity_limit, self.dt
-        lower = np.maximum(-v, (self.lower - q) / dt)
-        upper = np.minimum(v, (self.upper - q) / dt)
-        # Outside a limit: move back toward the range, as fast as allowed.
-        below, above = q < self.lower, q > self.upper
-        lower[below] = np.minimum((self.lower - q)[below] / dt, v[below])
-        upper[below] = v[below]
-        upper[above] = np.maximum((self.upper - q)[above] / dt, -v[above])
-        lower[above] = -v[above]
+        v, scale = self.velocity_limit, self.limit_gain / self.dt
+        to_lower = (self.lower - q) * scale
+        to_upper = (self.upper - q) * scale
+        lower = np.maximum(self._minus_velocity_limit, to_lower)
+        upper = np.minimum(v, to_upper)
+        if (to_lower > 0.0).any() or (to_upper < 0.0).any():
+            # Outside a limit: move back toward the range, as fast as allowed.
+            below, above = to_lower > 0.0, to_upper < 0.0
+            lower[below] = np.minimum(to_lower[below] / self.limit_gain, v[below])
+            upper[below] = v[below]
+            upper[above] = np.maximum(to_upper[above] / self.limit_gain, -v[above])
+            lower[above] = -v[above]
         return lower, upper
 
     def build(
@@ -120,77 +132,116 @@ class ConstrainedController:
         if state.q is not q:
             state.update(q)
         n, dt = self.model.nv, self.dt
-        row_blocks, bound_blocks, labels, softness = [], [], [], []
-        for constraint in constraints:
-            rows = constraint.rows(state)
-            row_blocks.append(rows.matrix)
-            bound_blocks.append(rows.bound)
-            labels.extend(rows.labels)
-            soft = constraint.soft or (Softness(RELAXED_COST, np.inf) if relax_hard else None)
-            softness.extend([soft] * len(rows.labels))
-        slack_rows = tuple(i for i, soft in enumerate(softness) if soft is not None)
+        blocks = [constraint.rows(state) for constraint in constraints]
+        counts = [len(rows.bound) for rows in blocks]
+        soft_blocks = [
+            (i, constraint.soft or _RELAXED)
+            for i, constraint in enumerate(constraints)
+            if (constraint.soft is not None or relax_hard) and counts[i]
+        ]
+        offsets = [0]
+        for count in counts:
+            offsets.append(offsets[-1] + count)
+        slack_rows = tuple(r for i, _ in soft_blocks for r in range(offsets[i], offsets[i + 1]))
         size = n + len(slack_rows)
 
         # The objective in increments, ||W (A dq - b)||^2 = dt^2 ||W (A q_dot - b / dt)||^2, is
-        # divided by dt^2 so that the Hessian is O(1) (a 1e-6 Hessian defeats solver tolerances);
-        # slack costs get the same factor and keep their meaning against the objectives.
-        P = np.zeros((size, size))
-        c = np.zeros(size)
-        for term in terms:
-            weighted = term.matrix * term.weights[:, None]  # W A
-            P[:n, :n] += 2.0 * weighted.T @ weighted
-            c[:n] -= 2.0 * weighted.T @ (term.weights * term.target) / dt
-        # Slacks are in velocity units too, sigma = s / dt, so eta s^2 / dt^2 = eta sigma^2.
-        for k, row in enumerate(slack_rows):
-            P[n + k, n + k] = 2.0 * softness[row].cost
-
-        if row_blocks:
-            H_J = np.vstack(row_blocks)
-            bound = np.concatenate(bound_blocks)
+        # divided by dt^2 so that the Hessian is O(1) (a 1e-6 Hessian defeats solver tolerances).
+        if len(terms) == 1:
+            matrix, target, weights = terms[0].matrix, terms[0].target, terms[0].weights
+        elif not terms:
+            matrix, target, weights = np.zeros((0, n)), np.zeros(0), np.zeros(0)
         else:
-            H_J, bound = np.zeros((0, n)), np.zeros(0)
-        # H J dq (+ s) >= h  <=>  -(H J dt) q_dot (- s) <= -h, each row scaled to unit norm in
-        # q_dot (the feasible set is unchanged) so that a solver's absolute tolerance means the
-        # same for a row in m^2 (tip direction) as for one in m.
-        scale = np.linalg.norm(H_J, axis=1) * dt
-        scale[scale == 0.0] = 1.0
-        G = np.zeros((len(bound), size))
-        G[:, :n] = -H_J * (dt / scale)[:, None]
-        for k, row in enumerate(slack_rows):
-            G[row, n + k] = -dt / scale[row]
-        bound = bound / scale
+            matrix = np.concatenate([term.matrix for term in terms])
+            target = np.concatenate([term.target for term in terms])
+            weights = np.concatenate([term.weights for term in terms])
+        weighted_t = matrix.T * (weights * weights)  # A^T W^2
+        if size == n:
+            P = 2.0 * (weighted_t @ matrix)
+            c = (-2.0 / dt) * (weighted_t @ target)
+        else:
+            P = np.zeros((size, size))
+            c = np.zeros(size)
+            P[:n, :n] = 2.0 * (weighted_t @ matrix)
+            c[:n] = (-2.0 / dt) * (weighted_t @ target)
+
+        rows = int(offsets[-1])
+        G = np.zeros((rows, size))
+        if rows:
+            H_J = np.concatenate([b.matrix for b in blocks]) if len(blocks) > 1 else blocks[0].matrix
+            bound = np.concatenate([b.bound for b in blocks]) if len(blocks) > 1 else blocks[0].bound
+            # H J dq (+ s) >= h  <=>  -(H J dt) q_dot (- s) <= -h, each row scaled to unit norm
+            # in q_dot (same feasible set) so that a solver's absolute tolerance means the same
+            # for a row in m^2 (tip direction) as for one in m.
+            norms = np.sqrt(np.einsum("ij,ij->i", H_J, H_J))
+            norms[norms == 0.0] = 1.0
+            inverse = 1.0 / norms
+            G[:, :n] = H_J * (-inverse)[:, None]
+            h = -bound * inverse / dt
+        else:
+            inverse, h = np.zeros(0), np.zeros(0)
         lower, upper = self.joint_bounds(q)
-        lb = np.concatenate((lower, np.zeros(len(slack_rows))))
-        ub = np.concatenate((upper, [softness[row].slack_limit / dt for row in slack_rows]))
+        if size == n:
+            lb, ub = lower, upper
+        else:
+            lb, ub = np.zeros(size), np.empty(size)
+            lb[:n], ub[:n] = lower, upper
+        # Slacks are in velocity units too, sigma = s / dt, so eta s^2 / dt^2 = eta sigma^2.
+        k = n
+        for i, softness in soft_blocks:
+            for r in range(offsets[i], offsets[i + 1]):
+                P[k, k] = 2.0 * softness.cost
+                G[r, k] = -inverse[r]
+                ub[k] = softness.slack_limit / dt
+                k += 1
+        labels = tuple(label for b in blocks for label in b.labels)
         build_us = (time.perf_counter() - start) * 1e6
-        return ControlProblem(P, c, G, -bound, lb, ub, tuple(labels), slack_rows, n, dt, build_us)
+        return ControlProblem(P, c, G, h, lb, ub, labels, slack_rows, n, dt, build_us)
 
     def solve(self, problem: ControlProblem) -> ControlSolution | None:
-        """Solve one problem; None when the solver finds no solution."""
+        """Solve one problem; None when the solver finds no solution.
+
+        daqp is called directly with the bounds as its first rows: the same solver qpsolvers
+        would call, without its 5-10 us of conversions per cycle. Every other solver goes
+        through qpsolvers."""
         start = time.perf_counter()
-        x = qpsolvers.solve_qp(
-            problem.P,
-            problem.c,
-            problem.G if len(problem.h) else None,
-            problem.h if len(problem.h) else None,
-            lb=problem.lb,
-            ub=problem.ub,
-            solver=self.solver,
-            **self.solver_settings,
-        )
+        if self.solver == "daqp":
+            rows = len(problem.h)
+            x, _, exitflag, _ = daqp.solve(
+                problem.P,
+                problem.c,
+                problem.G,
+                np.concatenate((problem.ub, problem.h)) if rows else problem.ub,
+                np.concatenate((problem.lb, np.full(rows, -1e30))) if rows else problem.lb,
+                **self.solver_settings,
+            )
+            if exitflag < 1:
+                x = None
+        else:
+            x = qpsolvers.solve_qp(
+                problem.P,
+                problem.c,
+                problem.G if len(problem.h) else None,
+                problem.h if len(problem.h) else None,
+                lb=problem.lb,
+                ub=problem.ub,
+                solver=self.solver,
+                **self.solver_settings,
+            )
         solve_us = (time.perf_counter() - start) * 1e6
-        if x is None or not np.all(np.isfinite(x)):
+        if x is None or not np.isfinite(x).all():
             return None
         n = problem.dof
-        residual = problem.G @ x - problem.h
-        active = tuple(
-            label for label, r in zip(problem.row_labels, residual, strict=True) if r > -ACTIVE_TOLERANCE
+        labels = problem.row_labels
+        active = (
+            tuple(labels[i] for i in np.flatnonzero(problem.G @ x - problem.h > -ACTIVE_TOLERANCE))
+            if labels
+            else ()
         )
-        slack = {
-            problem.row_labels[row]: float(x[n + k] * problem.dt) for k, row in enumerate(problem.slack_rows)
-        }
+        slack = {labels[row]: float(x[n + k] * problem.dt) for k, row in enumerate(problem.slack_rows)}
+        q_dot = x[:n]
         return ControlSolution(
-            x[:n] * problem.dt, x[:n], SolveStatus.OPTIMAL, active, slack, problem.build_us, solve_us
+            q_dot * problem.dt, q_dot, SolveStatus.OPTIMAL, active, slack, problem.build_us, solve_us
         )
 
     def step(

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from teleop.controller.state import CycleState, skew
 
@@ -24,9 +25,12 @@ class TipTracking:
     position_weight: float = 1.0
     orientation_weight: float = 0.1
 
+    def __post_init__(self) -> None:
+        weights = np.array([self.position_weight] * 3 + [self.orientation_weight] * 3)
+        object.__setattr__(self, "_weights", weights)
+
     def term(self, state: CycleState, desired: np.ndarray) -> Term:
-        weights = np.r_[np.full(3, self.position_weight), np.full(3, self.orientation_weight)]
-        return Term(state.jacobian, desired, weights)
+        return Term(state.jacobian, desired, self._weights)
 
 
 @dataclass(frozen=True)
@@ -47,11 +51,15 @@ class KeepToolDirection:
 class JointMotion:
     """||W_joints dq||: least extraneous joint motion."""
 
-    weight: float = 1e-3
+    weight: float = 1e-2
 
     def term(self, state: CycleState) -> Term:
         n = state.q.shape[0]
-        return Term(np.eye(n), np.zeros(n), np.full(n, self.weight))
+        cached = self.__dict__.get("_cached")
+        if cached is None or cached.target.shape[0] != n:
+            cached = Term(np.eye(n), np.zeros(n), np.full(n, self.weight))
+            object.__setattr__(self, "_cached", cached)
+        return cached
 
 
 @dataclass(frozen=True)
@@ -83,3 +91,43 @@ class SingularityRegularization:
         ratio = min(manipulability / self.threshold, 1.0)
         n = state.q.shape[0]
         return Term(np.eye(n), np.zeros(n), np.full(n, self.max_weight * (1.0 - ratio)))
+
+
+@dataclass(frozen=True)
+class PoseTracking:
+    """Track a target pose of the tip with the exact SE(3) error: ||J dq + gain e||_W with the
+    body twist e = log6(T_tip^-1 T_target) and J = -Jlog6(T_target^-1 T_tip) J_body (the
+    formulation of Pink's FrameTask, so both libraries solve the same problem). W = diag(cost),
+    cost per metre and per radian."""
+
+    target: pin.SE3
+    position_cost: float = 1.0
+    orientation_cost: float = 1.0
+    gain: float = 1.0
+
+    def term(self, state: CycleState) -> Term:
+        tip = state.data.oMf[state.tip_frame]
+        error = pin.log6(tip.actInv(self.target)).vector
+        body_jacobian = pin.getFrameJacobian(state.model, state.data, state.tip_frame, pin.LOCAL)
+        matrix = -pin.Jlog6(self.target.actInv(tip)) @ body_jacobian
+        return Term(matrix, -self.gain * error, self._costs)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_costs", np.array([self.position_cost] * 3 + [self.orientation_cost] * 3))
+
+
+@dataclass(frozen=True)
+class PostureTarget:
+    """||W (dq + gain (q - q_target))||, W = cost (per radian): a preferred posture."""
+
+    target: np.ndarray
+    cost: float = 1e-3
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        n = len(self.target)
+        object.__setattr__(self, "_identity", np.eye(n))
+        object.__setattr__(self, "_weights", np.full(n, self.cost))
+
+    def term(self, state: CycleState) -> Term:
+        return Term(self._identity, self.gain * (self.target - state.q), self._weights)

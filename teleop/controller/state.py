@@ -26,6 +26,7 @@ class CycleState:
         self.tip_position = np.zeros(3)
         self.tip_rotation = np.eye(3)
         self.jacobian = np.zeros((6, model.nv))
+        self._shaft_cache = {}
 
     def update(self, q: np.ndarray) -> None:
         model, data = self.model, self.data
@@ -36,6 +37,7 @@ class CycleState:
         self.tip_position = placement.translation.copy()
         self.tip_rotation = placement.rotation.copy()
         self.jacobian = pin.getFrameJacobian(model, data, self.tip_frame, pin.LOCAL_WORLD_ALIGNED)
+        self._shaft_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     @property
     def tool_axis(self) -> np.ndarray:
@@ -46,3 +48,13 @@ class CycleState:
 
     def shaft_point(self, distance_from_tip: float) -> np.ndarray:
         return self.tip_position - distance_from_tip * self.tool_axis
+
+    def shaft_point_and_jacobian(self, distance_from_tip: float) -> tuple[np.ndarray, np.ndarray]:
+        """The shaft point `distance_from_tip` m behind the tip and its Jacobian, computed once
+        per cycle however many constraints ask."""
+        cached = self._shaft_cache.get(distance_from_tip)
+        if cached is None:
+            point = self.shaft_point(distance_from_tip)
+            cached = (point, self.point_jacobian(point))
+            self._shaft_cache[distance_from_tip] = cached
+        return cached
