@@ -70,38 +70,49 @@ class MeshBoundary(Constraint):
     def features(self, state: CycleState) -> list[tuple[int, np.ndarray]]:
         """(triangle, shaft point) pairs that become rows, most restrictive first."""
         normals = self.mesh.face_normals
-        found: list[tuple[float, int, np.ndarray]] = []
-        for k, (distance_from_tip, surface) in enumerate(zip(self.samples, self._surfaces, strict=True)):
-            point = state.shaft_point(float(distance_from_tip))
-            # The wall was `clearance` away last cycle and the point moved by `moved`: if it is
-            # still beyond the threshold by that bound, no query is needed.
-            moved = float(np.linalg.norm(point - self._last_points[k]))
-            if self._last_distances[k] - moved >= self.threshold:
-                continue
-            nearest, triangle = surface.closest_triangle(point)
-            distance = float(np.linalg.norm(point - nearest))
+        triangles: list[np.ndarray] = []
+        points: list[np.ndarray] = []
+        sample_points = state.tip_position - self.samples[:, None] * state.tool_axis
+        # A wall that was `distance` away last cycle from a point that has moved by `moved` is
+        # still beyond the threshold if distance - moved >= threshold: no query needed there.
+        moved = np.sqrt(
+            np.einsum("ij,ij->i", sample_points - self._last_points, sample_points - self._last_points)
+        )
+        for k in np.flatnonzero(self._last_distances - moved < self.threshold):
+            point = sample_points[k]
+            nearest, triangle = self._surfaces[k].closest_triangle(point)
+            offset = point - nearest
+            distance = float(offset @ offset) ** 0.5
             self._last_points[k], self._last_distances[k] = point, distance
             if distance >= self.threshold:
                 continue
             ring = self._one_ring(triangle)
             clearance = normals[ring] @ point - self._offsets[ring]
             near = ring[np.abs(clearance) < self.threshold]
-            found.extend(
-                (float(c), int(t), point)
-                for c, t in zip(normals[near] @ point - self._offsets[near], near, strict=True)
-            )
-        found.sort(key=lambda item: item[0])
-        kept: list[tuple[float, int, np.ndarray]] = []
-        for clearance, triangle, point in found:
-            normal = normals[triangle]
-            if not any(
-                normals[other] @ normal > self._cos_merge
-                and abs(clearance - other_clearance) < self._merge_distance
-                for other_clearance, other, _ in kept
-            ):
-                kept.append((clearance, triangle, point))
+            triangles.append(near)
+            points.append(np.broadcast_to(point, (len(near), 3)))
+        if not triangles:
+            self.last_features = 0
+            return []
+        candidates = np.concatenate(triangles)
+        at = np.concatenate(points)
+        clearance = np.einsum("ij,ij->i", normals[candidates], at) - self._offsets[candidates]
+        order = np.argsort(clearance, kind="stable")  # most restrictive first
+        candidates, at, clearance = candidates[order], at[order], clearance[order]
+        # A plane duplicates an earlier (more restrictive) one when their normals agree within
+        # merge_angle and their clearances within merge_distance: keep the first of each group.
+        candidate_normals = normals[candidates]
+        duplicate = (candidate_normals @ candidate_normals.T > self._cos_merge) & (
+            np.abs(clearance[:, None] - clearance[None, :]) < self._merge_distance
+        )
+        suppressed = np.zeros(len(candidates), dtype=bool)
+        kept = []
+        for i in range(len(candidates)):
+            if not suppressed[i]:
+                kept.append(i)
+                suppressed |= duplicate[i]
         self.last_features = len(kept)
-        return [(triangle, point) for _, triangle, point in kept]
+        return [(int(candidates[i]), at[i]) for i in kept]
 
     def rows(self, state: CycleState) -> Rows:
         features = self.features(state)
