@@ -1,4 +1,5 @@
-"""The controller on the standard problem (7-DOF arm; 6 boundary planes, a 3 mm sphere as a
+"""The controller (its compiled cycle, and the general build-and-solve path) on the standard
+problem (7-DOF arm; 6 boundary planes, a 3 mm sphere as a
 4x4 polyhedron, 4 RCM rows, 4 collision rows, joint and velocity limits), along a moving tip
 command; and anatomy-boundary generation on the sinus mesh. One JSON line."""
 
@@ -15,6 +16,7 @@ from sims.robots import ARM_HOME
 from sims.urdf import iiwa_tool_urdf
 from teleop.controller import (
     BoundaryPlanes,
+    CompiledCycle,
     ConstrainedController,
     JointMotion,
     RemoteCenterOfMotion,
@@ -44,15 +46,21 @@ def main() -> None:
     constraints = standard_problem(controller)
     objectives = [TipTracking(1.0, 0.1), JointMotion(0.01)]
     rows = len(controller.build(ARM_HOME, [], constraints).h)
-    q = ARM_HOME.copy()
-    cycle, solve = [], []
-    for tick in range(3000):
-        desired = np.r_[0.01e-3 * np.array([np.cos(tick / 300), np.sin(tick / 300), -0.5]), 0, 0, 0]
-        start = time.perf_counter()
-        solution = controller.step(q, objectives, {"tip": desired}, constraints)
-        cycle.append((time.perf_counter() - start) * 1e6)
-        solve.append(solution.solve_us)
-        q = q + solution.dq
+    compiled = CompiledCycle(controller, objectives, constraints)
+    cycle, solve, general = [], [], []
+    for run in ("compiled", "general"):
+        q = ARM_HOME.copy()
+        for tick in range(3000):
+            desired = np.r_[0.01e-3 * np.array([np.cos(tick / 300), np.sin(tick / 300), -0.5]), 0, 0, 0]
+            start = time.perf_counter()
+            if run == "compiled":
+                solution = compiled.step(q, {"tip": desired})
+                cycle.append((time.perf_counter() - start) * 1e6)
+                solve.append(solution.solve_us)
+            else:
+                solution = controller.step(q, objectives, {"tip": desired}, constraints)
+                general.append((time.perf_counter() - start) * 1e6)
+            q = q + solution.dq
 
     # Boundary generation: the tool moving over the cavity floor, 20,480- and 327,680-triangle
     # meshes (the seed's model: 182,000).
@@ -76,6 +84,7 @@ def main() -> None:
                 "cycle_p50_us": round(float(np.median(cycle)), 1),
                 "cycle_p99_us": round(float(np.percentile(cycle, 99)), 1),
                 "solve_p50_us": round(float(np.median(solve)), 1),
+                "general_cycle_p50_us": round(float(np.median(general)), 1),
                 "rows": rows,
                 "boundary_p50_us": round(float(np.median(boundary_us)), 1),
                 "boundary_p99_us": round(float(np.percentile(boundary_us, 99)), 1),

@@ -244,7 +244,9 @@ def test_start_outside_a_joint_limit_recovers() -> None:
 @pytest.mark.parametrize("solver", ["quadprog", "osqp"])
 def test_solvers_agree_on_recorded_problems(solver: str) -> None:
     settings = (
-        {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 200_000, "polishing": True} if solver == "osqp" else {}
+        {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 200_000, "polishing": True}
+        if solver == "osqp"
+        else {}
     )
     reference, other = controller(), controller(solver=solver, **settings)
     cases = [(c, v) for c, v, _ in CASES] + [(c, r) for c, _, r in CASES]

@@ -1,5 +1,6 @@
 """The constrained slave controller and its virtual-fixture constraint library."""
 
+from teleop.controller.compiled import CompiledCycle
 from teleop.controller.constraints import (
     BoundaryPlanes,
     Constraint,
@@ -31,6 +32,7 @@ from teleop.controller.state import CycleState
 
 __all__ = [
     "BoundaryPlanes",
+    "CompiledCycle",
     "ConstrainedController",
     "Constraint",
     "ControlProblem",

@@ -38,9 +38,12 @@ class MeshBoundary(Constraint):
         sample_spacing: float = 0.002,
         merge_angle: float = math.radians(10.0),
         merge_distance: float = 0.0002,
+        max_rows: int = 32,
         soft: Softness | None = None,
     ) -> None:
+        """`max_rows` caps the rows per cycle (the most restrictive features are kept)."""
         self.name = name
+        self.max_rows = max_rows
         self.mesh = TriangleMesh(vertices, triangles)
         self.threshold, self.margin = threshold, margin
         self.soft = soft
@@ -111,6 +114,7 @@ class MeshBoundary(Constraint):
             if not suppressed[i]:
                 kept.append(i)
                 suppressed |= duplicate[i]
+        kept = kept[: self.max_rows]
         self.last_features = len(kept)
         return [(int(candidates[i]), at[i]) for i in kept]
 
