@@ -8,12 +8,11 @@ withdrawal would make F negative the force is zero (the tissue does not pull the
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from sims.errors import SimError
+from sims.errors import SimError, check_fields
 
 
 @dataclass(frozen=True)
@@ -28,15 +27,8 @@ class HuntCrossleyParams:
     damping: float = 2.0
 
     def __post_init__(self) -> None:
-        for name, low in (("stiffness", 0.0), ("exponent", 1.0), ("damping", 0.0)):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not math.isfinite(value)
-                or value < low
-            ):
-                raise SimError(f"tissue.{name}: expected a number >= {low:g}, got {value!r}")
+        check_fields(self, "tissue", ("stiffness", "damping"))
+        check_fields(self, "tissue", ("exponent",), low=1.0)
 
     def force(self, depth: float, rate: float) -> float:
         """Normal force magnitude (N) pushing the tool out; 0 out of contact."""

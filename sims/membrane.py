@@ -21,18 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sims.errors import SimError
-
-
-def _positive(value: object, name: str) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | float)
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise SimError(f"tissue.{name}: expected a number > 0, got {value!r}")
-    return float(value)
+from sims.errors import SimError, check_fields
 
 
 @dataclass(frozen=True)
@@ -48,7 +37,7 @@ class MembraneParams:
     width: float = 0.002  # m, for the peeled area
 
     def __post_init__(self) -> None:
-        for name in (
+        names = (
             "toe_tension",
             "toe_stretch",
             "toe_curvature",
@@ -57,8 +46,8 @@ class MembraneParams:
             "tensile_strength",
             "peel_viscosity",
             "width",
-        ):
-            _positive(getattr(self, name), name)
+        )
+        check_fields(self, "tissue", names, strict=True)
         if self.tensile_strength <= max(self.adhesion_hard, self.adhesion_soft):
             raise SimError(
                 "tissue.tensile_strength: expected above the adhesion strengths, or it could never peel"

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sims.errors import SimError
+from sims.errors import check_fields
 
 
 @dataclass(frozen=True)
@@ -27,19 +27,8 @@ class SensorParams:
     spike_magnitude: float = 0.005
 
     def __post_init__(self) -> None:
-        for name in ("noise", "bias_drift", "quantization", "spike_magnitude"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not math.isfinite(value)
-                or value < 0
-            ):
-                raise SimError(f"sensor.{name}: expected a number >= 0, got {value!r}")
-        for name in ("dropout_probability", "spike_probability"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
-                raise SimError(f"sensor.{name}: expected a probability in [0, 1], got {value!r}")
+        check_fields(self, "sensor", ("noise", "bias_drift", "quantization", "spike_magnitude"))
+        check_fields(self, "sensor", ("dropout_probability", "spike_probability"), high=1.0)
 
 
 class SensorModel:

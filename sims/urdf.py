@@ -11,10 +11,9 @@ joint speed limits (98, 98, 100, 130, 140, 180, 180 deg/s) instead of that file'
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from sims.errors import SimError
+from sims.errors import check_fields
 
 
 @dataclass(frozen=True)
@@ -33,7 +32,7 @@ class ToolParams:
     tip_mass: float = 0.0001
 
     def __post_init__(self) -> None:
-        for name in (
+        names = (
             "shaft_length",
             "shaft_diameter",
             "handle_length",
@@ -41,15 +40,8 @@ class ToolParams:
             "handle_mass",
             "shaft_mass",
             "tip_mass",
-        ):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not math.isfinite(value)
-                or value <= 0
-            ):
-                raise SimError(f"tool.{name}: expected a positive number (SI units), got {value!r}")
+        )
+        check_fields(self, "tool", names, strict=True)
 
 
 DEFAULT_TOOL = ToolParams()
