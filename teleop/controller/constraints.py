@@ -250,11 +250,14 @@ class RemoteCenterOfMotion(Constraint):
         axis = state.tool_axis
         along = min(max(float((state.tip_position - self.port) @ axis), 0.0), self.shaft_length)
         point = state.tip_position - along * axis
-        basis = _perpendicular_basis(axis)
-        directions = np.concatenate((basis, -basis))
-        jacobian = state.point_jacobian(point)
-        matrix = -directions @ jacobian
-        bound = directions @ (point - self.port) - self.tolerance
+        basis = _perpendicular_basis(axis)  # rows u, v with v = axis x u
+        # basis @ J_point for the point `along` behind the tip, without forming J_point:
+        # J_point = J_v + along [axis]x J_w, and [u; v] [axis]x = [-v; u] for this basis.
+        jacobian = state.jacobian
+        lateral = basis @ jacobian[:3] + along * (np.array((-basis[1], basis[0])) @ jacobian[3:])
+        error = basis @ (point - self.port)
+        matrix = np.concatenate((-lateral, lateral))
+        bound = np.concatenate((error, -error)) - self.tolerance
         return Rows(
             matrix, bound, (f"{self.name}[+u]", f"{self.name}[+v]", f"{self.name}[-u]", f"{self.name}[-v]")
         )

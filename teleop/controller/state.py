@@ -52,6 +52,8 @@ class CycleState:
     def shaft_point_and_jacobian(self, distance_from_tip: float) -> tuple[np.ndarray, np.ndarray]:
         """The shaft point `distance_from_tip` m behind the tip and its Jacobian, computed once
         per cycle however many constraints ask."""
+        if distance_from_tip == 0.0:
+            return self.tip_position, self.jacobian[:3]
         cached = self._shaft_cache.get(distance_from_tip)
         if cached is None:
             point = self.shaft_point(distance_from_tip)
