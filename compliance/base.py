@@ -44,6 +44,7 @@ class Fixture(ABC):
             raise FixtureError(f"name: expected a non-empty string, got {name!r}")
         self.name = name
         self.timeout = Timeout(timeout_cycles)
+        self.configured_cycles = self.timeout.remaining  # what `rearm` restores
 
     @property
     def remaining_cycles(self) -> int | None:
@@ -52,6 +53,10 @@ class Fixture(ABC):
     def refresh(self, cycles: int | None) -> None:
         """Re-arm the timeout with `cycles` (None: never expires)."""
         self.timeout.refresh(cycles)
+
+    def rearm(self) -> None:
+        """Re-arm the timeout with the configured number of cycles (an updater's heartbeat)."""
+        self.timeout.refresh(self.configured_cycles)
 
     def evaluate(
         self,
