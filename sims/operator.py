@@ -1,0 +1,206 @@
+"""A scripted operator: jerk-limited hand targets (ruckig), a hand impedance, tremor, delay.
+
+The hand pulls the handle it holds toward its target with a spring and damper, so forces the
+device or robot renders push the hand off its intent as a real hand would be. Targets come
+from a script of segments chained state to state with ruckig (intermediate waypoints need the
+cloud API, REFERENCE.md §7). Physiological tremor is band-limited to 8-12 Hz (a sum of seeded
+sinusoids in the band); the reaction delay shifts the target by a fixed number of ticks.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from ruckig import InputParameter, OutputParameter, Result, Ruckig
+
+from sims.errors import SimError, check_fields
+
+
+@dataclass(frozen=True)
+class HandParams:
+    """stiffness (N/m) and damping (N s/m) of the hand holding the handle; tremor_amplitude (m,
+    per axis, RMS) in the 8-12 Hz band; reaction_delay (s); jerk-limited target motion:
+    max_velocity (m/s), max_acceleration (m/s^2), max_jerk (m/s^3)."""
+
+    stiffness: float = 200.0
+    damping: float = 5.0
+    tremor_amplitude: float = 2e-5
+    reaction_delay: float = 0.05
+    max_velocity: float = 0.005
+    max_acceleration: float = 0.05
+    max_jerk: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_fields(self, "operator.hand", ("stiffness", "damping", "tremor_amplitude", "reaction_delay"))
+        check_fields(self, "operator.hand", ("max_velocity", "max_acceleration", "max_jerk"), strict=True)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One step of the script: `move` (to target, m, at up to speed m/s), `hold` (duration s),
+    `push` (add force N for duration s while holding), `release` (let go for duration s),
+    `clutch` (press the clutch for duration s while holding)."""
+
+    kind: str
+    target: np.ndarray | None = None
+    speed: float | None = None
+    duration: float = 0.0
+    force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+class ScriptedOperator:
+    def __init__(
+        self, script: list[Segment], start: np.ndarray, params: HandParams, seed: int, dt: float = 0.001
+    ) -> None:
+        if not script:
+            raise SimError("operator.script: expected at least one segment")
+        self.script, self.params, self.dt = list(script), params, dt
+        self._otg = Ruckig(3, dt)
+        self._input, self._output = InputParameter(3), OutputParameter(3)
+        start = np.asarray(start, dtype=float)
+        self._input.current_position = start.tolist()
+        self._input.current_velocity = [0.0, 0.0, 0.0]
+        self._input.current_acceleration = [0.0, 0.0, 0.0]
+        self.target = start.copy()
+        self.target_velocity = np.zeros(3)
+        rng = np.random.default_rng(seed)
+        # Tremor: 6 sinusoids per axis, 8-12 Hz, random phases; scaled to the RMS asked for.
+        self._tremor_frequency = rng.uniform(8.0, 12.0, size=(6, 3))
+        self._tremor_phase = rng.uniform(0.0, 2 * np.pi, size=(6, 3))
+        self._tremor_gain = params.tremor_amplitude * math.sqrt(2.0 / 6.0)
+        delay = round(params.reaction_delay / dt)
+        self._delayed: deque[tuple[np.ndarray, np.ndarray]] = deque(
+            [(start.copy(), np.zeros(3))] * (delay + 1), maxlen=delay + 1
+        )
+        self._segment, self._segment_start, self._ticks = 0, 0, 0
+        self._begin_segment()
+        self.clutch = False
+        self.holding = True
+        self.finished = False
+
+    def _begin_segment(self) -> None:
+        self._segment_start = self._ticks
+        segment = self.script[self._segment]
+        if segment.kind == "move":
+            speed = segment.speed or self.params.max_velocity
+            self._input.target_position = segment.target.tolist()
+            self._input.target_velocity = [0.0, 0.0, 0.0]
+            self._input.target_acceleration = [0.0, 0.0, 0.0]
+            self._input.max_velocity = [min(speed, self.params.max_velocity)] * 3
+            self._input.max_acceleration = [self.params.max_acceleration] * 3
+            self._input.max_jerk = [self.params.max_jerk] * 3
+
+    def _advance_target(self) -> bool:
+        """Move the intended target one tick; True when the segment is over."""
+        segment = self.script[self._segment]
+        if segment.kind == "move":
+            result = self._otg.update(self._input, self._output)
+            if result not in (Result.Working, Result.Finished):
+                raise SimError(f"operator.script[{self._segment}]: ruckig failed with {result}")
+            self.target = np.array(self._output.new_position)
+            self.target_velocity = np.array(self._output.new_velocity)
+            self._output.pass_to_input(self._input)
+            return result == Result.Finished
+        self.target_velocity = np.zeros(3)
+        return (self._ticks - self._segment_start) * self.dt >= segment.duration
+
+    @property
+    def segment(self) -> Segment:
+        return self.script[min(self._segment, len(self.script) - 1)]
+
+    def step(self, handle_position: np.ndarray, handle_velocity: np.ndarray) -> np.ndarray:
+        """The hand's wrench on the handle this tick (6,), world frame, N and N m."""
+        if not self.finished and self._advance_target():
+            if self._segment + 1 < len(self.script):
+                self._segment += 1
+                self._begin_segment()
+            else:
+                self.finished = True
+        self._ticks += 1
+        segment = self.segment
+        self.clutch = segment.kind == "clutch"
+        self.holding = segment.kind != "release"
+        self._delayed.append((self.target.copy(), self.target_velocity.copy()))
+        target, target_velocity = self._delayed[0]
+        t = self._ticks * self.dt
+        tremor = self._tremor_gain * np.sin(2 * np.pi * self._tremor_frequency * t + self._tremor_phase).sum(
+            axis=0
+        )
+        if not self.holding:
+            return np.zeros(6)
+        p = self.params
+        force = p.stiffness * (target + tremor - handle_position) + p.damping * (
+            target_velocity - handle_velocity
+        )
+        if segment.kind == "push":
+            force = force + segment.force
+        return np.concatenate((force, np.zeros(3)))
+
+
+def parse_script(data: object, file: str, start: np.ndarray, key: str = "operator.script") -> list[Segment]:
+    """Segments from YAML: {hold: s} | {move_by: [dx, dy, dz], speed: m/s} |
+    {move_to: [x, y, z], speed} | {push: [fx, fy, fz], duration: s} | {release: s} | {clutch: s}."""
+    from sims.errors import SimConfigError
+
+    if not isinstance(data, list) or not data:
+        raise SimConfigError(file, key, data, "a non-empty list of segments")
+    segments, position = [], np.asarray(start, dtype=float).copy()
+    for i, entry in enumerate(data):
+        where = f"{key}[{i}]"
+        if not isinstance(entry, dict):
+            raise SimConfigError(file, where, entry, "a mapping like {hold: 1.0}")
+        kinds = [k for k in ("hold", "move_by", "move_to", "push", "release", "clutch") if k in entry]
+        allowed = {
+            "hold": (),
+            "move_by": ("speed",),
+            "move_to": ("speed",),
+            "push": ("duration",),
+            "release": (),
+            "clutch": (),
+        }
+        if len(kinds) != 1:
+            raise SimConfigError(
+                file, where, entry, "exactly one of hold, move_by, move_to, push, release, clutch"
+            )
+        kind = kinds[0]
+        for name in entry:
+            if name != kind and name not in allowed[kind]:
+                raise SimConfigError(
+                    file, f"{where}.{name}", name, f"one of: {kind}, {', '.join(allowed[kind]) or '-'}"
+                )
+        value = entry[kind]
+
+        def number(v: object, name: str, where: str = where) -> float:
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+                raise SimConfigError(file, f"{where}.{name}", v, "a number >= 0")
+            return float(v)
+
+        def vector(v: object, name: str, where: str = where) -> np.ndarray:
+            numeric = isinstance(v, list) and len(v) == 3
+            if not numeric or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in v):
+                raise SimConfigError(file, f"{where}.{name}", v, "a list of 3 numbers")
+            return np.array(v, dtype=float)
+
+        if kind in ("hold", "release", "clutch"):
+            segments.append(
+                Segment(
+                    {"hold": "hold", "release": "release", "clutch": "clutch"}[kind],
+                    duration=number(value, kind),
+                )
+            )
+        elif kind == "push":
+            segments.append(
+                Segment(
+                    "push", force=vector(value, kind), duration=number(entry.get("duration", 1.0), "duration")
+                )
+            )
+        else:
+            position = position + vector(value, kind) if kind == "move_by" else vector(value, kind)
+            speed = number(entry["speed"], "speed") if "speed" in entry else None
+            if speed == 0:
+                raise SimConfigError(file, f"{where}.speed", speed, "a speed > 0 (m/s)")
+            segments.append(Segment("move", target=position.copy(), speed=speed))
+    return segments
