@@ -21,7 +21,8 @@ $(BENCH_STAMP): pyproject.toml $(STAMP)
 	touch $(BENCH_STAMP)
 
 demo: $(STAMP)
-	$(BIN)/teleop grid configs/fixtures/floor.yaml
+	$(BIN)/teleop run configs/sessions/membrane_peel.yaml --trace out/membrane_peel.rrd
+	$(BIN)/teleop report out/membrane_peel.rrd
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -1,8 +1,9 @@
-"""The `teleop` command line: validate configs and inspect fixtures."""
+"""The `teleop` command line: run sessions, report traces, validate configs, inspect fixtures."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -12,21 +13,33 @@ import numpy as np
 import compliance
 from compliance.config import read_yaml
 from compliance.errors import ConfigError
+from teleop.report import summarize, write_report
+from teleop.session import SessionConfigError, SessionErrors, load_session, run_session
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 EXIT_OK = 0
 EXIT_INVALID = 1
 EXIT_USAGE = 2
 
 
-def _check_file(path: Path) -> list[ConfigError]:
+def _check_file(path: Path) -> list[Exception]:
     try:
         document = read_yaml(path)
     except ConfigError as exc:
         return [exc]
     if isinstance(document, dict) and "fixtures" in document:
         return compliance.config.parse(path, document)[1]
+    if isinstance(document, dict) and "session" in document:
+        try:
+            load_session(path)
+        except (*SessionErrors, SessionConfigError, ConfigError) as exc:
+            return [exc]
+        return []
     keys = sorted(document) if isinstance(document, dict) else document
-    return [ConfigError(str(path), "<top level>", keys, "a fixture config (top-level key 'fixtures')")]
+    return [
+        ConfigError(str(path), "<top level>", keys, "a fixture config ('fixtures') or a session ('session')")
+    ]
 
 
 def command_check(arguments: argparse.Namespace) -> int:
@@ -67,6 +80,76 @@ def command_grid(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _progress(tick: int, ticks: int) -> None:
+    width = 30
+    done = int(width * tick / max(ticks, 1))
+    print(
+        f"\r[{'#' * done}{'.' * (width - done)}] {tick / max(ticks, 1):4.0%}",
+        end="",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def _table(summary: dict) -> str:
+    width = max(len(key) for key in summary)
+    return "\n".join(f"{key:<{width}}  {value}" for key, value in summary.items())
+
+
+def command_run(arguments: argparse.Namespace) -> int:
+    try:
+        config = load_session(arguments.session)
+    except (*SessionErrors, SessionConfigError, ConfigError) as exc:
+        print(f"ERROR {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    if arguments.gui:
+        from dataclasses import replace
+
+        config = replace(config, sim=replace(config.sim, world=replace(config.sim.world, gui=True)))
+    if arguments.duration is not None and arguments.duration <= 0:
+        print(f"ERROR --duration: got {arguments.duration}, expected seconds > 0", file=sys.stderr)
+        return EXIT_USAGE
+    trace = Path(arguments.trace) if arguments.trace else Path("out") / f"{config.name}.rrd"
+    summary = run_session(
+        config,
+        trace,
+        seed=arguments.seed,
+        duration=arguments.duration,
+        realtime=arguments.realtime,
+        progress=None if arguments.json else _progress,
+    )
+    if arguments.json:
+        print(json.dumps(summary))
+    else:
+        print(file=sys.stderr)
+        print(_table(summary))
+    return EXIT_OK
+
+
+def command_report(arguments: argparse.Namespace) -> int:
+    trace = Path(arguments.trace)
+    if not trace.is_file():
+        print(f"ERROR {trace}: no such trace file", file=sys.stderr)
+        return EXIT_INVALID
+    try:
+        summary = summarize(trace)
+        files = write_report(trace, Path(arguments.out) if arguments.out else trace.with_suffix(""))
+    except (KeyError, OSError, ValueError) as exc:
+        print(f"ERROR {trace}: not a readable vfteleop trace ({exc})", file=sys.stderr)
+        return EXIT_INVALID
+    summary["plots"] = [str(f) for f in files]
+    print(json.dumps(summary) if arguments.json else _table(summary))
+    return EXIT_OK
+
+
+def command_list(arguments: argparse.Namespace) -> int:
+    for folder in ("sessions", "fixtures"):
+        for path in sorted((CONFIGS / folder).glob("*.yaml")):
+            first = next((line[2:] for line in path.read_text().splitlines() if line.startswith("# ")), "")
+            print(f"{folder}/{path.name:28} {first}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="teleop", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -81,6 +164,22 @@ def build_parser() -> argparse.ArgumentParser:
     grid.add_argument("--stop", type=float, default=0.005, help="m")
     grid.add_argument("--steps", type=int, default=11)
     grid.set_defaults(run=command_grid)
+    run = commands.add_parser("run", help="run a session and write its trace")
+    run.add_argument("session", metavar="SESSION.yaml")
+    run.add_argument("--trace", help="trace path (default out/<session>.rrd)")
+    run.add_argument("--seed", type=int)
+    run.add_argument("--duration", type=float, help="simulated seconds")
+    run.add_argument("--gui", action="store_true")
+    run.add_argument("--realtime", action="store_true")
+    run.add_argument("--json", action="store_true", help="print one JSON summary")
+    run.set_defaults(run=command_run)
+    report = commands.add_parser("report", help="plot and summarize a trace")
+    report.add_argument("trace", metavar="TRACE.rrd")
+    report.add_argument("--out", help="stem of the PNG files (default: next to the trace)")
+    report.add_argument("--json", action="store_true")
+    report.set_defaults(run=command_report)
+    listing = commands.add_parser("list", help="list the shipped configs")
+    listing.set_defaults(run=command_list)
     return parser
 
 

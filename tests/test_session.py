@@ -1,0 +1,98 @@
+"""End-to-end cooperative sessions: outcomes, not just that they run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from teleop.cli import main
+from teleop.report import summarize, write_report
+from teleop.session import load_session, run_session
+from teleop.trace import read_trace
+
+ROOT = Path(__file__).resolve().parents[1]
+PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
+MARGIN = 0.05  # of the limit: as in the scaling closed-loop test (filter error ~4 sigma)
+
+
+@pytest.fixture(scope="module")
+def peel_runs(tmp_path_factory):
+    config = load_session(PEEL)
+    folder = tmp_path_factory.mktemp("peel")
+    limited_record: dict = {}
+    limited = run_session(config, folder / "limited.rrd", record=limited_record)
+    unlimited = run_session(config, folder / "unlimited.rrd", limit=False)
+    return config, limited, unlimited, limited_record
+
+
+def test_limited_peel_stays_under_the_limit_and_peels(peel_runs) -> None:
+    config, limited, _, _ = peel_runs
+    f_max = config.scaling.limit.f_max
+    assert limited["tears"] == 0
+    assert limited["peeled_length_m"] > 0.005  # it peeled (more than 5 mm of front)
+    assert limited["peak_tip_force_n"] <= f_max * (1 + MARGIN)
+    assert limited["peak_tip_force_n"] > 0.9 * f_max  # and it worked at the limit
+    assert limited["controller_failures"] == 0
+
+
+def test_same_script_without_limiting_tears(peel_runs) -> None:
+    config, _, unlimited, _ = peel_runs
+    assert unlimited["tears"] == 1
+    assert unlimited["peak_tip_force_n"] > config.scaling.limit.f_max * (1 + MARGIN)
+
+
+def test_trace_reads_back_as_recorded(peel_runs) -> None:
+    _, limited, _, record = peel_runs
+    channels = read_trace(limited["trace"])
+    assert set(record) == set(channels)
+    for entity, buffer in record.items():
+        ticks, values = channels[entity]
+        np.testing.assert_array_equal(ticks, np.arange(len(buffer)))
+        np.testing.assert_array_equal(values, buffer)  # bit for bit
+    assert {"tissue/force", "tip/force_sensed"} <= set(channels)
+
+
+def test_a_session_that_raises_leaves_a_readable_trace(tmp_path: Path) -> None:
+    config = load_session(PEEL)
+
+    def interrupt(tick: int, ticks: int) -> None:
+        if tick >= 1000:
+            raise KeyboardInterrupt
+
+    trace = tmp_path / "interrupted.rrd"
+    with pytest.raises(KeyboardInterrupt):
+        run_session(config, trace, duration=3.0, progress=interrupt)
+    summary = summarize(trace)
+    assert summary["ticks"] == 1000
+    assert len(write_report(trace, tmp_path / "interrupted")) == 3
+    assert main(["report", str(trace)]) == 0
+
+
+def test_cli_run_json_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    trace = tmp_path / "short.rrd"
+    assert main(["run", str(PEEL), "--duration", "0.2", "--trace", str(trace), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    keys = {
+        "session",
+        "simulated_s",
+        "wall_s",
+        "realtime_factor",
+        "peak_tip_force_n",
+        "tip_force_limit_n",
+        "tears",
+        "controller_failures",
+        "safety_events",
+        "trace",
+    }
+    assert keys <= set(summary) and summary["simulated_s"] == pytest.approx(0.2)
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(PEEL.read_text().replace("f_max: 0.007", "f_max: -0.007"))
+    assert main(["run", str(broken)]) == 1
+    assert "scaling.limit.f_max" in capsys.readouterr().err
+    assert main(["check", str(broken)]) == 1
+    assert main(["report", str(tmp_path / "missing.rrd")]) == 1
+    assert main(["list"]) == 0
