@@ -11,14 +11,27 @@ Deterministic for a seed; runs as fast as it can unless `realtime`.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
+import compliance
+from compliance import FixtureSet
 from compliance.config import read_yaml
+from haptics import (
+    DeviceSpec,
+    MasterDynamics,
+    MasterLoop,
+    SafetyLayer,
+    SafetyParams,
+    SimulatedMaster,
+    device_spec,
+)
 from scaling import ScalingConfig, ScalingConfigError, parse_scaling
 from sims.config import SimConfig, parse_sim
 from sims.errors import SimConfigError, SimError
@@ -26,6 +39,7 @@ from sims.membrane import PeelableMembrane
 from sims.operator import HandParams, ScriptedOperator, parse_script
 from teleop.controller import SolveStatus
 from teleop.controller.config import ControllerConfig, ControllerConfigError, parse_controller
+from teleop.mapping import TeleopMapping
 from teleop.trace import TraceRecorder
 
 SessionErrors = (SimConfigError, ScalingConfigError, ControllerConfigError)
@@ -49,13 +63,99 @@ class SessionConfig:
     controller: ControllerConfig
     hand: HandParams
     script: list[Any]
+    teleop: TeleopSections | None = None
+
+
+@dataclass(frozen=True)
+class TeleopSections:
+    device: DeviceSpec
+    dynamics: MasterDynamics
+    safety: SafetyParams
+    scale: float
+    fixtures: FixtureSet | None
+    kept_updated: tuple[str, ...]
+    updater_stall: tuple[float, float] | None
+
+
+def _teleop_sections(document: dict, file: str) -> TeleopSections:
+    master = document.get("master") or {}
+    if not isinstance(master, dict):
+        raise SessionConfigError(file, "master", master, "a mapping")
+    for key in master:
+        if key not in ("device", "dynamics", "safety"):
+            raise SessionConfigError(file, f"master.{key}", key, "one of: device, dynamics, safety")
+    try:
+        device = device_spec(master.get("device", "Touch"))
+    except ValueError as exc:
+        raise SessionConfigError(
+            file, "master.device", master.get("device"), str(exc).split(": ", 1)[-1]
+        ) from exc
+    dynamics = _dataclass(MasterDynamics, master.get("dynamics"), file, "master.dynamics")
+    safety = _dataclass(SafetyParams, master.get("safety"), file, "master.safety")
+    mapping = document.get("mapping") or {}
+    if not isinstance(mapping, dict) or any(key != "scale" for key in mapping):
+        raise SessionConfigError(file, "mapping", mapping, "a mapping with only: scale")
+    scale = mapping.get("scale", 0.2)
+    if isinstance(scale, bool) or not isinstance(scale, int | float) or scale <= 0:
+        raise SessionConfigError(file, "mapping.scale", scale, "a number > 0")
+    fixtures_section = document.get("fixtures")
+    fixtures, kept, stall = None, (), None
+    if fixtures_section is not None:
+        if not isinstance(fixtures_section, dict) or "file" not in fixtures_section:
+            raise SessionConfigError(
+                file, "fixtures.file", None, "a fixture file path (relative to the session)"
+            )
+        for key in fixtures_section:
+            if key not in ("file", "kept_updated", "updater_stall"):
+                raise SessionConfigError(
+                    file, f"fixtures.{key}", key, "one of: file, kept_updated, updater_stall"
+                )
+        path = Path(file).parent / str(fixtures_section["file"])
+        if not path.is_file():
+            raise SessionConfigError(
+                file, "fixtures.file", fixtures_section["file"], f"an existing file (looked for {path})"
+            )
+        fixtures = compliance.load(path)
+        kept = tuple(fixtures_section.get("kept_updated", []))
+        for name in kept:
+            if name not in fixtures.names:
+                raise SessionConfigError(
+                    file, "fixtures.kept_updated", name, f"one of the fixtures {list(fixtures.names)}"
+                )
+        if fixtures_section.get("updater_stall") is not None:
+            window = fixtures_section["updater_stall"]
+            if (
+                not isinstance(window, list)
+                or len(window) != 2
+                or not all(isinstance(v, int | float) for v in window)
+            ):
+                raise SessionConfigError(file, "fixtures.updater_stall", window, "[start, end] in seconds")
+            stall = (float(window[0]), float(window[1]))
+    return TeleopSections(device, dynamics, safety, float(scale), fixtures, kept, stall)
+
+
+def _dataclass(cls: type, data: object, file: str, key: str) -> Any:
+    if data is None:
+        return cls()
+    if not isinstance(data, dict):
+        raise SessionConfigError(file, key, data, "a mapping")
+    names = {f.name for f in dataclasses.fields(cls)}
+    for name in data:
+        if name not in names:
+            raise SessionConfigError(
+                file, f"{key}.{name}", name, f"one of the keys: {', '.join(sorted(names))}"
+            )
+    try:
+        return cls(**data)
+    except (ValueError, TypeError) as exc:
+        raise SessionConfigError(file, key, data, str(exc)) from exc
 
 
 def load_session(path: str | Path) -> SessionConfig:
     """Read and validate a session file; every error names the file and the key path."""
     file = str(path)
     document = read_yaml(path)
-    sections = ("session", "sim", "scaling", "controller", "operator")
+    sections = ("session", "sim", "scaling", "controller", "operator", "master", "mapping", "fixtures")
     if not isinstance(document, dict):
         raise SessionConfigError(file, "<top level>", document, f"a mapping with {', '.join(sections)}")
     for key in document:
@@ -68,10 +168,8 @@ def load_session(path: str | Path) -> SessionConfig:
         if key not in ("name", "mode", "duration", "seed"):
             raise SessionConfigError(file, f"session.{key}", key, "one of: name, mode, duration, seed")
     mode = head.get("mode", "cooperative")
-    if mode != "cooperative":
-        raise SessionConfigError(
-            file, "session.mode", mode, "cooperative (the teleoperated mode is not built yet)"
-        )
+    if mode not in ("cooperative", "teleop"):
+        raise SessionConfigError(file, "session.mode", mode, "cooperative or teleop")
     duration = head.get("duration", 10.0)
     if isinstance(duration, bool) or not isinstance(duration, int | float) or duration <= 0:
         raise SessionConfigError(file, "session.duration", duration, "seconds > 0")
@@ -95,7 +193,9 @@ def load_session(path: str | Path) -> SessionConfig:
     hand = read_params(HandParams, operator.get("hand"), file, "operator.hand")
     script = operator["script"]
     parse_script(script, file, np.zeros(3))  # validated here; placed at the tip when run
+    teleop = _teleop_sections(document, file) if mode == "teleop" else None
     return SessionConfig(
+        teleop=teleop,
         name=head.get("name", Path(file).stem),
         mode=mode,
         duration=float(duration),
@@ -125,48 +225,96 @@ def run_session(
     `limit=False` runs the same session without tip-force limiting (for comparisons);
     `record`, when given, receives the in-memory channels (entity -> (ticks, k) array)."""
     seed = config.seed if seed is None else seed
-    sim = config.sim if seed == config.sim.seed else SimConfig(**{**config.sim.__dict__, "seed": seed})
+    sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
     dt = sim.world.timestep
     ticks = round((duration or config.duration) / dt)
-    scaling = config.scaling if limit else ScalingConfig(**{**config.scaling.__dict__, "limit": None})
+    scaling = config.scaling if limit else dataclasses.replace(config.scaling, limit=None)
     slave = sim.build()
     robot, world = slave.robot, slave.world
     kinematics = robot.kinematics()
     controller, objectives, constraints = config.controller.build(kinematics.model, kinematics.tip_frame, dt)
     scaler = scaling.build()
-    start_tip = robot.tip_point()
+    teleop = config.teleop
+    if teleop is not None:
+        master = SimulatedMaster(teleop.device, teleop.dynamics, dt)
+        master.enable()
+        safety = SafetyLayer(teleop.device, teleop.safety, dt)
+        fixtures = teleop.fixtures or FixtureSet([])
+        master_loop = MasterLoop(master, fixtures, safety, teleop.kept_updated)
+        mapping = TeleopMapping(teleop.scale)
+        hand_start = master.measured_cp()[0]
+    else:
+        hand_start = robot.tip_point()
     operator = ScriptedOperator(
-        parse_script(config.script, config.file, start_tip), start_tip, config.hand, seed, dt
+        parse_script(config.script, config.file, hand_start), hand_start, config.hand, seed, dt
     )
 
     trace = TraceRecorder(trace_path, ticks, dt, names=_SERIES_NAMES)
-    ch = {name: trace.channel(name, width) for name, width in _CHANNELS.items()}
+    widths = {**_CHANNELS, **(_TELEOP_CHANNELS if teleop is not None else {})}
+    ch = {name: trace.channel(name, width) for name, width in widths.items()}
     if record is not None:
         record.update(ch)
     failures, tears_seen, peak, tick = 0, 0, 0.0, 0
     force_limit = scaling.limit.f_max if scaling.limit else np.nan
-    previous_tip = start_tip.copy()
+    previous_tip = robot.tip_point()
     q = robot.measured_jp()
     wall_start = time.perf_counter()
     membrane = slave.tissue if isinstance(slave.tissue, PeelableMembrane) else None
     try:
         for tick in range(ticks):
-            tip = robot.tip_point()
+            tip, tip_rotation = robot.measured_cp()
             tip_velocity = (tip - previous_tip) / dt
             previous_tip = tip
-            hand = operator.step(tip, tip_velocity)
-            slave.handle_wrench_command = hand
-            slave.step()
-            handle_reading = np.concatenate((slave.handle_force_sensed, np.zeros(3)))
-            if not np.all(np.isfinite(handle_reading)):
-                handle_reading = np.zeros(6)  # a dropped handle sample: no intent this tick
-            twist = scaler.step(handle_reading, slave.tip_force_sensed)
-            solution = controller.step(q, objectives, {"tip": twist * dt}, constraints)
+            if teleop is None:
+                # Cooperative: the hand holds the tool; its force, sensed at the handle, drives it.
+                hand = operator.step(tip, tip_velocity)
+                slave.handle_wrench_command = hand
+                slave.step()
+                handle_reading = np.concatenate((slave.handle_force_sensed, np.zeros(3)))
+                if not np.all(np.isfinite(handle_reading)):
+                    handle_reading = np.zeros(6)  # a dropped handle sample: no intent this tick
+                twist = scaler.step(handle_reading, slave.tip_force_sensed)
+                target = {"tip": twist * dt}
+            else:
+                # Teleoperation: the hand moves the master; the slave follows the mapped pose.
+                master_position, master_rotation = master.measured_cp()
+                master_velocity, _ = master.measured_cv()
+                hand = operator.step(master_position, master_velocity)
+                if operator.clutch and mapping.engaged:
+                    mapping.disengage()
+                    trace.event(tick, "clutch pressed: slave holds")
+                elif not operator.clutch and not mapping.engaged:
+                    mapping.engage(master_position, master_rotation, tip, tip_rotation)
+                    trace.event(tick, "engaged: start poses captured")
+                master.step(hand)
+                master_position, master_rotation = master.measured_cp()
+                desired_position, desired_rotation = mapping.desired(master_position, master_rotation)
+                motion = desired_position - tip
+                feedback, limited_velocity = scaler.step(motion / dt, slave.tip_force_sensed, np.eye(3))
+                rotation = pin.log3(desired_rotation @ tip_rotation.T)
+                target = {"tip": np.concatenate((limited_velocity * dt, rotation))}
+                twist = np.concatenate((limited_velocity, rotation / dt))
+            solution = controller.step(q, objectives, target, constraints)
             if solution.status is not SolveStatus.OPTIMAL:
                 failures += 1
                 trace.event(tick, f"controller {solution.status.value}", "WARN")
             q = np.clip(q + solution.dq, robot.lower, robot.upper)
             robot.servo_jp(q)
+            if teleop is not None:
+                slave.step()
+                stall = teleop.updater_stall
+                alive = stall is None or not (stall[0] <= tick * dt < stall[1])
+                command = master_loop.step(tick, feedback, alive)
+                ch["master/position"][tick] = master_position
+                ch["master/command_before_safety"][tick] = master_loop.command_before_safety
+                ch["master/command_after_safety"][tick] = command
+                ch["master/fixture_wrench"][tick] = master_loop.fixture_wrench
+                ch["master/feedback_force"][tick] = feedback
+                ch["mapping/engaged"][tick] = float(mapping.engaged)
+                ch["fixtures/remaining_cycles"][tick] = [
+                    np.nan if f.remaining_cycles is None else f.remaining_cycles for f in master_loop._kept
+                ][:1] or [np.nan]
+                ch["slave/desired_position"][tick] = desired_position
 
             force = float(np.linalg.norm(slave.tissue_force))
             peak = max(peak, force)
@@ -193,6 +341,8 @@ def run_session(
                 if membrane.tear_events > tears_seen:
                     tears_seen = membrane.tear_events
                     trace.event(tick, f"membrane torn at {membrane.peak_tension * 1e3:.2f} mN", "ERROR")
+            elif hasattr(slave.tissue, "depth"):
+                ch["tissue/state"][tick] = (slave.tissue.depth, 0.0, slave.tissue.force_magnitude, 0.0)
             if progress is not None and tick % 500 == 0:
                 progress(tick, ticks)
             if realtime:
@@ -202,11 +352,17 @@ def run_session(
         tick = ticks
     finally:
         wall = time.perf_counter() - wall_start
+        safety_events = 0
+        if teleop is not None:
+            for event in safety.events:
+                trace.event(event.tick, f"safety {event.kind} ({event.value:.4g})", "WARN")
+            safety_events = len(safety.events)
         trace.close(tick)
         world.close()
     limit_params = scaling.limit
     return {
         "session": config.name,
+        "mode": config.mode,
         "simulated_s": round(tick * dt, 6),
         "wall_s": round(wall, 3),
         "realtime_factor": round(tick * dt / wall, 2) if wall > 0 else None,
@@ -215,11 +371,21 @@ def run_session(
         "tears": membrane.tear_events if membrane else 0,
         "peeled_length_m": membrane.peeled_length if membrane else 0.0,
         "controller_failures": failures,
-        "safety_events": 0,
+        "safety_events": safety_events,
         "trace": str(trace.path),
     }
 
 
+_TELEOP_CHANNELS = {
+    "master/position": 3,
+    "master/command_before_safety": 6,
+    "master/command_after_safety": 6,
+    "master/fixture_wrench": 6,
+    "master/feedback_force": 3,
+    "mapping/engaged": 1,
+    "fixtures/remaining_cycles": 1,
+    "slave/desired_position": 3,
+}
 _CHANNELS = {
     "hand/wrench": 6,
     "tip/force_sensed": 3,

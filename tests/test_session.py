@@ -96,3 +96,57 @@ def test_cli_run_json_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert main(["check", str(broken)]) == 1
     assert main(["report", str(tmp_path / "missing.rrd")]) == 1
     assert main(["list"]) == 0
+
+
+SURFACE = ROOT / "configs" / "sessions" / "surface_following.yaml"
+
+
+@pytest.fixture(scope="module")
+def surface_run(tmp_path_factory):
+    import dataclasses
+
+    config = load_session(SURFACE)
+    # Stall the fixture's updater for 0.5 s once the hand rests on the surface.
+    stalled = dataclasses.replace(config, teleop=dataclasses.replace(config.teleop, updater_stall=(8.5, 9.0)))
+    record: dict = {}
+    summary = run_session(stalled, tmp_path_factory.mktemp("surface") / "surface.rrd", record=record)
+    return stalled, summary, record
+
+
+def test_surface_fixture_keeps_the_tip_in_its_band(surface_run) -> None:
+    _, summary, record = surface_run
+    depth = record["tissue/state"][:, 0]
+    engaged_on_surface = slice(2000, 8000)  # after the approach, before the stall
+    assert np.all(depth[engaged_on_surface] > 0.0)  # in contact throughout
+    assert np.all(depth[engaged_on_surface] < 0.0005)  # and never deeper than 0.5 mm
+    travel = np.ptp(record["tip/position"][engaged_on_surface, :2], axis=0)
+    assert travel.max() > 0.002  # while the tool travelled millimetres along the slab
+    assert summary["controller_failures"] == 0
+
+
+def test_clutch_causes_no_jump_in_the_slave_command(surface_run) -> None:
+    _, _, record = surface_run
+    engaged = record["mapping/engaged"][:, 0]
+    desired = record["slave/desired_position"]
+    steps = np.linalg.norm(np.diff(desired, axis=0), axis=1)
+    switches = np.flatnonzero(np.diff(engaged) != 0)
+    assert len(switches) >= 2  # clutch pressed and released
+    typical = np.percentile(steps[engaged[1:] > 0], 99)
+    for switch in switches:
+        assert steps[max(switch - 2, 0) : switch + 3].max() <= typical + 1e-9
+    clutched = np.flatnonzero(engaged == 0)
+    assert np.ptp(desired[clutched[1:]], axis=0).max() == 0.0  # the slave holds while clutched
+
+
+def test_a_stalled_fixture_updater_lets_the_fixture_expire(surface_run) -> None:
+    config, _, record = surface_run
+    remaining = record["fixtures/remaining_cycles"][:, 0]
+    fixture_force = np.linalg.norm(record["master/fixture_wrench"][:, :3], axis=1)
+    start = 8500
+    timeout = config.teleop.fixtures["slab"].configured_cycles
+    assert timeout == 50
+    assert remaining[start - 1] == timeout - 1  # armed every tick while the updater runs
+    assert remaining[start + timeout - 2] == 0 or remaining[start + timeout - 1] == 0
+    assert np.all(fixture_force[start + timeout + 1 : 9000] == 0.0)  # expired: renders nothing
+    assert np.all(fixture_force[start : start + timeout - 2] > 0.0)  # acted until then
+    assert remaining[9100] == timeout - 1  # re-armed when the updater resumed

@@ -1,0 +1,43 @@
+"""Master -> slave mapping: scaled relative translation, rotation with offset, no jumps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from teleop.mapping import TeleopMapping
+
+
+def test_scaled_translation_and_offset_rotation() -> None:
+    mapping = TeleopMapping(scale=0.2)
+    master_r = pin.rpy.rpyToMatrix(0.1, 0.2, 0.3)
+    slave_r = pin.rpy.rpyToMatrix(-0.5, 0.0, 1.0)
+    mapping.engage(np.array([0.01, 0.02, 0.03]), master_r, np.array([0.6, 0.0, 0.3]), slave_r)
+    position, rotation = mapping.desired(np.array([0.02, 0.02, 0.01]), master_r)
+    np.testing.assert_allclose(position, [0.6 + 0.002, 0.0, 0.3 - 0.004])
+    np.testing.assert_allclose(rotation, slave_r, atol=1e-15)  # no master rotation: none here
+    turn = pin.exp3(np.array([0.0, 0.0, 0.2]))
+    _, rotated = mapping.desired(np.zeros(3), turn @ master_r)
+    np.testing.assert_allclose(rotated, turn @ slave_r, atol=1e-12)  # world rotation carried over
+
+
+def test_clutch_holds_and_reengage_does_not_jump() -> None:
+    mapping = TeleopMapping(scale=0.2)
+    mapping.engage(np.zeros(3), np.eye(3), np.array([0.6, 0, 0.3]), np.eye(3))
+    before, _ = mapping.desired(np.array([0.01, 0, 0]), np.eye(3))
+    mapping.disengage()
+    held, _ = mapping.desired(np.array([0.05, 0.05, 0]), np.eye(3))  # the hand repositions
+    np.testing.assert_array_equal(held, before)
+    mapping.engage(np.array([0.05, 0.05, 0]), np.eye(3), before, np.eye(3))
+    after, _ = mapping.desired(np.array([0.05, 0.05, 0]), np.eye(3))
+    np.testing.assert_array_equal(after, before)  # no jump at engage
+    moved, _ = mapping.desired(np.array([0.06, 0.05, 0]), np.eye(3))
+    np.testing.assert_allclose(moved - before, [0.002, 0, 0], atol=1e-15)
+
+
+def test_locks() -> None:
+    mapping = TeleopMapping(scale=0.5, lock_rotation=True)
+    mapping.engage(np.zeros(3), np.eye(3), np.zeros(3), np.eye(3))
+    position, rotation = mapping.desired(np.array([0.01, 0, 0]), pin.exp3(np.array([0.3, 0, 0])))
+    np.testing.assert_allclose(position, [0.005, 0, 0])
+    np.testing.assert_array_equal(rotation, np.eye(3))
