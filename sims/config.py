@@ -16,7 +16,7 @@ sim:
     point: [0, 0, 0.139]       # slab: a point on the surface; normal: outward
     normal: [0, 0, 1]
     stiffness: 316.227766      # Hunt-Crossley k (N/m^n), exponent n, damping alpha (s/m)
-  phantom: {kind: sinus, seed: 0, position: [0, 0, 0]}   # sinus | skull; optional
+  phantom: {kind: sinus, seed: 0, position: [0, 0, 0], collide: true}   # sinus | skull; optional
 ```
 A membrane: `{kind: membrane, front: [x, y, z], path: {line: [dx, dy, dz]} | {circle: [cx, cy, cz]},
 grasp: [x, y, z] (default: the tip at start), toe_tension, toe_stretch, toe_curvature,
@@ -124,9 +124,25 @@ class SimConfig:
         tip_seed, handle_seed = np.random.SeedSequence(self.seed).spawn(2)
         tip_sensor = SensorModel(self.tip_sensor, int(tip_seed.generate_state(1)[0]), world.timestep)
         handle_sensor = SensorModel(self.handle_sensor, int(handle_seed.generate_state(1)[0]), world.timestep)
-        if self.phantom is not None:
+        if self.phantom is not None and self.phantom["collide"]:
             self.phantom_mesh().load_into(world, tuple(self.phantom["position"]))
         return SlaveSide(world, robot, self._tissue(robot), tip_sensor, handle_sensor)
+
+    def phantom_geometry(self) -> dict[str, np.ndarray] | None:
+        """The phantom in world coordinates: vertices, triangles and (skull) wire, fiducials."""
+        if self.phantom is None:
+            return None
+        offset = np.asarray(self.phantom["position"], dtype=float)
+        if self.phantom["kind"] == "sinus":
+            mesh = sinus_cavity(self.phantom["seed"])
+            return {"vertices": mesh.vertices + offset, "triangles": mesh.triangles}
+        skull = skull_phantom(self.phantom["seed"])
+        return {
+            "vertices": skull.mesh.vertices + offset,
+            "triangles": skull.mesh.triangles,
+            "wire": skull.wire + offset,
+            "fiducials": skull.fiducials + offset,
+        }
 
     def phantom_mesh(self):
         if self.phantom is None:
@@ -216,7 +232,12 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
         q = np.array(q, dtype=float)
     phantom = top.get("phantom")
     if phantom is not None:
-        phantom = dict(_keys(phantom, file, f"{key}.phantom", ("kind", "seed", "position"), ("kind",)))
+        phantom = dict(
+            _keys(phantom, file, f"{key}.phantom", ("kind", "seed", "position", "collide"), ("kind",))
+        )
+        if not isinstance(phantom.get("collide", True), bool):
+            raise SimConfigError(file, f"{key}.phantom.collide", phantom["collide"], "true or false")
+        phantom.setdefault("collide", True)
         if phantom["kind"] not in ("sinus", "skull"):
             raise SimConfigError(file, f"{key}.phantom.kind", phantom["kind"], "one of sinus, skull")
         phantom.setdefault("seed", 0)

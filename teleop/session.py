@@ -182,6 +182,16 @@ def load_session(path: str | Path) -> SessionConfig:
     if scaling.mode != mode:
         raise SessionConfigError(file, "scaling.mode", scaling.mode, f"the session's mode, {mode}")
     controller = parse_controller(document.get("controller") or {}, file)
+    needs = controller.needs_phantom()
+    phantom_kind = sim.phantom["kind"] if sim.phantom else None
+    if "phantom_wire" in needs and phantom_kind != "skull":
+        raise SessionConfigError(
+            file, "sim.phantom.kind", phantom_kind, "skull: a phantom_wire constraint follows its wire"
+        )
+    if "phantom_boundary" in needs and phantom_kind is None:
+        raise SessionConfigError(
+            file, "sim.phantom", None, "a phantom: a phantom_boundary constraint needs its mesh"
+        )
     operator = document.get("operator") or {}
     if not isinstance(operator, dict) or "script" not in operator:
         raise SessionConfigError(file, "operator.script", None, "a list of segments (this key is required)")
@@ -232,7 +242,12 @@ def run_session(
     slave = sim.build()
     robot, world = slave.robot, slave.world
     kinematics = robot.kinematics()
-    controller, objectives, constraints = config.controller.build(kinematics.model, kinematics.tip_frame, dt)
+    controller, objectives, constraints = config.controller.build(
+        kinematics.model,
+        kinematics.tip_frame,
+        dt,
+        sim.phantom_geometry() if config.controller.needs_phantom() else None,
+    )
     scaler = scaling.build()
     teleop = config.teleop
     if teleop is not None:

@@ -150,3 +150,44 @@ def test_a_stalled_fixture_updater_lets_the_fixture_expire(surface_run) -> None:
     assert np.all(fixture_force[start + timeout + 1 : 9000] == 0.0)  # expired: renders nothing
     assert np.all(fixture_force[start : start + timeout - 2] > 0.0)  # acted until then
     assert remaining[9100] == timeout - 1  # re-armed when the updater resumed
+
+
+def test_skull_path_tracing_follows_the_wire(tmp_path: Path) -> None:
+    config = load_session(ROOT / "configs" / "sessions" / "skull_path_tracing.yaml")
+    record: dict = {}
+    summary = run_session(config, tmp_path / "skull.rrd", record=record)
+    assert summary["controller_failures"] == 0
+    geometry = config.sim.phantom_geometry()
+    centre = geometry["vertices"].mean(axis=0)
+    wire = geometry["wire"]
+    curve = wire + 0.003 * (wire - centre) / np.linalg.norm(wire - centre, axis=1, keepdims=True)
+    tips = record["tip/position"][300:]
+    # Distance from each tip sample to the polyline.
+    starts, segments = curve[:-1], np.diff(curve, axis=0)
+    t = np.clip(
+        np.einsum("nij,ij->ni", tips[:, None, :] - starts, segments)
+        / np.einsum("ij,ij->i", segments, segments),
+        0,
+        1,
+    )
+    nearest = starts + t[..., None] * segments
+    error = np.min(np.linalg.norm(tips[:, None, :] - nearest, axis=2), axis=1)
+    assert error.max() < np.sqrt(2) * 5e-5 + 1e-6  # the band is +-tolerance on each lateral axis
+    assert np.ptp(tips[:, 0]) > 0.01  # more than a centimetre along the wire
+    assert np.ptp(tips[:, 2]) > 0.0005  # and the tool followed it down the crown
+
+
+def test_sinus_walls_hold_the_shaft_off(tmp_path: Path) -> None:
+    from compliance import MeshSurface, TriangleMesh
+
+    config = load_session(ROOT / "configs" / "sessions" / "sinus_forbidden_region.yaml")
+    record: dict = {}
+    run_session(config, tmp_path / "sinus.rrd", record=record)
+    geometry = config.sim.phantom_geometry()
+    surface = MeshSurface(TriangleMesh(geometry["vertices"], geometry["triangles"]))
+    signed = []
+    for tip in record["tip/position"][::10]:
+        nearest, triangle = surface.closest_triangle(tip)
+        signed.append(float(surface.mesh.face_normals[triangle] @ (tip - nearest)))
+    assert min(signed) > 0.0005 - 3e-5  # the 0.5 mm margin, up to linearization on the facets
+    assert min(signed) < 0.0006  # the operator did push the tool against the wall

@@ -146,7 +146,35 @@ CONSTRAINT_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "plane": (("point", "normal"), ("tolerance",)),
     "rotation_axis": (("axis",), ("tolerance",)),
     "rcm": (("port", "tolerance", "shaft_length"), ()),
+    # Geometry from the session's phantom (resolved when the session builds the controller):
+    "phantom_wire": ((), ("tolerance", "offset")),
+    "phantom_boundary": (("shaft_length",), ("threshold", "margin", "max_rows")),
 }
+
+
+@dataclass(frozen=True)
+class PhantomConstraint:
+    """A constraint on the phantom's geometry: the skull's wire (a curve `offset` m outside it)
+    or the mesh's walls (anatomy boundaries)."""
+
+    kind: str
+    name: str
+    params: dict
+    soft: Softness | None
+
+    def resolve(self, geometry: dict[str, np.ndarray]) -> Constraint:
+        if self.kind == "phantom_wire":
+            wire = geometry["wire"]
+            centre = geometry["vertices"].mean(axis=0)
+            outward = (wire - centre) / np.linalg.norm(wire - centre, axis=1, keepdims=True)
+            return MoveAlongCurve(
+                self.name, wire + self.params["offset"] * outward, self.params["tolerance"], self.soft
+            )
+        from teleop.controller.anatomy import MeshBoundary
+
+        return MeshBoundary(
+            self.name, geometry["vertices"], geometry["triangles"], soft=self.soft, **self.params
+        )
 
 
 def _constraint(reader: _Reader, entry: object, key: str) -> Constraint:
@@ -169,6 +197,21 @@ def _constraint(reader: _Reader, entry: object, key: str) -> Constraint:
             else math.inf,
         )
     tolerance = reader.number(table, "tolerance", key, 1e-6, minimum=0.0)
+    if kind == "phantom_wire":
+        return PhantomConstraint(
+            kind, name, {"tolerance": tolerance, "offset": reader.number(table, "offset", key, 0.003)}, soft
+        )
+    if kind == "phantom_boundary":
+        rows = table.get("max_rows", 32)
+        if isinstance(rows, bool) or not isinstance(rows, int) or rows < 1:
+            raise reader.fail(f"{key}.max_rows", rows, "an integer >= 1")
+        params = {
+            "shaft_length": reader.number(table, "shaft_length", key, 0.0, positive=True),
+            "threshold": reader.number(table, "threshold", key, 0.002, positive=True),
+            "margin": reader.number(table, "margin", key, 0.0005, minimum=0.0),
+            "max_rows": rows,
+        }
+        return PhantomConstraint(kind, name, params, soft)
     if kind == "boundary_planes":
         points = reader.vectors(table, "points", key)
         normals = reader.vectors(table, "normals", key, len(points))
@@ -234,10 +277,13 @@ class ControllerConfig:
     solver_settings: dict[str, Any]
     limit_gain: float
     objectives: dict[str, dict[str, Any]]
-    constraints: tuple[Constraint, ...]
+    constraints: tuple[Constraint | PhantomConstraint, ...]
+
+    def needs_phantom(self) -> set[str]:
+        return {c.kind for c in self.constraints if isinstance(c, PhantomConstraint)}
 
     def build(
-        self, model: pin.Model, tip_frame: int, dt: float
+        self, model: pin.Model, tip_frame: int, dt: float, phantom: dict[str, np.ndarray] | None = None
     ) -> tuple[ConstrainedController, list, list[Constraint]]:
         controller = ConstrainedController(
             model, tip_frame, dt, self.solver, self.solver_settings, self.limit_gain
@@ -255,7 +301,14 @@ class ControllerConfig:
             objectives.append(StayFromJointLimits(lower, upper, **spec["joint_limits"]))
         if "singularity" in spec:
             objectives.append(SingularityRegularization(**spec["singularity"]))
-        return controller, objectives, list(self.constraints)
+        constraints = []
+        for constraint in self.constraints:
+            if isinstance(constraint, PhantomConstraint):
+                if phantom is None:
+                    raise ValueError(f"constraint {constraint.name!r} needs a phantom in the sim section")
+                constraint = constraint.resolve(phantom)
+            constraints.append(constraint)
+        return controller, objectives, constraints
 
 
 OBJECTIVE_KEYS = {

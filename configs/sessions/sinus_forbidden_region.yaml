@@ -1,0 +1,26 @@
+# Steady-hand work inside the sinus-like cavity (327,680 triangles): anatomy boundary
+# constraints (seed slides 49-54) keep the whole shaft 0.5 mm off the walls while the operator
+# pushes down and sideways into them. The mesh constrains the controller only (no PyBullet
+# contact: the shaft enters through the cavity's roof).
+session:
+  name: sinus_forbidden_region
+  mode: cooperative
+  duration: 4.0
+  seed: 4
+sim:
+  robot: {kind: steady_hand}
+  phantom: {kind: sinus, seed: 0, position: [0.005689, 0.001136, 0.159802], collide: false}   # floor 2 mm under the tip
+scaling:
+  mode: cooperative
+  admittance: {alpha: 0.005, gamma: 500.0}
+controller:
+  objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.1}, joint_motion: {weight: 0.01}}
+  constraints:
+    - {kind: phantom_boundary, name: walls, shaft_length: 0.03, threshold: 0.002, margin: 0.0005}
+operator:
+  hand: {stiffness: 150.0, damping: 5.0, max_velocity: 0.01}
+  script:
+    - {hold: 0.2}
+    - {move_by: [0.004, 0.002, -0.006], speed: 0.004}
+    - {move_by: [-0.01, 0.0, 0.0], speed: 0.004}
+    - {hold: 0.5}

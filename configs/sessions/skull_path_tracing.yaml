@@ -1,0 +1,24 @@
+# Steady-hand path tracing over the skull phantom: the operator pushes roughly along +x and a
+# guidance constraint (seed slide 62, move along a curve) keeps the tip 3 mm above the
+# embedded path wire, so the tool follows the curve wherever the hand leans.
+session:
+  name: skull_path_tracing
+  mode: cooperative
+  duration: 8.0
+  seed: 3
+sim:
+  robot: {kind: steady_hand}
+  phantom: {kind: skull, seed: 0, position: [-0.000235, 0.0, 0.072702]}   # the curve's top at the tip
+scaling:
+  mode: cooperative
+  admittance: {alpha: 0.005, gamma: 500.0}
+controller:
+  objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.1}, joint_motion: {weight: 0.01}}
+  constraints:
+    - {kind: phantom_wire, name: wire, offset: 0.003, tolerance: 5.0e-5}
+operator:
+  hand: {stiffness: 150.0, damping: 5.0, max_velocity: 0.01}
+  script:
+    - {hold: 0.3}
+    - {move_by: [0.03, 0.004, 0.0], speed: 0.005}
+    - {hold: 0.5}
