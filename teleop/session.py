@@ -37,7 +37,7 @@ from sims.config import SimConfig, parse_sim
 from sims.errors import SimConfigError, SimError
 from sims.membrane import PeelableMembrane
 from sims.operator import HandParams, ScriptedOperator, parse_script
-from teleop.controller import SolveStatus
+from teleop.controller import CompiledCycle, SolveStatus
 from teleop.controller.config import ControllerConfig, ControllerConfigError, parse_controller
 from teleop.mapping import TeleopMapping
 from teleop.trace import TraceRecorder
@@ -248,6 +248,7 @@ def run_session(
         dt,
         sim.phantom_geometry() if config.controller.needs_phantom() else None,
     )
+    cycle = CompiledCycle(controller, objectives, constraints) if controller.solver == "daqp" else None
     scaler = scaling.build()
     teleop = config.teleop
     if teleop is not None:
@@ -273,6 +274,8 @@ def run_session(
     force_limit = scaling.limit.f_max if scaling.limit else np.nan
     previous_tip = robot.tip_point()
     q = robot.measured_jp()
+    clock = time.perf_counter
+    split = dict.fromkeys(("operator", "master_loop", "controller", "physics", "trace"), 0.0)
     wall_start = time.perf_counter()
     membrane = slave.tissue if isinstance(slave.tissue, PeelableMembrane) else None
     try:
@@ -282,19 +285,28 @@ def run_session(
             previous_tip = tip
             if teleop is None:
                 # Cooperative: the hand holds the tool; its force, sensed at the handle, drives it.
+                mark = clock()
                 hand = operator.step(tip, tip_velocity)
                 slave.handle_wrench_command = hand
+                split["operator"] += clock() - mark
+                mark = clock()
                 slave.step()
+                split["physics"] += clock() - mark
+                mark = clock()
                 handle_reading = np.concatenate((slave.handle_force_sensed, np.zeros(3)))
                 if not np.all(np.isfinite(handle_reading)):
                     handle_reading = np.zeros(6)  # a dropped handle sample: no intent this tick
                 twist = scaler.step(handle_reading, slave.tip_force_sensed)
                 target = {"tip": twist * dt}
+                split["master_loop"] += clock() - mark
             else:
                 # Teleoperation: the hand moves the master; the slave follows the mapped pose.
+                mark = clock()
                 master_position, master_rotation = master.measured_cp()
                 master_velocity, _ = master.measured_cv()
                 hand = operator.step(master_position, master_velocity)
+                split["operator"] += clock() - mark
+                mark = clock()
                 if operator.clutch and mapping.engaged:
                     mapping.disengage()
                     trace.event(tick, "clutch pressed: slave holds")
@@ -309,17 +321,29 @@ def run_session(
                 rotation = pin.log3(desired_rotation @ tip_rotation.T)
                 target = {"tip": np.concatenate((limited_velocity * dt, rotation))}
                 twist = np.concatenate((limited_velocity, rotation / dt))
-            solution = controller.step(q, objectives, target, constraints)
+                split["master_loop"] += clock() - mark
+            mark = clock()
+            if cycle is not None:
+                solution = cycle.step(q, target)
+            else:
+                solution = controller.step(q, objectives, target, constraints)
+            split["controller"] += clock() - mark
             if solution.status is not SolveStatus.OPTIMAL:
                 failures += 1
                 trace.event(tick, f"controller {solution.status.value}", "WARN")
+            mark = clock()
             q = np.clip(q + solution.dq, robot.lower, robot.upper)
             robot.servo_jp(q)
             if teleop is not None:
                 slave.step()
+            split["physics"] += clock() - mark
+            mark = clock()
+            if teleop is not None:
                 stall = teleop.updater_stall
                 alive = stall is None or not (stall[0] <= tick * dt < stall[1])
                 command = master_loop.step(tick, feedback, alive)
+                split["master_loop"] += clock() - mark
+                mark = clock()
                 ch["master/position"][tick] = master_position
                 ch["master/command_before_safety"][tick] = master_loop.command_before_safety
                 ch["master/command_after_safety"][tick] = command
@@ -358,6 +382,7 @@ def run_session(
                     trace.event(tick, f"membrane torn at {membrane.peak_tension * 1e3:.2f} mN", "ERROR")
             elif hasattr(slave.tissue, "depth"):
                 ch["tissue/state"][tick] = (slave.tissue.depth, 0.0, slave.tissue.force_magnitude, 0.0)
+            split["trace"] += clock() - mark
             if progress is not None and tick % 500 == 0:
                 progress(tick, ticks)
             if realtime:
@@ -388,6 +413,7 @@ def run_session(
         "controller_failures": failures,
         "safety_events": safety_events,
         "trace": str(trace.path),
+        "split_us": {stage: round(total / max(tick, 1) * 1e6, 1) for stage, total in split.items()},
     }
 
 
