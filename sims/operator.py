@@ -142,7 +142,9 @@ class ScriptedOperator:
 
 def parse_script(data: object, file: str, start: np.ndarray, key: str = "operator.script") -> list[Segment]:
     """Segments from YAML: {hold: s} | {move_by: [dx, dy, dz], speed: m/s} |
-    {move_to: [x, y, z], speed} | {push: [fx, fy, fz], duration: s} | {release: s} | {clutch: s}."""
+    {move_to: [x, y, z], speed} | {follow: [[x, y, z], ...], speed} (a path, chained state to
+    state) | {peel: [dx, dy, dz], distance: m, speed} (pull along a direction) |
+    {push: [fx, fy, fz], duration: s} | {release: s} | {clutch: s}."""
     from sims.errors import SimConfigError
 
     if not isinstance(data, list) or not data:
@@ -152,19 +154,19 @@ def parse_script(data: object, file: str, start: np.ndarray, key: str = "operato
         where = f"{key}[{i}]"
         if not isinstance(entry, dict):
             raise SimConfigError(file, where, entry, "a mapping like {hold: 1.0}")
-        kinds = [k for k in ("hold", "move_by", "move_to", "push", "release", "clutch") if k in entry]
         allowed = {
             "hold": (),
             "move_by": ("speed",),
             "move_to": ("speed",),
+            "follow": ("speed",),
+            "peel": ("distance", "speed"),
             "push": ("duration",),
             "release": (),
             "clutch": (),
         }
+        kinds = [k for k in allowed if k in entry]
         if len(kinds) != 1:
-            raise SimConfigError(
-                file, where, entry, "exactly one of hold, move_by, move_to, push, release, clutch"
-            )
+            raise SimConfigError(file, where, entry, f"exactly one of {', '.join(allowed)}")
         kind = kinds[0]
         for name in entry:
             if name != kind and name not in allowed[kind]:
@@ -198,9 +200,27 @@ def parse_script(data: object, file: str, start: np.ndarray, key: str = "operato
                 )
             )
         else:
-            position = position + vector(value, kind) if kind == "move_by" else vector(value, kind)
             speed = number(entry["speed"], "speed") if "speed" in entry else None
             if speed == 0:
                 raise SimConfigError(file, f"{where}.speed", speed, "a speed > 0 (m/s)")
-            segments.append(Segment("move", target=position.copy(), speed=speed))
+            if kind == "follow":
+                if not isinstance(value, list) or not value:
+                    raise SimConfigError(
+                        file, f"{where}.follow", value, "a non-empty list of [x, y, z] points"
+                    )
+                targets = [vector(point, f"follow[{j}]") for j, point in enumerate(value)]
+            elif kind == "peel":
+                direction = vector(value, kind)
+                length = float(np.linalg.norm(direction))
+                if length == 0.0:
+                    raise SimConfigError(file, f"{where}.peel", value, "a non-zero direction")
+                distance = number(entry.get("distance"), "distance") if "distance" in entry else None
+                if distance is None:
+                    raise SimConfigError(file, f"{where}.distance", None, "a distance (m): how far to peel")
+                targets = [position + direction / length * distance]
+            else:
+                targets = [position + vector(value, kind) if kind == "move_by" else vector(value, kind)]
+            for target in targets:
+                position = target
+                segments.append(Segment("move", target=position.copy(), speed=speed))
     return segments
