@@ -265,8 +265,18 @@ def run_session(
         parse_script(config.script, config.file, hand_start), hand_start, config.hand, seed, dt
     )
 
-    trace = TraceRecorder(trace_path, ticks, dt, names=_SERIES_NAMES)
     widths = {**_CHANNELS, **(_TELEOP_CHANNELS if teleop is not None else {})}
+    fixture_count = len(teleop.fixtures) if teleop is not None and teleop.fixtures is not None else 0
+    if fixture_count:
+        widths["fixtures/remaining_cycles"] = widths["fixtures/enabled"] = fixture_count
+        names = {
+            **_SERIES_NAMES,
+            "fixtures/remaining_cycles": list(teleop.fixtures.names),
+            "fixtures/enabled": list(teleop.fixtures.names),
+        }
+    else:
+        names = _SERIES_NAMES
+    trace = TraceRecorder(trace_path, ticks, dt, names=names)
     ch = {name: trace.channel(name, width) for name, width in widths.items()}
     if record is not None:
         record.update(ch)
@@ -350,9 +360,12 @@ def run_session(
                 ch["master/fixture_wrench"][tick] = master_loop.fixture_wrench
                 ch["master/feedback_force"][tick] = feedback
                 ch["mapping/engaged"][tick] = float(mapping.engaged)
-                ch["fixtures/remaining_cycles"][tick] = [
-                    np.nan if f.remaining_cycles is None else f.remaining_cycles for f in master_loop._kept
-                ][:1] or [np.nan]
+                if fixture_count:
+                    ch["fixtures/remaining_cycles"][tick] = [
+                        np.nan if f.remaining_cycles is None else f.remaining_cycles for f in fixtures
+                    ]
+                    ch["fixtures/enabled"][tick] = [fixtures.is_enabled(name) for name in fixtures.names]
+                ch["master/rotation_xyzw"][tick] = pin.Quaternion(master_rotation).coeffs()
                 ch["slave/desired_position"][tick] = desired_position
 
             force = float(np.linalg.norm(slave.tissue_force))
@@ -364,6 +377,9 @@ def run_session(
             ch["tip/force_exact"][tick] = slave.tip_wrench[:3]
             ch["tissue/force"][tick] = slave.tissue_force
             ch["tip/position"][tick] = tip
+            ch["tip/rotation_xyzw"][tick] = pin.Quaternion(tip_rotation).coeffs()
+            ch["controller/status"][tick] = _STATUS_CODE[solution.status]
+            ch["controller/max_slack"][tick] = max(solution.slack.values(), default=0.0)
             ch["tool/twist_command"][tick] = twist
             ch["scaling/limit_factors"][tick] = status.limit_factors
             ch["controller/solve_us"][tick] = solution.solve_us
@@ -424,7 +440,7 @@ _TELEOP_CHANNELS = {
     "master/fixture_wrench": 6,
     "master/feedback_force": 3,
     "mapping/engaged": 1,
-    "fixtures/remaining_cycles": 1,
+    "master/rotation_xyzw": 4,
     "slave/desired_position": 3,
 }
 _CHANNELS = {
@@ -441,7 +457,11 @@ _CHANNELS = {
     "controller/active_rows": 1,
     "operator/target": 3,
     "scaling/force_limit": 1,
+    "tip/rotation_xyzw": 4,
+    "controller/status": 1,
+    "controller/max_slack": 1,
 }
+_STATUS_CODE = {SolveStatus.OPTIMAL: 0.0, SolveStatus.RELAXED: 1.0, SolveStatus.HELD: 2.0}
 _SERIES_NAMES = {
     "hand/wrench": ["fx", "fy", "fz", "tx", "ty", "tz"],
     "tip/force_sensed": ["x", "y", "z"],

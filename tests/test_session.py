@@ -191,3 +191,12 @@ def test_sinus_walls_hold_the_shaft_off(tmp_path: Path) -> None:
         signed.append(float(surface.mesh.face_normals[triangle] @ (tip - nearest)))
     assert min(signed) > 0.0005 - 3e-5  # the 0.5 mm margin, up to linearization on the facets
     assert min(signed) < 0.0006  # the operator did push the tool against the wall
+
+
+def test_teleop_trace_reads_back_as_recorded(surface_run) -> None:
+    _, summary, record = surface_run
+    channels = read_trace(summary["trace"])
+    assert set(record) == set(channels)
+    for entity, buffer in record.items():
+        np.testing.assert_array_equal(channels[entity][1], buffer)
+    assert {"master/command_before_safety", "master/command_after_safety", "fixtures/enabled"} <= set(channels)
