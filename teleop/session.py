@@ -1,11 +1,17 @@
 """A simulated session from a YAML file: operator -> scaling -> controller -> slave -> sensors.
 
-Cooperative (steady-hand) mode, one tick = 1 ms of simulated time, in this order:
+One tick is one physics step (1 ms by default); the controller runs every `control_every`
+ticks (`session.controller_rate_hz`), the servos holding their target in between. Cooperative
+(steady-hand) mode, in this order:
   1. the operator's hand wrench from its target and the handle (tip) state of the last tick;
   2. the slave side steps: hand wrench on the handle, tissue force on the tip, physics, sensors;
   3. uForce scaling with limiting turns the sensed handle force and tip force into a tool twist;
   4. the constrained controller turns the twist into a joint increment, sent with servo_jp;
   5. every channel of the tick is written to the trace buffers.
+Teleoperated mode: 1. the hand's wrench on the master, clutch and engage; 2. the master's
+dynamics step; 3. the mapping gives the slave's desired pose; 4. teleop scaling gives the
+feedback force and the limited slave velocity; 5. the controller and servo_jp; 6. the slave's
+physics step and sensors; 7. the master loop: fixtures + feedback -> safety -> device; 8. trace.
 Deterministic for a seed; runs as fast as it can unless `realtime`.
 """
 
@@ -64,6 +70,7 @@ class SessionConfig:
     hand: HandParams
     script: list[Any]
     teleop: TeleopSections | None = None
+    control_every: int = 1  # physics ticks per controller cycle
 
 
 @dataclass(frozen=True)
@@ -165,8 +172,10 @@ def load_session(path: str | Path) -> SessionConfig:
     if not isinstance(head, dict):
         raise SessionConfigError(file, "session", head, "a mapping")
     for key in head:
-        if key not in ("name", "mode", "duration", "seed"):
-            raise SessionConfigError(file, f"session.{key}", key, "one of: name, mode, duration, seed")
+        if key not in ("name", "mode", "duration", "seed", "controller_rate_hz"):
+            raise SessionConfigError(
+                file, f"session.{key}", key, "one of: name, mode, duration, seed, controller_rate_hz"
+            )
     mode = head.get("mode", "cooperative")
     if mode not in ("cooperative", "teleop"):
         raise SessionConfigError(file, "session.mode", mode, "cooperative or teleop")
@@ -178,6 +187,17 @@ def load_session(path: str | Path) -> SessionConfig:
         raise SessionConfigError(file, "session.seed", seed, "an integer >= 0")
     sim = parse_sim(document.get("sim") or {}, file)
     rate = 1.0 / sim.world.timestep
+    control_rate = head.get("controller_rate_hz", rate)
+    if isinstance(control_rate, bool) or not isinstance(control_rate, int | float) or control_rate <= 0:
+        raise SessionConfigError(file, "session.controller_rate_hz", control_rate, "a rate > 0 (Hz)")
+    control_every = rate / control_rate
+    if abs(control_every - round(control_every)) > 1e-9 or round(control_every) < 1:
+        raise SessionConfigError(
+            file,
+            "session.controller_rate_hz",
+            control_rate,
+            f"the physics rate {rate:g} Hz divided by a whole number",
+        )
     scaling = parse_scaling(document.get("scaling") or {}, file, rate_hz=rate)
     if scaling.mode != mode:
         raise SessionConfigError(file, "scaling.mode", scaling.mode, f"the session's mode, {mode}")
@@ -210,6 +230,7 @@ def load_session(path: str | Path) -> SessionConfig:
         mode=mode,
         duration=float(duration),
         seed=seed,
+        control_every=round(control_every),
         file=file,
         sim=sim,
         scaling=scaling,
@@ -242,10 +263,12 @@ def run_session(
     slave = sim.build()
     robot, world = slave.robot, slave.world
     kinematics = robot.kinematics()
+    control_every = config.control_every
+    control_dt = dt * control_every
     controller, objectives, constraints = config.controller.build(
         kinematics.model,
         kinematics.tip_frame,
-        dt,
+        control_dt,
         sim.phantom_geometry() if config.controller.needs_phantom() else None,
     )
     cycle = CompiledCycle(controller, objectives, constraints) if controller.solver == "daqp" else None
@@ -307,7 +330,7 @@ def run_session(
                 if not np.all(np.isfinite(handle_reading)):
                     handle_reading = np.zeros(6)  # a dropped handle sample: no intent this tick
                 twist = scaler.step(handle_reading, slave.tip_force_sensed)
-                target = {"tip": twist * dt}
+                target = {"tip": twist * control_dt}
                 split["master_loop"] += clock() - mark
             else:
                 # Teleoperation: the hand moves the master; the slave follows the mapped pose.
@@ -327,23 +350,28 @@ def run_session(
                 master_position, master_rotation = master.measured_cp()
                 desired_position, desired_rotation = mapping.desired(master_position, master_rotation)
                 motion = desired_position - tip
-                feedback, limited_velocity = scaler.step(motion / dt, slave.tip_force_sensed, np.eye(3))
+                feedback, limited_velocity = scaler.step(
+                    motion / control_dt, slave.tip_force_sensed, np.eye(3)
+                )
                 rotation = pin.log3(desired_rotation @ tip_rotation.T)
-                target = {"tip": np.concatenate((limited_velocity * dt, rotation))}
-                twist = np.concatenate((limited_velocity, rotation / dt))
+                target = {"tip": np.concatenate((limited_velocity * control_dt, rotation))}
+                twist = np.concatenate((limited_velocity, rotation / control_dt))
                 split["master_loop"] += clock() - mark
             mark = clock()
-            if cycle is not None:
-                solution = cycle.step(q, target)
-            else:
-                solution = controller.step(q, objectives, target, constraints)
+            control_tick = tick % control_every == 0
+            if control_tick:
+                if cycle is not None:
+                    solution = cycle.step(q, target)
+                else:
+                    solution = controller.step(q, objectives, target, constraints)
+                if solution.status is not SolveStatus.OPTIMAL:
+                    failures += 1
+                    trace.event(tick, f"controller {solution.status.value}", "WARN")
             split["controller"] += clock() - mark
-            if solution.status is not SolveStatus.OPTIMAL:
-                failures += 1
-                trace.event(tick, f"controller {solution.status.value}", "WARN")
             mark = clock()
-            q = np.clip(q + solution.dq, robot.lower, robot.upper)
-            robot.servo_jp(q)
+            if control_tick:  # between controller cycles the servos hold their last target
+                q = np.clip(q + solution.dq, robot.lower, robot.upper)
+                robot.servo_jp(q)
             if teleop is not None:
                 slave.step()
             split["physics"] += clock() - mark

@@ -199,4 +199,20 @@ def test_teleop_trace_reads_back_as_recorded(surface_run) -> None:
     assert set(record) == set(channels)
     for entity, buffer in record.items():
         np.testing.assert_array_equal(channels[entity][1], buffer)
-    assert {"master/command_before_safety", "master/command_after_safety", "fixtures/enabled"} <= set(channels)
+    assert {"master/command_before_safety", "master/command_after_safety", "fixtures/enabled"} <= set(
+        channels
+    )
+
+
+def test_controller_rate_is_configurable(tmp_path: Path) -> None:
+    text = PEEL.read_text().replace("  seed: 1\n", "  seed: 1\n  controller_rate_hz: 500.0\n")
+    half_rate = tmp_path / "peel_500.yaml"
+    half_rate.write_text(text)
+    config = load_session(half_rate)
+    assert config.control_every == 2
+    summary = run_session(config, tmp_path / "peel_500.rrd", duration=9.0)
+    assert summary["tears"] == 0 and summary["peeled_length_m"] > 0.005
+    assert summary["peak_tip_force_n"] <= config.scaling.limit.f_max * (1 + MARGIN)
+    bad = tmp_path / "peel_333.yaml"
+    bad.write_text(PEEL.read_text().replace("  seed: 1\n", "  seed: 1\n  controller_rate_hz: 333.0\n"))
+    assert main(["check", str(bad)]) == 1
