@@ -100,6 +100,9 @@ class SlaveRobot:
         self.upper = np.array([joints[j][9] for j in self.joint_indices])
         self.velocity_limit = np.array([joints[j][11] for j in self.joint_indices])
         self._effort = [joints[j][10] for j in self.joint_indices]
+        self._shape = (len(self.joint_indices),)
+        self._lower_tolerance = self.lower - 1e-12
+        self._upper_tolerance = self.upper + 1e-12
         self._unit_gains = [1.0] * len(self.joint_indices)
         for sensor in (self.tip_sensor, self.handle_sensor):
             client.enableJointForceTorqueSensor(self.body, sensor, True)
@@ -131,9 +134,12 @@ class SlaveRobot:
         self.servo_jp(q)
 
     def _check(self, q: np.ndarray) -> None:
-        if q.shape != (self.dof,) or not np.all(np.isfinite(q)):
+        # One pass for the usual case: NaN fails both comparisons, so it is caught here too.
+        if q.shape == self._shape and (q >= self._lower_tolerance).all() and (q <= self._upper_tolerance).all():
+            return
+        if q.shape != self._shape or not np.all(np.isfinite(q)):
             raise SimError(f"joint positions: expected {self.dof} finite values, got {q!r}")
-        if np.any(q < self.lower - 1e-12) or np.any(q > self.upper + 1e-12):
+        if np.any(q < self._lower_tolerance) or np.any(q > self._upper_tolerance):
             raise SimError(
                 f"joint positions {q.tolist()} outside the limits "
                 f"[{self.lower.tolist()}, {self.upper.tolist()}]"
@@ -142,7 +148,7 @@ class SlaveRobot:
     def servo_jp(self, q: np.ndarray) -> None:
         """Command joint positions (rad or m); checked against the URDF's limits."""
         self._check(q)
-        self._client.setJointMotorControlArray(
+        pybullet.setJointMotorControlArray(
             self.body,
             self.joint_indices,
             pybullet.POSITION_CONTROL,
@@ -150,13 +156,16 @@ class SlaveRobot:
             forces=self._effort,
             positionGains=self._unit_gains,
             velocityGains=self._unit_gains,
+            physicsClientId=self.world.client_id,
         )
 
     def measured_jp(self) -> np.ndarray:
-        return np.array([s[0] for s in self._client.getJointStates(self.body, self.joint_indices)])
+        states = pybullet.getJointStates(self.body, self.joint_indices, physicsClientId=self.world.client_id)
+        return np.array([s[0] for s in states])
 
     def measured_jv(self) -> np.ndarray:
-        return np.array([s[1] for s in self._client.getJointStates(self.body, self.joint_indices)])
+        states = pybullet.getJointStates(self.body, self.joint_indices, physicsClientId=self.world.client_id)
+        return np.array([s[1] for s in states])
 
     def _link_pose(self, link: int) -> tuple[np.ndarray, np.ndarray]:
         # PyBullet rounds the link frame (index 4/5) to single precision, but gives the inertial
