@@ -28,14 +28,15 @@ def _check_file(path: Path) -> list[Exception]:
         document = read_yaml(path)
     except ConfigError as exc:
         return [exc]
-    if isinstance(document, dict) and "fixtures" in document:
-        return compliance.config.parse(path, document)[1]
+    # A session file may reference fixtures (its own `fixtures:` section): sessions first.
     if isinstance(document, dict) and "session" in document:
         try:
             load_session(path)
         except (*SessionErrors, SessionConfigError, ConfigError) as exc:
             return [exc]
         return []
+    if isinstance(document, dict) and "fixtures" in document:
+        return compliance.config.parse(path, document)[1]
     keys = sorted(document) if isinstance(document, dict) else document
     return [
         ConfigError(str(path), "<top level>", keys, "a fixture config ('fixtures') or a session ('session')")

@@ -216,3 +216,10 @@ def test_controller_rate_is_configurable(tmp_path: Path) -> None:
     bad = tmp_path / "peel_333.yaml"
     bad.write_text(PEEL.read_text().replace("  seed: 1\n", "  seed: 1\n  controller_rate_hz: 333.0\n"))
     assert main(["check", str(bad)]) == 1
+
+
+def test_teleop_check_accepts_every_shipped_config(capsys: pytest.CaptureFixture[str]) -> None:
+    shipped = sorted((ROOT / "configs").glob("*/*.yaml"))
+    assert len(shipped) >= 10
+    assert main(["check", *map(str, shipped)]) == 0
+    assert capsys.readouterr().out.count("OK ") == len(shipped)
