@@ -135,7 +135,11 @@ class SlaveRobot:
 
     def _check(self, q: np.ndarray) -> None:
         # One pass for the usual case: NaN fails both comparisons, so it is caught here too.
-        if q.shape == self._shape and (q >= self._lower_tolerance).all() and (q <= self._upper_tolerance).all():
+        if (
+            q.shape == self._shape
+            and (q >= self._lower_tolerance).all()
+            and (q <= self._upper_tolerance).all()
+        ):
             return
         if q.shape != self._shape or not np.all(np.isfinite(q)):
             raise SimError(f"joint positions: expected {self.dof} finite values, got {q!r}")

@@ -93,17 +93,22 @@ class SingularityRegularization:
         return Term(np.eye(n), np.zeros(n), np.full(n, self.max_weight * (1.0 - ratio)))
 
 
-@dataclass(frozen=True)
 class PoseTracking:
-    """Track a target pose of the tip with the exact SE(3) error: ||J dq + gain e||_W with the
+    """Track a target pose of the tip with the exact SE(3) error: ||W (J dq + gain e)|| with the
     body twist e = log6(T_tip^-1 T_target) and J = -Jlog6(T_target^-1 T_tip) J_body (the
     formulation of Pink's FrameTask, so both libraries solve the same problem). W = diag(cost),
-    cost per metre and per radian."""
+    cost per metre and per radian. The target moves with `set_target`, so a compiled cycle can
+    keep the objective."""
 
-    target: pin.SE3
-    position_cost: float = 1.0
-    orientation_cost: float = 1.0
-    gain: float = 1.0
+    def __init__(
+        self, target: pin.SE3, position_cost: float = 1.0, orientation_cost: float = 1.0, gain: float = 1.0
+    ) -> None:
+        self.target = target
+        self.position_cost, self.orientation_cost, self.gain = position_cost, orientation_cost, gain
+        self._costs = np.array([position_cost] * 3 + [orientation_cost] * 3)
+
+    def set_target(self, target: pin.SE3) -> None:
+        self.target = target
 
     def term(self, state: CycleState) -> Term:
         tip = state.data.oMf[state.tip_frame]
@@ -111,9 +116,6 @@ class PoseTracking:
         body_jacobian = pin.getFrameJacobian(state.model, state.data, state.tip_frame, pin.LOCAL)
         matrix = -pin.Jlog6(self.target.actInv(tip)) @ body_jacobian
         return Term(matrix, -self.gain * error, self._costs)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_costs", np.array([self.position_cost] * 3 + [self.orientation_cost] * 3))
 
 
 @dataclass(frozen=True)
