@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from hypothesis import settings
 from hypothesis import strategies as st
+
+# No per-example deadline: CI machines differ in speed, and timing is for benchmarks/.
+settings.register_profile("vfteleop", deadline=None)
+settings.load_profile("vfteleop")
 
 finite = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False, allow_infinity=False)
 vector3 = st.tuples(finite, finite, finite).map(np.array)

@@ -51,3 +51,30 @@ def test_compiled_equals_general_along_a_motion() -> None:
         assert found.active == expected.active
         assert found.slack.keys() == expected.slack.keys()
         q = q + expected.dq
+
+
+def test_pose_and_posture_objectives_solve_pinks_problem() -> None:
+    """Runs where the bench extra (pin-pink) is installed; the benchmark checks it too."""
+    import pytest
+
+    pink = pytest.importorskip("pink")
+    from pink.limits import ConfigurationLimit, VelocityLimit
+    from pink.tasks import FrameTask, PostureTask
+
+    from teleop.controller import PoseTracking, PostureTarget
+
+    data = MODEL.createData()
+    pin.framesForwardKinematics(MODEL, data, ARM_HOME)
+    target = data.oMf[TIP].copy()
+    target.translation = target.translation + np.array([0.004, -0.002, 0.003])
+    frame_task = FrameTask("tool_tip", position_cost=1.0, orientation_cost=0.5)
+    frame_task.set_target(target)
+    posture = PostureTask(cost=1e-3)
+    posture.set_target(ARM_HOME)
+    limits = [ConfigurationLimit(MODEL, config_limit_gain=0.5), VelocityLimit(MODEL)]
+    expected = pink.solve_ik(
+        pink.Configuration(MODEL, data, ARM_HOME), [frame_task, posture], 1e-3, solver="daqp", limits=limits
+    )
+    ours = ConstrainedController(MODEL, TIP, dt=1e-3, limit_gain=0.5)
+    cycle = CompiledCycle(ours, [PoseTracking(target, 1.0, 0.5), PostureTarget(ARM_HOME, 1e-3)], [])
+    np.testing.assert_allclose(cycle.step(ARM_HOME, {}).q_dot, expected, atol=1e-6)
