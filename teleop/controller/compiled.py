@@ -78,15 +78,17 @@ class CompiledCycle:
         np.multiply(weighted_t @ target, -2.0 / dt, out=c[:n])
         H_J, bound = self.H_J, self.bound
         for i, constraint in enumerate(self.constraints):
+            a, b = self.offsets[i], self.offsets[i + 1]
+            if not self._variable[i]:
+                constraint.write(state, H_J[a:b], bound[a:b])
+                continue
             rows = constraint.rows(state)
-            a, k = self.offsets[i], len(rows.bound)
+            k = len(rows.bound)
             H_J[a : a + k] = rows.matrix
             bound[a : a + k] = rows.bound
-            if k < self.counts[i]:
-                H_J[a + k : self.offsets[i + 1]] = 0.0
-                bound[a + k : self.offsets[i + 1]] = -_INACTIVE
-            if self._variable[i]:
-                self.row_labels[a : self.offsets[i + 1]] = [*rows.labels, *[None] * (self.counts[i] - k)]
+            H_J[a + k : b] = 0.0
+            bound[a + k : b] = -_INACTIVE
+            self.row_labels[a:b] = [*rows.labels, *[None] * (self.counts[i] - k)]
         if self.rows:
             norms = np.sqrt(np.einsum("ij,ij->i", H_J, H_J))
             norms[norms == 0.0] = 1.0

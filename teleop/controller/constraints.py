@@ -36,6 +36,13 @@ class Constraint:
     def rows(self, state: CycleState) -> Rows:
         raise NotImplementedError
 
+    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
+        """Write the rows into preallocated views (the compiled cycle's path); the hot
+        constraints override this to compute in place."""
+        rows = self.rows(state)
+        matrix[:] = rows.matrix
+        bound[:] = rows.bound
+
 
 def _unit(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=float)
@@ -92,8 +99,17 @@ class BoundaryPlanes(Constraint):
             bounds.append(self.margin - (self.normals @ point - self._offsets))
         return Rows(np.concatenate(matrices), np.concatenate(bounds), self._labels)
 
+    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
+        count = len(self.normals)
+        for k, distance in enumerate(self.shaft_points):
+            point, jacobian = state.shaft_point_and_jacobian(distance)
+            rows = slice(k * count, (k + 1) * count)
+            np.matmul(self.normals, jacobian, out=matrix[rows])
+            np.subtract(self._margin_plus_offsets, self.normals @ point, out=bound[rows])
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "_offsets", np.einsum("ij,ij->i", self.normals, self.points))
+        object.__setattr__(self, "_margin_plus_offsets", self.margin + self._offsets)
         labels = [
             f"{self.name}[plane {b}, point {k}]"
             for k in range(len(self.shaft_points))
@@ -131,6 +147,14 @@ class StayWithinSphere(Constraint):
     def __post_init__(self) -> None:
         object.__setattr__(self, "directions", polyhedron_directions(self.latitudes, self.longitudes))
         object.__setattr__(self, "_labels", tuple(f"{self.name}[{j}]" for j in range(len(self.directions))))
+        object.__setattr__(self, "_minus_directions", -self.directions)
+        object.__setattr__(
+            self, "_reach", self.directions @ np.asarray(self.center, dtype=float) + self.radius
+        )
+
+    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
+        np.matmul(self._minus_directions, state.jacobian[:3], out=matrix)
+        np.subtract(self.directions @ state.tip_position, self._reach, out=bound)
 
     def rows(self, state: CycleState) -> Rows:
         u = self.directions
@@ -262,6 +286,38 @@ class RemoteCenterOfMotion(Constraint):
             matrix, bound, (f"{self.name}[+u]", f"{self.name}[+v]", f"{self.name}[-u]", f"{self.name}[-v]")
         )
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_port", tuple(np.asarray(self.port, dtype=float).tolist()))
+
+    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
+        # The rows of `rows` as one (4, 6) coefficient matrix on the tip Jacobian, in floats:
+        # +u row: -(u J_v - along v J_w), +v row: -(v J_v + along u J_w), then their negatives.
+        ax, ay, az = state.tip_rotation[:, 2].tolist()
+        px, py, pz = state.tip_position.tolist()
+        ox, oy, oz = self._port
+        a = min(max((px - ox) * ax + (py - oy) * ay + (pz - oz) * az, 0.0), self.shaft_length)
+        if abs(ax) <= abs(ay) and abs(ax) <= abs(az):  # u = axis x (least aligned world axis)
+            ux, uy, uz = 0.0, az, -ay
+        elif abs(ay) <= abs(az):
+            ux, uy, uz = -az, 0.0, ax
+        else:
+            ux, uy, uz = ay, -ax, 0.0
+        length = (ux * ux + uy * uy + uz * uz) ** 0.5
+        ux, uy, uz = ux / length, uy / length, uz / length
+        vx, vy, vz = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
+        coefficients = np.array(
+            (
+                (-ux, -uy, -uz, a * vx, a * vy, a * vz),
+                (-vx, -vy, -vz, -a * ux, -a * uy, -a * uz),
+                (ux, uy, uz, -a * vx, -a * vy, -a * vz),
+                (vx, vy, vz, a * ux, a * uy, a * uz),
+            )
+        )
+        np.matmul(coefficients, state.jacobian, out=matrix)
+        sx, sy, sz = px - a * ax - ox, py - a * ay - oy, pz - a * az - oz
+        eu, ev, tol = ux * sx + uy * sy + uz * sz, vx * sx + vy * sy + vz * sz, self.tolerance
+        bound[:] = (eu - tol, ev - tol, -eu - tol, -ev - tol)
+
 
 @dataclass(frozen=True)
 class SlaveCollision(Constraint):
@@ -282,6 +338,16 @@ class SlaveCollision(Constraint):
         object.__setattr__(self, "other_points", np.atleast_2d(np.asarray(self.other_points, dtype=float)))
         object.__setattr__(self, "other_motions", np.atleast_2d(np.asarray(self.other_motions, dtype=float)))
         object.__setattr__(self, "_labels", tuple(f"{self.name}[{i}]" for i in range(len(self.other_points))))
+
+    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
+        point, jacobian = state.shaft_point_and_jacobian(self.shaft_point)
+        separation = point - self.other_points
+        distance = np.sqrt(np.einsum("ij,ij->i", separation, separation))
+        d_hat = separation / distance[:, None]
+        np.matmul(d_hat, jacobian, out=matrix)
+        np.subtract(self.safe_distance, distance, out=bound)
+        if self.other_motions.any():
+            bound += np.einsum("ij,ij->i", self.other_motions, d_hat)
 
     def rows(self, state: CycleState) -> Rows:
         point, jacobian = state.shaft_point_and_jacobian(self.shaft_point)
