@@ -15,7 +15,7 @@ import numpy as np
 
 from teleop.controller.constraints import Constraint
 from teleop.controller.controller import ACTIVE_TOLERANCE, ConstrainedController, ControlSolution, SolveStatus
-from teleop.controller.objectives import TipTracking
+from teleop.controller.objectives import JointMotion, TipTracking
 
 _INACTIVE = 1e30
 
@@ -59,23 +59,32 @@ class CompiledCycle:
             if not self._variable[i]:
                 self.row_labels[self.offsets[i] : self.offsets[i + 1]] = list(constraint.rows(state).labels)
         self.build_us = 0.0
+        self._dynamic = [o for o in self.objectives if not isinstance(o, JointMotion)]
+        self._constant_hessian = np.zeros((n, n))
+        for objective in self.objectives:
+            if isinstance(objective, JointMotion):
+                term = objective.term(state)
+                self._constant_hessian += 2.0 * (term.matrix.T * term.weights**2) @ term.matrix
 
     def assemble(self, q: np.ndarray, targets: dict) -> None:
         start = time.perf_counter()
         controller, state = self.controller, self.controller.state
         state.update(q)
         n, dt = self.n, controller.dt
-        terms = [
-            o.term(state, targets["tip"]) if isinstance(o, TipTracking) else o.term(state)
-            for o in self.objectives
-        ]
-        matrix = np.concatenate([t.matrix for t in terms]) if len(terms) > 1 else terms[0].matrix
-        target = np.concatenate([t.target for t in terms]) if len(terms) > 1 else terms[0].target
-        weights = np.concatenate([t.weights for t in terms]) if len(terms) > 1 else terms[0].weights
-        weighted_t = matrix.T * (weights * weights)
         P, c = self.P, self.c
-        np.multiply(weighted_t @ matrix, 2.0, out=P[:n, :n])
-        np.multiply(weighted_t @ target, -2.0 / dt, out=c[:n])
+        block = P[:n, :n]
+        block[:] = self._constant_hessian
+        c[:n] = 0.0
+        # Joint-motion terms never change: their Hessian was added once at compile time.
+        for objective in self._dynamic:
+            term = (
+                objective.term(state, targets["tip"])
+                if isinstance(objective, TipTracking)
+                else objective.term(state)
+            )
+            weighted_t = term.matrix.T * (term.weights * term.weights)
+            block += 2.0 * (weighted_t @ term.matrix)
+            c[:n] -= (2.0 / dt) * (weighted_t @ term.target)
         H_J, bound = self.H_J, self.bound
         for i, constraint in enumerate(self.constraints):
             a, b = self.offsets[i], self.offsets[i + 1]
