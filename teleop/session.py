@@ -39,7 +39,7 @@ from haptics import (
     device_spec,
 )
 from scaling import ScalingConfig, ScalingConfigError, parse_scaling
-from sims.config import SimConfig, parse_sim
+from sims.config import SimConfig, parse_sim, read_params
 from sims.errors import SimConfigError, SimError
 from sims.membrane import PeelableMembrane
 from sims.operator import HandParams, ScriptedOperator, parse_script
@@ -218,7 +218,6 @@ def load_session(path: str | Path) -> SessionConfig:
     for key in operator:
         if key not in ("hand", "script"):
             raise SessionConfigError(file, f"operator.{key}", key, "one of: hand, script")
-    from sims.config import read_params
 
     hand = read_params(HandParams, operator.get("hand"), file, "operator.hand")
     script = operator["script"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from sims.phantoms import sinus_cavity
 from sims.robots import ARM_HOME
@@ -55,8 +56,6 @@ def test_compiled_equals_general_along_a_motion() -> None:
 
 def test_pose_and_posture_objectives_solve_pinks_problem() -> None:
     """Runs where the bench extra (pin-pink) is installed; the benchmark checks it too."""
-    import pytest
-
     pink = pytest.importorskip("pink")
     from pink.limits import ConfigurationLimit, VelocityLimit
     from pink.tasks import FrameTask, PostureTask
