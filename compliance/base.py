@@ -10,6 +10,9 @@ from compliance.errors import FixtureError
 from compliance.timeout import Timeout
 
 
+_BLOCK = 4096  # poses per vectorised block
+
+
 def check_poses(
     positions: np.ndarray,
     rotations: np.ndarray,
@@ -86,12 +89,11 @@ class Fixture(ABC):
         count = check_poses(positions, rotations, velocities, angular_velocities)
         acting = self.timeout.tick_many(count) if count_timeout else count
         wrenches = np.zeros((count, 6))
-        if acting:
-            wrenches[:acting] = self._wrench_many(
-                positions[:acting],
-                rotations[:acting],
-                velocities[:acting],
-                angular_velocities[:acting],
+        # In blocks that stay in cache: the law makes a dozen passes over its temporaries.
+        for start in range(0, acting, _BLOCK):
+            block = slice(start, min(start + _BLOCK, acting))
+            wrenches[block] = self._wrench_many(
+                positions[block], rotations[block], velocities[block], angular_velocities[block]
             )
         return wrenches
 
