@@ -9,7 +9,6 @@ import numpy as np
 from compliance.errors import FixtureError
 from compliance.timeout import Timeout
 
-
 _BLOCK = 4096  # poses per vectorised block
 
 
