@@ -14,7 +14,13 @@ import daqp
 import numpy as np
 
 from teleop.controller.constraints import Constraint
-from teleop.controller.controller import ACTIVE_TOLERANCE, ConstrainedController, ControlSolution, SolveStatus
+from teleop.controller.controller import (
+    ACTIVE_TOLERANCE,
+    ConstrainedController,
+    ControlSolution,
+    SolveStatus,
+    normalize_rows,
+)
 from teleop.controller.objectives import JointMotion, TipTracking
 
 _INACTIVE = 1e30
@@ -99,11 +105,7 @@ class CompiledCycle:
             bound[a + k : b] = -_INACTIVE
             self.row_labels[a:b] = [*rows.labels, *[None] * (self.counts[i] - k)]
         if self.rows:
-            norms = np.sqrt(np.einsum("ij,ij->i", H_J, H_J))
-            norms[norms == 0.0] = 1.0
-            inverse = 1.0 / norms
-            np.multiply(H_J, -inverse[:, None], out=self.G[:, :n])
-            np.multiply(bound, -inverse / dt, out=self.upper[self.size :])
+            inverse = normalize_rows(H_J, bound, dt, self.G[:, :n], self.upper[self.size :])
             if self.slack_rows:
                 self.G[self._slack_entries] = -inverse[list(self.slack_rows)]
                 P[self._slack_diagonal] = self._slack_cost

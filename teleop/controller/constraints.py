@@ -38,10 +38,15 @@ class Constraint:
 
     def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
         """Write the rows into preallocated views (the compiled cycle's path); the hot
-        constraints override this to compute in place."""
+        constraints implement this and derive `rows` from it, so their math exists once."""
         rows = self.rows(state)
         matrix[:] = rows.matrix
         bound[:] = rows.bound
+
+    def _written_rows(self, state: CycleState, labels: tuple[str, ...]) -> Rows:
+        matrix, bound = np.empty((len(labels), state.jacobian.shape[1])), np.empty(len(labels))
+        self.write(state, matrix, bound)
+        return Rows(matrix, bound, labels)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -92,12 +97,7 @@ class BoundaryPlanes(Constraint):
     soft: Softness | None = None
 
     def rows(self, state: CycleState) -> Rows:
-        matrices, bounds = [], []
-        for distance in self.shaft_points:
-            point, jacobian = state.shaft_point_and_jacobian(distance)
-            matrices.append(self.normals @ jacobian)
-            bounds.append(self.margin - (self.normals @ point - self._offsets))
-        return Rows(np.concatenate(matrices), np.concatenate(bounds), self._labels)
+        return self._written_rows(state, self._labels)
 
     def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
         count = len(self.normals)
@@ -157,10 +157,7 @@ class StayWithinSphere(Constraint):
         np.subtract(self.directions @ state.tip_position, self._reach, out=bound)
 
     def rows(self, state: CycleState) -> Rows:
-        u = self.directions
-        matrix = -u @ state.jacobian[:3]
-        bound = u @ (state.tip_position - self.center) - self.radius
-        return Rows(matrix, bound, self._labels)
+        return self._written_rows(state, self._labels)
 
 
 @dataclass(frozen=True)
@@ -271,26 +268,15 @@ class RemoteCenterOfMotion(Constraint):
     soft: Softness | None = None
 
     def rows(self, state: CycleState) -> Rows:
-        axis = state.tool_axis
-        along = min(max(float((state.tip_position - self.port) @ axis), 0.0), self.shaft_length)
-        point = state.tip_position - along * axis
-        basis = _perpendicular_basis(axis)  # rows u, v with v = axis x u
-        # basis @ J_point for the point `along` behind the tip, without forming J_point:
-        # J_point = J_v + along [axis]x J_w, and [u; v] [axis]x = [-v; u] for this basis.
-        jacobian = state.jacobian
-        lateral = basis @ jacobian[:3] + along * (np.array((-basis[1], basis[0])) @ jacobian[3:])
-        error = basis @ (point - self.port)
-        matrix = np.concatenate((-lateral, lateral))
-        bound = np.concatenate((error, -error)) - self.tolerance
-        return Rows(
-            matrix, bound, (f"{self.name}[+u]", f"{self.name}[+v]", f"{self.name}[-u]", f"{self.name}[-v]")
-        )
+        return self._written_rows(state, self._labels)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_port", tuple(np.asarray(self.port, dtype=float).tolist()))
+        labels = tuple(f"{self.name}[{side}]" for side in ("+u", "+v", "-u", "-v"))
+        object.__setattr__(self, "_labels", labels)
 
     def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
-        # The rows of `rows` as one (4, 6) coefficient matrix on the tip Jacobian, in floats:
+        # The four rows as one (4, 6) coefficient matrix on the tip Jacobian, built in floats:
         # +u row: -(u J_v - along v J_w), +v row: -(v J_v + along u J_w), then their negatives.
         ax, ay, az = state.tip_rotation[:, 2].tolist()
         px, py, pz = state.tip_position.tolist()
@@ -350,9 +336,4 @@ class SlaveCollision(Constraint):
             bound += np.einsum("ij,ij->i", self.other_motions, d_hat)
 
     def rows(self, state: CycleState) -> Rows:
-        point, jacobian = state.shaft_point_and_jacobian(self.shaft_point)
-        separation = point - self.other_points
-        distance = np.sqrt(np.einsum("ij,ij->i", separation, separation))
-        d_hat = separation / distance[:, None]
-        bound = self.safe_distance - distance + np.einsum("ij,ij->i", self.other_motions, d_hat)
-        return Rows(d_hat @ jacobian, bound, self._labels)
+        return self._written_rows(state, self._labels)

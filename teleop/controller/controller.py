@@ -36,6 +36,21 @@ _RELAXED = Softness(RELAXED_COST, np.inf)
 ACTIVE_TOLERANCE = 1e-9
 
 
+def normalize_rows(
+    H_J: np.ndarray, bound: np.ndarray, dt: float, G_out: np.ndarray, h_out: np.ndarray
+) -> np.ndarray:
+    """H J dq >= h as G q_dot <= h': G = -H J / |H J|, h' = -h / (|H J| dt), each row scaled to
+    unit norm in q_dot (the feasible set is unchanged) so that a solver's absolute tolerance
+    means the same for a row in m^2 (tip direction) as for one in m. Returns 1 / |H J| (the
+    slack columns' coefficient scale)."""
+    norms = np.sqrt(np.einsum("ij,ij->i", H_J, H_J))
+    norms[norms == 0.0] = 1.0
+    inverse = 1.0 / norms
+    np.multiply(H_J, -inverse[:, None], out=G_out)
+    np.multiply(bound, -inverse / dt, out=h_out)
+    return inverse
+
+
 class SolveStatus(Enum):
     OPTIMAL = "optimal"
     RELAXED = "relaxed"
@@ -170,14 +185,8 @@ class ConstrainedController:
         if rows:
             H_J = np.concatenate([b.matrix for b in blocks]) if len(blocks) > 1 else blocks[0].matrix
             bound = np.concatenate([b.bound for b in blocks]) if len(blocks) > 1 else blocks[0].bound
-            # H J dq (+ s) >= h  <=>  -(H J dt) q_dot (- s) <= -h, each row scaled to unit norm
-            # in q_dot (same feasible set) so that a solver's absolute tolerance means the same
-            # for a row in m^2 (tip direction) as for one in m.
-            norms = np.sqrt(np.einsum("ij,ij->i", H_J, H_J))
-            norms[norms == 0.0] = 1.0
-            inverse = 1.0 / norms
-            G[:, :n] = H_J * (-inverse)[:, None]
-            h = -bound * inverse / dt
+            h = np.empty(rows)
+            inverse = normalize_rows(H_J, bound, dt, G[:, :n], h)
         else:
             inverse, h = np.zeros(0), np.zeros(0)
         lower, upper = self.joint_bounds(q)
