@@ -406,11 +406,11 @@ def run_session(
             ch["tip/position"][tick] = tip
             ch["tip/rotation_xyzw"][tick] = pin.Quaternion(tip_rotation).coeffs()
             ch["controller/status"][tick] = _STATUS_CODE[solution.status]
-            ch["controller/max_slack"][tick] = max(solution.slack.values(), default=0.0)
+            ch["controller/max_slack"][tick] = solution.max_slack
             ch["tool/twist_command"][tick] = twist
             ch["scaling/limit_factors"][tick] = status.limit_factors
             ch["controller/solve_us"][tick] = solution.solve_us
-            ch["controller/active_rows"][tick] = len(solution.active)
+            ch["controller/active_rows"][tick] = len(solution.active_rows)
             ch["operator/target"][tick] = operator.target
             ch["scaling/force_limit"][tick] = force_limit
             if membrane is not None:

@@ -161,7 +161,8 @@ def test_tip_direction_row_is_the_tip_jacobian_along_the_desired_motion() -> Non
             for e in np.eye(7)
         ]
     )
-    np.testing.assert_allclose(row, numeric, atol=1e-9)
+    # Rows are normalized: the seed's row (m^2) divided by |dP_des|.
+    np.testing.assert_allclose(row, numeric / np.linalg.norm(desired), atol=1e-9)
 
 
 def test_rotate_about_line_allows_only_that_rotation() -> None:

@@ -21,11 +21,13 @@ import math
 import numpy as np
 
 from compliance import MeshSurface, TriangleMesh
-from teleop.controller.constraints import Constraint, Rows, Softness
+from teleop.controller.constraints import Constraint, Softness
 from teleop.controller.state import CycleState
 
 
 class MeshBoundary(Constraint):
+    variable_rows = True
+
     def __init__(
         self,
         name: str,
@@ -59,6 +61,7 @@ class MeshBoundary(Constraint):
         self._ring_triangles = order // 3
         self._ring_start = np.searchsorted(tris.reshape(-1)[order], np.arange(len(self.mesh.vertices) + 1))
         self.last_features = 0
+        self._labels: tuple[str, ...] = ()
         self._last_points = np.zeros((len(self.samples), 3))
         self._last_distances = np.full(len(self.samples), -np.inf)  # unknown: query first
 
@@ -70,11 +73,12 @@ class MeshBoundary(Constraint):
             )
         )
 
-    def features(self, state: CycleState) -> list[tuple[int, np.ndarray]]:
-        """(triangle, shaft point) pairs that become rows, most restrictive first."""
+    def features(self, state: CycleState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The features that become rows, most restrictive first: triangle indices (m,), the
+        shaft distance behind the tip of each one's sample point (m,) and that point (m, 3)."""
         normals = self.mesh.face_normals
         triangles: list[np.ndarray] = []
-        points: list[np.ndarray] = []
+        samples: list[np.ndarray] = []
         sample_points = state.tip_position - self.samples[:, None] * state.tool_axis
         # A wall that was `distance` away last cycle from a point that has moved by `moved` is
         # still beyond the threshold if distance - moved >= threshold: no query needed there.
@@ -93,15 +97,16 @@ class MeshBoundary(Constraint):
             clearance = normals[ring] @ point - self._offsets[ring]
             near = ring[np.abs(clearance) < self.threshold]
             triangles.append(near)
-            points.append(np.broadcast_to(point, (len(near), 3)))
+            samples.append(np.full(len(near), k))
         if not triangles:
             self.last_features = 0
-            return []
+            return np.zeros(0, dtype=int), np.zeros(0), np.zeros((0, 3))
         candidates = np.concatenate(triangles)
-        at = np.concatenate(points)
+        sample = np.concatenate(samples)
+        at = sample_points[sample]
         clearance = np.einsum("ij,ij->i", normals[candidates], at) - self._offsets[candidates]
         order = np.argsort(clearance, kind="stable")  # most restrictive first
-        candidates, at, clearance = candidates[order], at[order], clearance[order]
+        candidates, sample, at, clearance = candidates[order], sample[order], at[order], clearance[order]
         # A plane duplicates an earlier (more restrictive) one when their normals agree within
         # merge_angle and their clearances within merge_distance: keep the first of each group.
         candidate_normals = normals[candidates]
@@ -114,16 +119,32 @@ class MeshBoundary(Constraint):
             if not suppressed[i]:
                 kept.append(i)
                 suppressed |= duplicate[i]
-        kept = kept[: self.max_rows]
+        kept = np.array(kept[: self.max_rows])
         self.last_features = len(kept)
-        return [(int(candidates[i]), at[i]) for i in kept]
+        return candidates[kept], self.samples[sample[kept]], at[kept]
 
-    def rows(self, state: CycleState) -> Rows:
-        features = self.features(state)
-        n = state.q.shape[0]
-        if not features:
-            return Rows(np.zeros((0, n)), np.zeros(0), ())
-        normals = self.mesh.face_normals
-        matrix = np.array([normals[t] @ state.point_jacobian(p) for t, p in features])
-        bound = np.array([self.margin - (normals[t] @ p - self._offsets[t]) for t, p in features])
-        return Rows(matrix, bound, tuple(f"{self.name}[triangle {t}]" for t, _ in features))
+    @property
+    def row_count(self) -> int:
+        return self.max_rows
+
+    def labels(self) -> tuple[str, ...]:
+        return self._labels
+
+    def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        """n^T (P_k + dP_k - c) >= margin per feature, normalized; returns the row count."""
+        triangles, distances, points = self.features(state)
+        k = len(triangles)
+        self._labels = tuple(f"{self.name}[triangle {t}]" for t in triangles.tolist())
+        if not k:
+            return 0
+        normals = self.mesh.face_normals[triangles]
+        ax, ay, az = state.tool_axis.tolist()
+        rows = coefficients[:k]
+        rows[:, :3] = normals
+        np.matmul(normals, ((0.0, -az, ay), (az, 0.0, -ax), (-ay, ax, 0.0)), out=rows[:, 3:])
+        rows[:, 3:] *= distances[:, None]
+        norms = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+        rows /= norms[:, None]
+        clearance = np.einsum("ij,ij->i", normals, points) - self._offsets[triangles]
+        bound[:k] = (self.margin - clearance) / norms
+        return k

@@ -1,29 +1,37 @@
 """A controller cycle compiled for fixed objectives and constraints: the QP of
 `ConstrainedController.build`, assembled into preallocated buffers and solved with daqp.
 
-`build()` stays the inspectable reference; a test checks that both give the same solution. Row
-counts are fixed at compile time; a constraint whose count varies (anatomy boundaries) reserves
-`max_rows` and pads unused rows with an inactive row (0 q_dot <= +inf).
+`build()` stays the inspectable reference; a test checks that both give the same solution.
+What makes the cycle cheap (about 1 us per numpy call on a small array, so calls are counted):
+
+- every constraint row is coefficients C (6 per row, on the tip twist) times the tip Jacobian:
+  constraints write C and h, and one product C @ J_tip gives all rows;
+- fixed rows (`Constraint.fixed()`: world half-spaces, polyhedra, point/line/plane fixtures) have
+  constant C, written once here, and h = h0 - K p_tip for all of them in one product;
+- rows stay in the two-sided form h / dt <= C J q_dot (+ slack) <= inf that daqp takes, so
+  nothing is negated; slack columns are +1 (rows are normalized) and the slack block of the
+  Hessian and the slack bounds are constant;
+- the objective Hessian is A^T A with A = [sqrt(2 W^2) J_tip; constant rows], one product;
+- every buffer view is made once.
+
+Rows are stacked in this order: fixed constraints, then the others (rows, slack variables and
+`active` follow it). A constraint whose row count varies (anatomy boundaries) reserves
+`row_count` rows and pads unused ones with an inactive row (0 q_dot >= -inf).
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 import daqp
 import numpy as np
 
 from teleop.controller.constraints import Constraint
-from teleop.controller.controller import (
-    ACTIVE_TOLERANCE,
-    ConstrainedController,
-    ControlSolution,
-    SolveStatus,
-    normalize_rows,
-)
+from teleop.controller.controller import ConstrainedController, ControlSolution, SolveStatus
 from teleop.controller.objectives import JointMotion, TipTracking
 
-_INACTIVE = 1e30
+_INFINITY = 1e30  # daqp's bound for "no bound"
 
 
 class CompiledCycle:
@@ -34,105 +42,185 @@ class CompiledCycle:
             raise ValueError(
                 "a compiled cycle solves with daqp; use ConstrainedController.step for other solvers"
             )
-        self.controller, self.objectives, self.constraints = controller, list(objectives), list(constraints)
+        self.controller, self.objectives = controller, list(objectives)
         state = controller.state
         if state.q.shape[0] != controller.model.nq or not np.any(state.jacobian):
             state.update(np.clip(np.zeros(controller.model.nq), controller.lower, controller.upper))
-        self.counts = [getattr(c, "max_rows", None) or len(c.rows(state).bound) for c in self.constraints]
-        self.offsets = np.cumsum([0, *self.counts]).tolist()
-        n = controller.model.nv
-        self.soft = [(i, c.soft) for i, c in enumerate(self.constraints) if c.soft is not None]
-        slack_rows = [r for i, _ in self.soft for r in range(self.offsets[i], self.offsets[i + 1])]
-        self.slack_rows = tuple(slack_rows)
-        rows, size = self.offsets[-1], n + len(slack_rows)
-        self.n, self.rows, self.size = n, rows, size
-        self.H_J = np.zeros((rows, n))
+        n, dt = controller.model.nv, controller.dt
+        fixed = [c for c in constraints if c.fixed() is not None]
+        dynamic = [c for c in constraints if c.fixed() is None]
+        self.constraints = fixed + dynamic
+        counts = [c.row_count for c in self.constraints]
+        offsets = np.cumsum([0, *counts]).tolist()
+        rows, fixed_rows = offsets[-1], offsets[len(fixed)]
+        soft_of_row = {
+            r: c.soft
+            for i, c in enumerate(self.constraints)
+            if c.soft is not None
+            for r in range(offsets[i], offsets[i + 1])
+        }
+        slack_rows = list(soft_of_row)
+        size = n + len(slack_rows)
+        self.n, self.rows, self.size, self.dt = n, rows, size, dt
+        self._inverse_dt = 1.0 / dt
+
+        # Constraint rows: C (rows, 6) and h (rows,); A = [C J | slack], lower = [lb; h / dt].
+        self.coefficients = np.zeros((rows, 6))
         self.bound = np.zeros(rows)
-        self.G = np.zeros((rows, size))
+        self.A = np.zeros((rows, size))
+        # daqp's upper and lower bounds, [variables; rows], as the two rows of one array so
+        # that the joint bounds are computed in place for both.
+        self._bounds = np.array([np.full(size + rows, _INFINITY), np.full(size + rows, -_INFINITY)])
+        self.upper, self.lower = self._bounds[0], self._bounds[1]
+        for r, column in zip(slack_rows, range(n, size), strict=True):
+            self.A[r, column] = 1.0
+        self.lower[n:size] = 0.0
+        self.upper[n:size] = [soft_of_row[r].slack_limit / dt for r in slack_rows]
+        self._row_view, self._lower_rows = self.A[:, :n], self.lower[size:]
+
+        if fixed:
+            forms = [c.fixed() for c in fixed]
+            self.coefficients[:fixed_rows] = np.vstack([f.coefficients for f in forms])
+            self._fixed_offsets = np.concatenate([f.offsets for f in forms])
+            self._fixed_gain = np.vstack([f.gain for f in forms])
+        self._fixed_bound = self.bound[:fixed_rows]
+        self._fixed_product = np.zeros(fixed_rows)
+        self._has_fixed = bool(fixed)
+        self._dynamic = [
+            (
+                c,
+                self.coefficients[offsets[i] : offsets[i + 1]],
+                self.bound[offsets[i] : offsets[i + 1]],
+                c.variable_rows,
+            )
+            for i, c in enumerate(self.constraints)
+            if i >= len(fixed)
+        ]
+        self._offsets = offsets
+        self._any_variable = any(c.variable_rows for c in dynamic)
+        self.row_labels: list[str | None] = [None] * rows
+        for i, c in enumerate(self.constraints):
+            if not c.variable_rows:
+                self.row_labels[offsets[i] : offsets[i + 1]] = list(c.labels())
+        self._slack_rows = slack_rows
+        self._labels = tuple(self.row_labels)
+        self._slack_labels = tuple(self.row_labels[r] for r in slack_rows)
+
+        # Objective: P[:n, :n] = A_obj^T A_obj + (dynamic generic terms), c = ...
         self.P = np.zeros((size, size))
         self.c = np.zeros(size)
-        self.upper = np.zeros(size + rows)
-        self.lower = np.full(size + rows, -_INACTIVE)
-        self._slack_cost = np.array([2.0 * s.cost for i, s in self.soft for _ in range(self.counts[i])])
-        self._slack_limit = np.array(
-            [s.slack_limit / controller.dt for i, s in self.soft for _ in range(self.counts[i])]
-        )
-        self._slack_diagonal = (np.arange(n, size), np.arange(n, size))
-        self._slack_entries = (np.array(slack_rows, dtype=int), np.arange(n, size))
-        self.row_labels: list[str | None] = [None] * rows
-        self._variable = [hasattr(c, "max_rows") for c in self.constraints]
-        for i, constraint in enumerate(self.constraints):
-            if not self._variable[i]:
-                self.row_labels[self.offsets[i] : self.offsets[i + 1]] = list(constraint.rows(state).labels)
-        self.build_us = 0.0
-        self._dynamic = [o for o in self.objectives if not isinstance(o, JointMotion)]
-        self._constant_hessian = np.zeros((n, n))
+        for r, column in zip(slack_rows, range(n, size), strict=True):
+            self.P[column, column] = 2.0 * soft_of_row[r].cost
+        tracking = [o for o in self.objectives if isinstance(o, TipTracking)]
+        constant = np.zeros((n, n))
         for objective in self.objectives:
             if isinstance(objective, JointMotion):
                 term = objective.term(state)
-                self._constant_hessian += 2.0 * (term.matrix.T * term.weights**2) @ term.matrix
+                constant += 2.0 * (term.matrix.T * term.weights**2) @ term.matrix
+        self._generic = [o for o in self.objectives if not isinstance(o, (TipTracking, JointMotion))]
+        # A constant PSD Hessian as R^T R (eigen-decomposition: it may be singular).
+        values, vectors = np.linalg.eigh(constant)
+        root = (vectors * np.sqrt(np.clip(values, 0.0, None))).T
+        tracked = 6 * len(tracking)
+        self._objective_rows = np.zeros((tracked + n, n))
+        self._objective_rows[tracked:] = root
+        self._tracking = [
+            (
+                self._objective_rows[6 * k : 6 * (k + 1)],
+                self._objective_rows[6 * k : 6 * (k + 1)].T,
+                np.sqrt(2.0) * o.term(state, np.zeros(6)).weights[:, None],
+                -np.sqrt(2.0) * o.term(state, np.zeros(6)).weights / dt,
+                np.zeros(6),
+            )
+            for k, o in enumerate(tracking)
+        ]
+        self._objective_rows_t = self._objective_rows.T
+        self._hessian, self._gradient = self.P[:n, :n], self.c[:n]
+        self._gradient_part = np.zeros(n)
+        self._constant_hessian = constant
+
+        # Joint bounds (ConstrainedController.joint_bounds), written into [upper; lower][:, :n].
+        self._limits = np.vstack((controller.upper, controller.lower))
+        self._limit_scale = controller.limit_gain / dt
+        self._speed = controller.velocity_limit.copy()
+        self._minus_speed = -self._speed
+        self._joint_bounds = self._bounds[:, :n]
+        self._settings = controller.solver_settings
+        self.build_us = 0.0
 
     def assemble(self, q: np.ndarray, targets: dict) -> None:
         start = time.perf_counter()
-        controller, state = self.controller, self.controller.state
+        state = self.controller.state
         state.update(q)
-        n, dt = self.n, controller.dt
-        P, c = self.P, self.c
-        block = P[:n, :n]
-        block[:] = self._constant_hessian
-        c[:n] = 0.0
-        # Joint-motion terms never change: their Hessian was added once at compile time.
-        for objective in self._dynamic:
-            term = (
-                objective.term(state, targets["tip"])
-                if isinstance(objective, TipTracking)
-                else objective.term(state)
-            )
+        jacobian = state.jacobian
+        multiply, matmul = np.multiply, np.matmul
+
+        if self._has_fixed:
+            matmul(self._fixed_gain, state.tip_position, out=self._fixed_product)
+            np.subtract(self._fixed_offsets, self._fixed_product, out=self._fixed_bound)
+        for constraint, coefficients, bound, variable in self._dynamic:
+            k = constraint.write(state, coefficients, bound)
+            if variable:
+                coefficients[k:] = 0.0
+                bound[k:] = -_INFINITY
+        if self._any_variable:
+            self._relabel()
+        matmul(self.coefficients, jacobian, out=self._row_view)
+        multiply(self.bound, self._inverse_dt, out=self._lower_rows)
+
+        if self._tracking:
+            desired = targets["tip"]
+            gradient = self._gradient
+            for index, (rows, rows_t, scale, target_scale, scaled_target) in enumerate(self._tracking):
+                multiply(jacobian, scale, out=rows)
+                multiply(desired, target_scale, out=scaled_target)
+                if index == 0:
+                    matmul(rows_t, scaled_target, out=gradient)
+                else:
+                    gradient += rows_t @ scaled_target
+            matmul(self._objective_rows_t, self._objective_rows, out=self._hessian)
+        else:
+            self._hessian[:] = self._constant_hessian
+            self._gradient[:] = 0.0
+        for objective in self._generic:
+            term = objective.term(state)
             weighted_t = term.matrix.T * (term.weights * term.weights)
-            block += 2.0 * (weighted_t @ term.matrix)
-            c[:n] -= (2.0 / dt) * (weighted_t @ term.target)
-        H_J, bound = self.H_J, self.bound
-        for i, constraint in enumerate(self.constraints):
-            a, b = self.offsets[i], self.offsets[i + 1]
-            if not self._variable[i]:
-                constraint.write(state, H_J[a:b], bound[a:b])
-                continue
-            rows = constraint.rows(state)
-            k = len(rows.bound)
-            H_J[a : a + k] = rows.matrix
-            bound[a : a + k] = rows.bound
-            H_J[a + k : b] = 0.0
-            bound[a + k : b] = -_INACTIVE
-            self.row_labels[a:b] = [*rows.labels, *[None] * (self.counts[i] - k)]
-        if self.rows:
-            inverse = normalize_rows(H_J, bound, dt, self.G[:, :n], self.upper[self.size :])
-            if self.slack_rows:
-                self.G[self._slack_entries] = -inverse[list(self.slack_rows)]
-                P[self._slack_diagonal] = self._slack_cost
-        lower, upper = controller.joint_bounds(q)
-        self.lower[:n], self.upper[:n] = lower, upper
-        if self.slack_rows:
-            self.lower[n : self.size] = 0.0
-            self.upper[n : self.size] = self._slack_limit
+            self._hessian += 2.0 * (weighted_t @ term.matrix)
+            self._gradient -= (2.0 / self.dt) * (weighted_t @ term.target)
+
+        bounds = self._joint_bounds
+        np.subtract(self._limits, q, out=bounds)
+        multiply(bounds, self._limit_scale, out=bounds)
+        np.minimum(bounds, self._speed, out=bounds)
+        np.maximum(bounds, self._minus_speed, out=bounds)
         self.build_us = (time.perf_counter() - start) * 1e6
+
+    def _relabel(self) -> None:
+        for i, constraint in enumerate(self.constraints):
+            if constraint.variable_rows:
+                labels = constraint.labels()
+                a, b = self._offsets[i], self._offsets[i + 1]
+                self.row_labels[a:b] = [*labels, *[None] * (b - a - len(labels))]
 
     def step(self, q: np.ndarray, targets: dict) -> ControlSolution:
         """Assemble and solve; on failure the general controller's fall-backs take over."""
         self.assemble(q, targets)
         start = time.perf_counter()
-        x, _, exitflag, _ = daqp.solve(
-            self.P, self.c, self.G, self.upper, self.lower, **self.controller.solver_settings
-        )
+        x, _, exitflag, info = daqp.solve(self.P, self.c, self.A, self.upper, self.lower, **self._settings)
         solve_us = (time.perf_counter() - start) * 1e6
-        if exitflag < 1 or not np.isfinite(x).all():
+        if exitflag < 1 or not math.isfinite(x @ x):
             return self.controller.step(q, self.objectives, targets, self.constraints)
-        n, dt = self.n, self.controller.dt
+        n, dt = self.n, self.dt
         q_dot = x[:n]
-        labels = self.row_labels
-        active = tuple(
-            labels[i]
-            for i in np.flatnonzero(self.G @ x - self.upper[self.size :] > -ACTIVE_TOLERANCE)
-            if labels[i]
+        labels = tuple(self.row_labels) if self._any_variable else self._labels
+        return ControlSolution(
+            q_dot * dt,
+            q_dot,
+            SolveStatus.OPTIMAL,
+            self.build_us,
+            solve_us,
+            labels,
+            info["lam"][self.size :].nonzero()[0],
+            tuple(map(labels.__getitem__, self._slack_rows)) if self._any_variable else self._slack_labels,
+            x[n:] * dt,
         )
-        slack = {labels[row]: float(x[n + k] * dt) for k, row in enumerate(self.slack_rows) if labels[row]}
-        return ControlSolution(q_dot * dt, q_dot, SolveStatus.OPTIMAL, active, slack, self.build_us, solve_us)

@@ -1,8 +1,23 @@
 """Constraints in the seed's form H J dq >= h (slides 56, 62-65, 74, 86, 89), as rows per cycle.
 
-Each constraint returns `Rows(H_J, h, labels)` with H_J (k, n) acting on the joint increment dq
-(rad or m over one cycle). Hard rows must hold; soft rows get a slack s >= 0 (slides 69-70):
-H J dq + s >= h, 0 <= s <= s_up, cost eta s^2.
+Every constraint here acts on points of the tool or on its rotation, so its rows are
+coefficients C (k, 6) on the tip twist [dp; dtheta] (world-aligned at the tip) times the tip
+Jacobian: H J = C J_tip. A constraint writes C and h; the controller multiplies by J_tip once
+for all of them.
+
+Rows are written normalized: each coefficient row has unit norm (a zero row stays zero), so its
+bound is a distance in m (or an angle in rad) along a unit direction of tip motion, whatever the
+constraint's natural units (the tip-direction row is m^2 in the seed). A solver's absolute
+tolerance then means the same on every row, and a soft row's slack is in m.
+
+Hard rows must hold; soft rows get a slack s >= 0 (slides 69-70): H J dq + s >= h,
+0 <= s <= s_up, cost eta s^2.
+
+Two kinds:
+- fixed rows (`fixed()` gives their `FixedForm`): C constant and h = h0 - K p_tip with K (k, 3)
+  constant: half-spaces fixed in the world (planes on the tip, polyhedra, point/line/plane
+  fixtures) and constant rows. A compiled cycle evaluates all of them in one product.
+- the others write C and h each cycle (`write`): shaft points, the RCM, other slaves, meshes.
 """
 
 from __future__ import annotations
@@ -16,37 +31,93 @@ from teleop.controller.state import CycleState
 
 @dataclass(frozen=True)
 class Rows:
-    matrix: np.ndarray  # (k, n): H J
+    matrix: np.ndarray  # (k, n): H J, on dq
     bound: np.ndarray  # (k,): h
     labels: tuple[str, ...]
+    coefficients: np.ndarray  # (k, 6): H, on the tip twist; unit rows
 
 
 @dataclass(frozen=True)
 class Softness:
-    """How a soft constraint yields: slack cost eta (per unit of the row, squared) and bound."""
+    """How a soft constraint yields: slack cost eta (per m of the normalized row, squared) and
+    bound (m)."""
 
     cost: float
     slack_limit: float
 
 
+@dataclass(frozen=True)
+class FixedForm:
+    """Rows C [dp; dtheta] >= h0 - K p_tip with constant, normalized C (k, 6), h0 (k,), K (k, 3)."""
+
+    coefficients: np.ndarray
+    offsets: np.ndarray
+    gain: np.ndarray
+
+    @staticmethod
+    def normalized(coefficients, offsets, gain) -> FixedForm:
+        coefficients, offsets = np.array(coefficients, dtype=float), np.array(offsets, dtype=float)
+        norms = np.sqrt(np.einsum("ij,ij->i", coefficients, coefficients))
+        norms[norms == 0.0] = 1.0
+        return FixedForm(
+            coefficients / norms[:, None], offsets / norms, np.array(gain, dtype=float) / norms[:, None]
+        )
+
+    def write(self, tip_position: np.ndarray, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        coefficients[:] = self.coefficients
+        np.subtract(self.offsets, self.gain @ tip_position, out=bound)
+        return len(self.offsets)
+
+
 class Constraint:
+    """`row_count` rows at most; `write` fills the first k of them and returns k (the number
+    of rows may vary per cycle only for constraints that say so with `variable_rows`).
+
+    `write` gets the same buffer views every cycle, zeroed before the first call, so columns
+    that are zero for good (a point constraint's rotation part) need not be rewritten."""
+
     name: str
     soft: Softness | None = None
+    variable_rows = False
 
-    def rows(self, state: CycleState) -> Rows:
+    @property
+    def row_count(self) -> int:
+        return len(self.labels())
+
+    def labels(self) -> tuple[str, ...]:
+        """Labels of the rows written by the last `write` (all of them for fixed counts)."""
         raise NotImplementedError
 
-    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
-        """Write the rows into preallocated views (the compiled cycle's path); the hot
-        constraints implement this and derive `rows` from it, so their math exists once."""
-        rows = self.rows(state)
-        matrix[:] = rows.matrix
-        bound[:] = rows.bound
+    def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        raise NotImplementedError
 
-    def _written_rows(self, state: CycleState, labels: tuple[str, ...]) -> Rows:
-        matrix, bound = np.empty((len(labels), state.jacobian.shape[1])), np.empty(len(labels))
-        self.write(state, matrix, bound)
-        return Rows(matrix, bound, labels)
+    def fixed(self) -> FixedForm | None:
+        """The constant form of the rows, when they have one (a compiled cycle then evaluates
+        them together with the other fixed rows)."""
+        return None
+
+    def rows(self, state: CycleState) -> Rows:
+        coefficients, bound = np.zeros((self.row_count, 6)), np.zeros(self.row_count)
+        k = self.write(state, coefficients, bound)
+        return Rows(coefficients[:k] @ state.jacobian, bound[:k], self.labels()[:k], coefficients[:k])
+
+
+class FixedRows(Constraint):
+    """A constraint whose rows are a `FixedForm`, set by `_fix(C, h0, K, labels)` in the
+    subclass's `__post_init__`."""
+
+    def _fix(self, coefficients, offsets, gain, labels) -> None:
+        object.__setattr__(self, "_fixed", FixedForm.normalized(coefficients, offsets, gain))
+        object.__setattr__(self, "_labels", tuple(labels))
+
+    def fixed(self) -> FixedForm:
+        return self._fixed
+
+    def labels(self) -> tuple[str, ...]:
+        return self._labels
+
+    def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        return self._fixed.write(state.tip_position, coefficients, bound)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -68,20 +139,52 @@ def _perpendicular_basis(axis: np.ndarray) -> np.ndarray:
     return np.array(((ux, uy, uz), (ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux)))
 
 
+def _on_position(directions: np.ndarray) -> np.ndarray:
+    """Coefficients [directions, 0]: rows on the tip's translation."""
+    return np.hstack((directions, np.zeros((len(directions), 3))))
+
+
+def _band_rows(directions6: np.ndarray, error_at_zero: np.ndarray, gain: np.ndarray, tolerance: float):
+    """e - tol <= C x <= e + tol as C x >= e - tol and -C x >= -e - tol, e = e0 - K p."""
+    coefficients = np.vstack((directions6, -directions6))
+    offsets = np.concatenate((error_at_zero - tolerance, -error_at_zero - tolerance))
+    return coefficients, offsets, np.vstack((gain, -gain))
+
+
+_ONES = np.ones(1)  # unit norms, broadcast
+
+
+def shaft_coefficients(
+    directions: np.ndarray, distance: float, axis: np.ndarray, out: np.ndarray
+) -> np.ndarray:
+    """Rows d_i^T J_k of the shaft point `distance` m behind the tip along the tool `axis`:
+    J_k = J_v + distance [axis]x J_w, so C_i = [d_i, distance d_i^T [axis]x]. Written into `out`
+    (k, 6) unnormalized; returns the row norms sqrt(1 + distance^2 |d_i x axis|^2) for unit d_i
+    (a broadcastable 1 at distance 0)."""
+    out[:, :3] = directions
+    if distance == 0.0:
+        out[:, 3:] = 0.0
+        return _ONES
+    ax, ay, az = axis.tolist()
+    np.matmul(directions, ((0.0, -az, ay), (az, 0.0, -ax), (-ay, ax, 0.0)), out=out[:, 3:])
+    out[:, 3:] *= distance
+    return np.sqrt(np.einsum("ij,ij->i", out, out))
+
+
 @dataclass(frozen=True)
-class TipDirection(Constraint):
+class TipDirection(FixedRows):
     """Slide 56: dP_des^T dP_tip >= threshold (m^2): the tip may not move against the desired
-    motion direction. `desired` is the desired tip displacement this cycle (m)."""
+    motion direction. `desired` is the desired tip displacement this cycle (m). Normalized:
+    dP_des_hat^T dP_tip >= threshold / |dP_des|."""
 
     name: str
     desired: np.ndarray
     threshold: float = 0.0
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
-        return Rows(
-            (self.desired @ state.jacobian[:3])[None, :], np.array([self.threshold]), (f"{self.name}",)
-        )
+    def __post_init__(self) -> None:
+        desired = np.asarray(self.desired, dtype=float)[None, :]
+        self._fix(_on_position(desired), [self.threshold], np.zeros((1, 3)), (self.name,))
 
 
 @dataclass(frozen=True)
@@ -96,26 +199,41 @@ class BoundaryPlanes(Constraint):
     shaft_points: tuple[float, ...] = (0.0,)
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
-        return self._written_rows(state, self._labels)
-
-    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
-        count = len(self.normals)
-        for k, distance in enumerate(self.shaft_points):
-            point, jacobian = state.shaft_point_and_jacobian(distance)
-            rows = slice(k * count, (k + 1) * count)
-            np.matmul(self.normals, jacobian, out=matrix[rows])
-            np.subtract(self._margin_plus_offsets, self.normals @ point, out=bound[rows])
-
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_offsets", np.einsum("ij,ij->i", self.normals, self.points))
-        object.__setattr__(self, "_margin_plus_offsets", self.margin + self._offsets)
+        normals = np.asarray(self.normals, dtype=float)
+        offsets = np.einsum("ij,ij->i", normals, np.asarray(self.points, dtype=float))
+        object.__setattr__(self, "_unit_normals", normals / np.linalg.norm(normals, axis=1, keepdims=True))
+        object.__setattr__(self, "_limits", (self.margin + offsets) / np.linalg.norm(normals, axis=1))
         labels = [
             f"{self.name}[plane {b}, point {k}]"
             for k in range(len(self.shaft_points))
             for b in range(len(self.normals))
         ]
         object.__setattr__(self, "_labels", tuple(labels))
+        fixed = None
+        if tuple(self.shaft_points) == (0.0,):  # the tip alone: half-spaces fixed in the world
+            fixed = FixedForm.normalized(_on_position(normals), self.margin + offsets, normals)
+        object.__setattr__(self, "_fixed", fixed)
+
+    def labels(self) -> tuple[str, ...]:
+        return self._labels
+
+    def fixed(self) -> FixedForm | None:
+        return self._fixed
+
+    def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        if self._fixed is not None:
+            return self._fixed.write(state.tip_position, coefficients, bound)
+        count, normals, axis = len(self._unit_normals), self._unit_normals, state.tool_axis
+        for k, distance in enumerate(self.shaft_points):
+            rows = slice(k * count, (k + 1) * count)
+            norms = shaft_coefficients(normals, distance, axis, coefficients[rows])
+            point = state.tip_position - distance * axis
+            np.subtract(self._limits, normals @ point, out=bound[rows])
+            if distance != 0.0:
+                coefficients[rows] /= norms[:, None]
+                bound[rows] /= norms
+        return len(self._labels)
 
 
 def polyhedron_directions(latitudes: int, longitudes: int) -> np.ndarray:
@@ -131,10 +249,11 @@ def polyhedron_directions(latitudes: int, longitudes: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class StayWithinSphere(Constraint):
+class StayWithinSphere(FixedRows):
     """Slides 36-37, 74: the tip within `radius` (m) of `center`, the sphere replaced by the
     circumscribed polyhedron of n x m (+2 polar) faces: u_j^T (P + dP - c) <= r for each
-    direction u_j. Finer polyhedra cut less of the corners: the error shrinks with n x m."""
+    direction u_j, i.e. -u_j^T dP >= u_j^T P - (u_j^T c + r). Finer polyhedra cut less of the
+    corners: the error shrinks with n x m."""
 
     name: str
     center: np.ndarray
@@ -145,23 +264,15 @@ class StayWithinSphere(Constraint):
     directions: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "directions", polyhedron_directions(self.latitudes, self.longitudes))
-        object.__setattr__(self, "_labels", tuple(f"{self.name}[{j}]" for j in range(len(self.directions))))
-        object.__setattr__(self, "_minus_directions", -self.directions)
-        object.__setattr__(
-            self, "_reach", self.directions @ np.asarray(self.center, dtype=float) + self.radius
-        )
-
-    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
-        np.matmul(self._minus_directions, state.jacobian[:3], out=matrix)
-        np.subtract(self.directions @ state.tip_position, self._reach, out=bound)
-
-    def rows(self, state: CycleState) -> Rows:
-        return self._written_rows(state, self._labels)
+        directions = polyhedron_directions(self.latitudes, self.longitudes)
+        object.__setattr__(self, "directions", directions)
+        reach = directions @ np.asarray(self.center, dtype=float) + self.radius
+        labels = [f"{self.name}[{j}]" for j in range(len(directions))]
+        self._fix(_on_position(-directions), -reach, -directions, labels)
 
 
 @dataclass(frozen=True)
-class StayOnPoint(Constraint):
+class StayOnPoint(FixedRows):
     """Slide 62: the tip stays at (moves onto) `point`: |P + dP - point| <= tolerance per axis,
     as two-sided rows. The tolerance (m) keeps the fixture a band rather than an equality that
     rounding alone could violate."""
@@ -171,20 +282,21 @@ class StayOnPoint(Constraint):
     tolerance: float = 1e-6
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
-        return _band(self.name, "xyz", state.jacobian[:3], self.point - state.tip_position, self.tolerance)
+    def __post_init__(self) -> None:
+        identity = np.eye(3)
+        point = np.asarray(self.point, dtype=float)
+        self._fix(
+            *_band_rows(_on_position(identity), point, identity, self.tolerance),
+            _band_labels(self.name, "xyz"),
+        )
 
 
-def _band(name: str, axes: str, matrix: np.ndarray, error: np.ndarray, tolerance: float) -> Rows:
-    """error - tol <= M dq <= error + tol as rows M dq >= error - tol, -M dq >= -error - tol."""
-    labels = tuple(f"{name}[{a}>=]" for a in axes) + tuple(f"{name}[{a}<=]" for a in axes)
-    return Rows(
-        np.concatenate((matrix, -matrix)), np.concatenate((error - tolerance, -error - tolerance)), labels
-    )
+def _band_labels(name: str, axes: str) -> tuple[str, ...]:
+    return tuple(f"{name}[{a}>=]" for a in axes) + tuple(f"{name}[{a}<=]" for a in axes)
 
 
 @dataclass(frozen=True)
-class MoveAlongLine(Constraint):
+class MoveAlongLine(FixedRows):
     """Slide 62: the tip stays on the line through `point` along `direction`: its two lateral
     errors stay within `tolerance` (m) and go there if outside; motion along the line is free."""
 
@@ -194,10 +306,11 @@ class MoveAlongLine(Constraint):
     tolerance: float = 1e-6
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
+    def __post_init__(self) -> None:
         basis = _perpendicular_basis(_unit(self.direction))
-        error = basis @ (self.point - state.tip_position)
-        return _band(self.name, "uv", basis @ state.jacobian[:3], error, self.tolerance)
+        error = basis @ np.asarray(self.point, dtype=float)
+        rows = _band_rows(_on_position(basis), error, basis, self.tolerance)
+        self._fix(*rows, _band_labels(self.name, "uv"))
 
 
 @dataclass(frozen=True)
@@ -210,22 +323,30 @@ class MoveAlongCurve(Constraint):
     tolerance: float = 1e-6
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
-        starts, ends = self.curve[:-1], self.curve[1:]
-        segment = ends - starts
-        t = np.clip(
-            np.einsum("ij,ij->i", state.tip_position - starts, segment)
-            / np.einsum("ij,ij->i", segment, segment),
-            0,
-            1,
-        )
-        nearest = starts + t[:, None] * segment
-        i = int(np.argmin(np.linalg.norm(nearest - state.tip_position, axis=1)))
-        return MoveAlongLine(self.name, nearest[i], segment[i], self.tolerance, self.soft).rows(state)
+    def __post_init__(self) -> None:
+        curve = np.asarray(self.curve, dtype=float)
+        segments = curve[1:] - curve[:-1]
+        lines = [
+            MoveAlongLine(self.name, s, d, self.tolerance) for s, d in zip(curve[:-1], segments, strict=True)
+        ]
+        object.__setattr__(self, "_lines", lines)
+        object.__setattr__(self, "_starts", curve[:-1])
+        object.__setattr__(self, "_squared_lengths", np.einsum("ij,ij->i", segments, segments))
+        object.__setattr__(self, "_segments", segments)
+
+    def labels(self) -> tuple[str, ...]:
+        return self._lines[0].labels()
+
+    def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        starts, tip = self._starts, state.tip_position
+        t = np.clip(np.einsum("ij,ij->i", tip - starts, self._segments) / self._squared_lengths, 0, 1)
+        nearest = starts + t[:, None] * self._segments
+        i = int(np.argmin(np.einsum("ij,ij->i", nearest - tip, nearest - tip)))
+        return self._lines[i].write(state, coefficients, bound)
 
 
 @dataclass(frozen=True)
-class StayOnPlane(Constraint):
+class StayOnPlane(FixedRows):
     """Slide 62: |n^T (P + dP - p0)| <= tolerance (m)."""
 
     name: str
@@ -234,14 +355,14 @@ class StayOnPlane(Constraint):
     tolerance: float = 1e-6
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
-        n = _unit(self.normal)
-        error = np.array([n @ (self.point - state.tip_position)])
-        return _band(self.name, "n", (n @ state.jacobian[:3])[None, :], error, self.tolerance)
+    def __post_init__(self) -> None:
+        n = _unit(self.normal)[None, :]
+        error = n @ np.asarray(self.point, dtype=float)
+        self._fix(*_band_rows(_on_position(n), error, n, self.tolerance), _band_labels(self.name, "n"))
 
 
 @dataclass(frozen=True)
-class RotateAboutLine(Constraint):
+class RotateAboutLine(FixedRows):
     """Slide 62: the tool may rotate only about `axis` (world): the angular motion across the
     axis stays within `tolerance` rad per cycle."""
 
@@ -250,9 +371,11 @@ class RotateAboutLine(Constraint):
     tolerance: float = 1e-6  # rad per cycle
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
+    def __post_init__(self) -> None:
         basis = _perpendicular_basis(_unit(self.axis))
-        return _band(self.name, "uv", basis @ state.jacobian[3:], np.zeros(2), self.tolerance)
+        on_rotation = np.hstack((np.zeros((2, 3)), basis))
+        rows = _band_rows(on_rotation, np.zeros(2), np.zeros((2, 3)), self.tolerance)
+        self._fix(*rows, _band_labels(self.name, "uv"))
 
 
 @dataclass(frozen=True)
@@ -267,17 +390,19 @@ class RemoteCenterOfMotion(Constraint):
     shaft_length: float
     soft: Softness | None = None
 
-    def rows(self, state: CycleState) -> Rows:
-        return self._written_rows(state, self._labels)
-
     def __post_init__(self) -> None:
         object.__setattr__(self, "_port", tuple(np.asarray(self.port, dtype=float).tolist()))
         labels = tuple(f"{self.name}[{side}]" for side in ("+u", "+v", "-u", "-v"))
         object.__setattr__(self, "_labels", labels)
 
-    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
-        # The four rows as one (4, 6) coefficient matrix on the tip Jacobian, built in floats:
-        # +u row: -(u J_v - along v J_w), +v row: -(v J_v + along u J_w), then their negatives.
+    def labels(self) -> tuple[str, ...]:
+        return self._labels
+
+    def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        # The shaft point nearest the port, a m behind the tip (clipped to the shaft), moves by
+        # J_v dq - a dtheta x axis: along u by u^T J_v dq - a v^T J_w dq, along v by
+        # v^T J_v dq + a u^T J_w dq. Four (4, 6) coefficient rows in floats, each of norm
+        # sqrt(1 + a^2) before the scaling.
         ax, ay, az = state.tip_rotation[:, 2].tolist()
         px, py, pz = state.tip_position.tolist()
         ox, oy, oz = self._port
@@ -291,18 +416,19 @@ class RemoteCenterOfMotion(Constraint):
         length = (ux * ux + uy * uy + uz * uz) ** 0.5
         ux, uy, uz = ux / length, uy / length, uz / length
         vx, vy, vz = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
-        coefficients = np.array(
-            (
-                (-ux, -uy, -uz, a * vx, a * vy, a * vz),
-                (-vx, -vy, -vz, -a * ux, -a * uy, -a * uz),
-                (ux, uy, uz, -a * vx, -a * vy, -a * vz),
-                (vx, vy, vz, a * ux, a * uy, a * uz),
-            )
-        )
-        np.matmul(coefficients, state.jacobian, out=matrix)
+        scale = 1.0 / (1.0 + a * a) ** 0.5
+        ux, uy, uz, vx, vy, vz = ux * scale, uy * scale, uz * scale, vx * scale, vy * scale, vz * scale
+        avx, avy, avz, aux, auy, auz = a * vx, a * vy, a * vz, a * ux, a * uy, a * uz
+        coefficients.reshape(-1)[:] = [
+            *(-ux, -uy, -uz, avx, avy, avz),
+            *(-vx, -vy, -vz, -aux, -auy, -auz),
+            *(ux, uy, uz, -avx, -avy, -avz),
+            *(vx, vy, vz, aux, auy, auz),
+        ]
         sx, sy, sz = px - a * ax - ox, py - a * ay - oy, pz - a * az - oz
-        eu, ev, tol = ux * sx + uy * sy + uz * sz, vx * sx + vy * sy + vz * sz, self.tolerance
-        bound[:] = (eu - tol, ev - tol, -eu - tol, -ev - tol)
+        eu, ev, tol = ux * sx + uy * sy + uz * sz, vx * sx + vy * sy + vz * sz, self.tolerance * scale
+        bound[:] = [eu - tol, ev - tol, -eu - tol, -ev - tol]
+        return 4
 
 
 @dataclass(frozen=True)
@@ -323,17 +449,36 @@ class SlaveCollision(Constraint):
     def __post_init__(self) -> None:
         object.__setattr__(self, "other_points", np.atleast_2d(np.asarray(self.other_points, dtype=float)))
         object.__setattr__(self, "other_motions", np.atleast_2d(np.asarray(self.other_motions, dtype=float)))
+        object.__setattr__(self, "_moving", bool(self.other_motions.any()))
         object.__setattr__(self, "_labels", tuple(f"{self.name}[{i}]" for i in range(len(self.other_points))))
+        k = len(self.other_points)  # scratch buffers for write()
+        object.__setattr__(self, "_separation", np.zeros((k, 3)))
+        object.__setattr__(self, "_squares", np.zeros((k, 3)))
+        object.__setattr__(self, "_distance", np.zeros((k, 1)))
+        object.__setattr__(self, "_distance_flat", self._distance[:, 0])
+        object.__setattr__(self, "_ones", np.ones(3))
 
-    def write(self, state: CycleState, matrix: np.ndarray, bound: np.ndarray) -> None:
-        point, jacobian = state.shaft_point_and_jacobian(self.shaft_point)
-        separation = point - self.other_points
-        distance = np.sqrt(np.einsum("ij,ij->i", separation, separation))
-        d_hat = separation / distance[:, None]
-        np.matmul(d_hat, jacobian, out=matrix)
-        np.subtract(self.safe_distance, distance, out=bound)
-        if self.other_motions.any():
+    def labels(self) -> tuple[str, ...]:
+        return self._labels
+
+    def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        if self.shaft_point:
+            axis = state.tool_axis
+            d_hat = self._separation
+            np.subtract(state.tip_position - self.shaft_point * axis, self.other_points, out=d_hat)
+        else:  # d_hat goes straight into the translation columns; the rotation ones stay 0
+            d_hat = coefficients[:, :3]
+            np.subtract(state.tip_position, self.other_points, out=d_hat)
+        distance = self._distance
+        np.multiply(d_hat, d_hat, out=self._squares)
+        np.matmul(self._squares, self._ones, out=self._distance_flat)
+        np.sqrt(distance, out=distance)
+        np.divide(d_hat, distance, out=d_hat)
+        np.subtract(self.safe_distance, self._distance_flat, out=bound)
+        if self._moving:
             bound += np.einsum("ij,ij->i", self.other_motions, d_hat)
-
-    def rows(self, state: CycleState) -> Rows:
-        return self._written_rows(state, self._labels)
+        if self.shaft_point:
+            norms = shaft_coefficients(d_hat, self.shaft_point, axis, coefficients)
+            coefficients /= norms[:, None]
+            bound /= norms
+        return len(self._labels)

@@ -1,6 +1,6 @@
 """The constrained slave controller: one QP per cycle (seed slides 36-39, 55-57, 69-80, 86-89).
 
-Decision variables x = [q_dot; s]: joint VELOCITIES (rad/s or m/s; the increment is
+Decision variables x = [q_dot; s / dt]: joint VELOCITIES (rad/s or m/s; the increment is
 dq = q_dot dt) and one slack per soft row. Velocity units keep the solution far above the
 tolerances of first-order solvers (REFERENCE.md §5: in increment units, ~6e-4 rad, OSQP's
 error is as large as the solution).
@@ -10,8 +10,15 @@ error is as large as the solution).
                H J dq + s >= h, 0 <= s <= s_up   (soft rows)
                joint position and velocity limits as bounds on q_dot (slide 86)
 
-Starting outside a joint limit is recovered, not failed (Pink #206): that joint's bounds become
-"toward the range, at most at the velocity limit". A failed or infeasible solve never raises: it
+Constraint rows come normalized (unit coefficient rows on the tip twist, see `constraints`), so
+G = -H J and h' = -h / dt need no further scaling: the solver's tolerance is in m/s (or rad/s)
+of tip motion on every row.
+
+`active` lists the rows of the solver's final active set: those with a nonzero multiplier
+(daqp reports it exactly; for other solvers, multipliers above ACTIVE_TOLERANCE count).
+
+Starting outside a joint limit is recovered, not failed (Pink #206): that joint's bounds both
+point back toward the range, at most at the velocity limit. A failed or infeasible solve never raises: it
 returns the soft relaxation (every hard row made soft at a steep cost, status RELAXED) or, if
 that fails too, zero velocity (status HELD); the caller counts those.
 """
@@ -19,7 +26,8 @@ that fails too, zero velocity (status HELD); the caller counts those.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 import daqp
@@ -34,21 +42,6 @@ from teleop.controller.state import CycleState
 RELAXED_COST = 1e9  # per (row unit)^2: steeper than any configured soft layer
 _RELAXED = Softness(RELAXED_COST, np.inf)
 ACTIVE_TOLERANCE = 1e-9
-
-
-def normalize_rows(
-    H_J: np.ndarray, bound: np.ndarray, dt: float, G_out: np.ndarray, h_out: np.ndarray
-) -> np.ndarray:
-    """H J dq >= h as G q_dot <= h': G = -H J / |H J|, h' = -h / (|H J| dt), each row scaled to
-    unit norm in q_dot (the feasible set is unchanged) so that a solver's absolute tolerance
-    means the same for a row in m^2 (tip direction) as for one in m. Returns 1 / |H J| (the
-    slack columns' coefficient scale)."""
-    norms = np.sqrt(np.einsum("ij,ij->i", H_J, H_J))
-    norms[norms == 0.0] = 1.0
-    inverse = 1.0 / norms
-    np.multiply(H_J, -inverse[:, None], out=G_out)
-    np.multiply(bound, -inverse / dt, out=h_out)
-    return inverse
 
 
 class SolveStatus(Enum):
@@ -76,13 +69,33 @@ class ControlProblem:
 
 @dataclass(frozen=True)
 class ControlSolution:
+    """One cycle's answer. `active` (labels of the rows with a nonzero multiplier) and `slack`
+    (label -> slack, m) are derived on demand from `active_rows` and `slack_values`, so a
+    1 kHz loop that only counts them never builds label tuples."""
+
     dq: np.ndarray
     q_dot: np.ndarray
     status: SolveStatus
-    active: tuple[str, ...]
-    slack: dict[str, float]
     build_us: float
     solve_us: float
+    row_labels: Sequence[str | None] = ()
+    active_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))  # into row_labels
+    slack_labels: Sequence[str | None] = ()  # None: a padding row
+    slack_values: np.ndarray = field(default_factory=lambda: np.zeros(0))  # m, one per soft row
+
+    @property
+    def active(self) -> tuple[str, ...]:
+        labels = self.row_labels
+        return tuple(label for label in map(labels.__getitem__, self.active_rows.tolist()) if label)
+
+    @property
+    def slack(self) -> dict[str, float]:
+        pairs = zip(self.slack_labels, self.slack_values.tolist(), strict=True)
+        return {label: value for label, value in pairs if label is not None}
+
+    @property
+    def max_slack(self) -> float:
+        return float(self.slack_values.max()) if len(self.slack_values) else 0.0
 
 
 class ConstrainedController:
@@ -112,25 +125,20 @@ class ConstrainedController:
         # that constraint rows hold to 1e-9 in their own units after a step.
         defaults = {"daqp": {"primal_tol": 1e-12}}.get(solver, {})
         self.solver_settings = {**defaults, **(solver_settings or {})}
+        self.multiplier_tolerance = 0.0 if solver == "daqp" else ACTIVE_TOLERANCE
         self.lower = model.lowerPositionLimit.copy()
         self.upper = model.upperPositionLimit.copy()
         self.velocity_limit = model.velocityLimit.copy()
         self._minus_velocity_limit = -self.velocity_limit
 
     def joint_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on q_dot from the position limits (over one cycle) and the velocity limits."""
+        """Bounds on q_dot: the position limits over one cycle (times `limit_gain`), both
+        clipped to the velocity limits. Inside the range, lower <= 0 <= upper. Outside a limit
+        both bounds point back toward the range: the joint must return by `limit_gain` of
+        its excess per cycle, at most at its velocity limit (recovery, not infeasibility)."""
         v, scale = self.velocity_limit, self.limit_gain / self.dt
-        to_lower = (self.lower - q) * scale
-        to_upper = (self.upper - q) * scale
-        lower = np.maximum(self._minus_velocity_limit, to_lower)
-        upper = np.minimum(v, to_upper)
-        if (to_lower > 0.0).any() or (to_upper < 0.0).any():
-            # Outside a limit: move back toward the range, as fast as allowed.
-            below, above = to_lower > 0.0, to_upper < 0.0
-            lower[below] = np.minimum(to_lower[below] / self.limit_gain, v[below])
-            upper[below] = v[below]
-            upper[above] = np.maximum(to_upper[above] / self.limit_gain, -v[above])
-            lower[above] = -v[above]
+        lower = np.clip((self.lower - q) * scale, self._minus_velocity_limit, v)
+        upper = np.clip((self.upper - q) * scale, self._minus_velocity_limit, v)
         return lower, upper
 
     def build(
@@ -185,10 +193,10 @@ class ConstrainedController:
         if rows:
             H_J = np.concatenate([b.matrix for b in blocks]) if len(blocks) > 1 else blocks[0].matrix
             bound = np.concatenate([b.bound for b in blocks]) if len(blocks) > 1 else blocks[0].bound
-            h = np.empty(rows)
-            inverse = normalize_rows(H_J, bound, dt, G[:, :n], h)
+            np.negative(H_J, out=G[:, :n])
+            h = bound * (-1.0 / dt)
         else:
-            inverse, h = np.zeros(0), np.zeros(0)
+            h = np.zeros(0)
         lower, upper = self.joint_bounds(q)
         if size == n:
             lb, ub = lower, upper
@@ -200,7 +208,7 @@ class ConstrainedController:
         for i, softness in soft_blocks:
             for r in range(offsets[i], offsets[i + 1]):
                 P[k, k] = 2.0 * softness.cost
-                G[r, k] = -inverse[r]
+                G[r, k] = -1.0
                 ub[k] = softness.slack_limit / dt
                 k += 1
         labels = tuple(label for b in blocks for label in b.labels)
@@ -214,9 +222,9 @@ class ConstrainedController:
         would call, without its 5-10 us of conversions per cycle. Every other solver goes
         through qpsolvers."""
         start = time.perf_counter()
+        rows = len(problem.h)
         if self.solver == "daqp":
-            rows = len(problem.h)
-            x, _, exitflag, _ = daqp.solve(
+            x, _, exitflag, info = daqp.solve(
                 problem.P,
                 problem.c,
                 problem.G,
@@ -224,33 +232,37 @@ class ConstrainedController:
                 np.concatenate((problem.lb, np.full(rows, -1e30))) if rows else problem.lb,
                 **self.solver_settings,
             )
-            if exitflag < 1:
-                x = None
+            x, multipliers = (x, info["lam"][len(problem.ub) :]) if exitflag >= 1 else (None, None)
         else:
-            x = qpsolvers.solve_qp(
-                problem.P,
-                problem.c,
-                problem.G if len(problem.h) else None,
-                problem.h if len(problem.h) else None,
-                lb=problem.lb,
-                ub=problem.ub,
+            solution = qpsolvers.solve_problem(
+                qpsolvers.Problem(
+                    problem.P,
+                    problem.c,
+                    problem.G if rows else None,
+                    problem.h if rows else None,
+                    lb=problem.lb,
+                    ub=problem.ub,
+                ),
                 solver=self.solver,
                 **self.solver_settings,
             )
+            x = solution.x if solution.found else None
+            multipliers = solution.z if rows and solution.z is not None else np.zeros(rows)
         solve_us = (time.perf_counter() - start) * 1e6
         if x is None or not np.isfinite(x).all():
             return None
-        n = problem.dof
-        labels = problem.row_labels
-        active = (
-            tuple(labels[i] for i in np.flatnonzero(problem.G @ x - problem.h > -ACTIVE_TOLERANCE))
-            if labels
-            else ()
-        )
-        slack = {labels[row]: float(x[n + k] * problem.dt) for k, row in enumerate(problem.slack_rows)}
+        n, labels = problem.dof, problem.row_labels
         q_dot = x[:n]
         return ControlSolution(
-            q_dot * problem.dt, q_dot, SolveStatus.OPTIMAL, active, slack, problem.build_us, solve_us
+            q_dot * problem.dt,
+            q_dot,
+            SolveStatus.OPTIMAL,
+            problem.build_us,
+            solve_us,
+            labels,
+            np.flatnonzero(np.abs(multipliers) > self.multiplier_tolerance),
+            tuple(labels[row] for row in problem.slack_rows),
+            x[n:] * problem.dt,
         )
 
     def step(
@@ -274,14 +286,6 @@ class ConstrainedController:
         relaxed = self.build(q, terms, constraints, relax_hard=True)
         solution = self.solve(relaxed)
         if solution is not None:
-            return ControlSolution(
-                solution.dq,
-                solution.q_dot,
-                SolveStatus.RELAXED,
-                solution.active,
-                solution.slack,
-                relaxed.build_us,
-                solution.solve_us,
-            )
+            return replace(solution, status=SolveStatus.RELAXED, build_us=relaxed.build_us)
         zero = np.zeros(problem.dof)
-        return ControlSolution(zero, zero, SolveStatus.HELD, (), {}, problem.build_us, 0.0)
+        return ControlSolution(zero, zero, SolveStatus.HELD, problem.build_us, 0.0)

@@ -113,8 +113,7 @@ class PoseTracking:
     def term(self, state: CycleState) -> Term:
         tip = state.data.oMf[state.tip_frame]
         error = pin.log6(tip.actInv(self.target)).vector
-        body_jacobian = pin.getFrameJacobian(state.model, state.data, state.tip_frame, pin.LOCAL)
-        matrix = -pin.Jlog6(self.target.actInv(tip)) @ body_jacobian
+        matrix = -pin.Jlog6(self.target.actInv(tip)) @ state.body_jacobian
         return Term(matrix, -self.gain * error, self._costs)
 
 

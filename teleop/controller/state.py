@@ -26,22 +26,29 @@ class CycleState:
         self.tip_position = np.zeros(3)
         self.tip_rotation = np.eye(3)
         self.jacobian = np.zeros((6, model.nv))
-        self._shaft_cache = {}
+        self._shaft_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def update(self, q: np.ndarray) -> None:
-        model, data = self.model, self.data
+        """One pinocchio call: computeFrameJacobian runs the forward kinematics of the tip's
+        chain and updates `data.oMf[tip_frame]` (other frames and `data.J` are not updated)."""
         self.q = q
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        placement = data.oMf[self.tip_frame]
-        self.tip_position = placement.translation.copy()
-        self.tip_rotation = placement.rotation.copy()
-        self.jacobian = pin.getFrameJacobian(model, data, self.tip_frame, pin.LOCAL_WORLD_ALIGNED)
-        self._shaft_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self.jacobian = pin.computeFrameJacobian(
+            self.model, self.data, q, self.tip_frame, pin.LOCAL_WORLD_ALIGNED
+        )
+        pose = self.data.oMf[self.tip_frame].homogeneous  # a copy: data is overwritten next cycle
+        self.tip_position, self.tip_rotation = pose[:3, 3], pose[:3, :3]
+        if self._shaft_cache:
+            self._shaft_cache = {}
 
     @property
     def tool_axis(self) -> np.ndarray:
         return self.tip_rotation[:, 2]
+
+    @property
+    def body_jacobian(self) -> np.ndarray:
+        """The tip Jacobian in the tip frame (pinocchio's LOCAL): R^T on both halves."""
+        rotation_t = self.tip_rotation.T
+        return np.vstack((rotation_t @ self.jacobian[:3], rotation_t @ self.jacobian[3:]))
 
     def point_jacobian(self, point: np.ndarray) -> np.ndarray:
         return self.jacobian[:3] - skew(point - self.tip_position) @ self.jacobian[3:]
