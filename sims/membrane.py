@@ -119,6 +119,7 @@ class PeelableMembrane:
         self.free_length = float(np.linalg.norm(np.asarray(grasp, dtype=float) - self.front))
         soft = np.asarray(params.soft_direction, dtype=float)
         self._soft = soft / np.linalg.norm(soft)
+        self._soft_floats = tuple(self._soft.tolist())
         self.tension = 0.0
         self.torn = False
         self.tear_events = 0
@@ -129,20 +130,26 @@ class PeelableMembrane:
         return self.peeled_length * self.params.width
 
     def adhesion(self, pull: np.ndarray) -> float:
+        px, py = float(pull[0]), float(pull[1])
+        return self._adhesion(px, py)
+
+    def _adhesion(self, px: float, py: float) -> float:
         p = self.params
-        planar = np.array((pull[0], pull[1], 0.0))
-        norm = float(np.linalg.norm(planar))
+        norm = math.sqrt(px * px + py * py)
         if norm == 0.0 or p.adhesion_hard == p.adhesion_soft:
             return p.adhesion_hard if norm == 0.0 else p.adhesion_soft
-        cos_phi = float(planar @ self._soft) / norm
+        sx, sy, _ = self._soft_floats
+        cos_phi = (px * sx + py * sy) / norm
         return p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)
 
     def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
         if self.torn:
             self.tension = 0.0
             return np.zeros(3)
-        pull = tip - self.front
-        distance = float(np.linalg.norm(pull))
+        tx, ty, tz = tip.tolist()
+        fx, fy, fz = self._front
+        px, py, pz = tx - fx, ty - fy, tz - fz
+        distance = math.sqrt(px * px + py * py + pz * pz)
         stretch = distance - (self.free_length + self.peeled_length)
         tension = self.params.tension(stretch)
         if tension > self.params.tensile_strength:
@@ -152,10 +159,19 @@ class PeelableMembrane:
             return np.zeros(3)
         self.tension = tension
         self.peak_tension = max(self.peak_tension, tension)
-        excess = tension - self.adhesion(pull)
+        excess = tension - self._adhesion(px, py)
         if excess > 0.0:
             self.peeled_length += excess / self.params.peel_viscosity * dt
             self.front = self.path.at(self.peeled_length)
         if distance == 0.0:
             return np.zeros(3)
-        return -tension * pull / distance  # the flap pulls the tip back toward the front
+        k = -tension / distance  # the flap pulls the tip back toward the front
+        return np.array((k * px, k * py, k * pz))
+
+    @property
+    def front(self) -> np.ndarray:
+        return np.array(self._front)
+
+    @front.setter
+    def front(self, value: np.ndarray) -> None:
+        self._front = tuple(np.asarray(value, dtype=float).tolist())

@@ -64,16 +64,19 @@ class ScriptedOperator:
         self._input.current_position = start.tolist()
         self._input.current_velocity = [0.0, 0.0, 0.0]
         self._input.current_acceleration = [0.0, 0.0, 0.0]
-        self.target = start.copy()
-        self.target_velocity = np.zeros(3)
+        self._target = tuple(start.tolist())
+        self._target_velocity = (0.0, 0.0, 0.0)
         rng = np.random.default_rng(seed)
         # Tremor: 6 sinusoids per axis, 8-12 Hz, random phases; scaled to the RMS asked for.
         self._tremor_frequency = rng.uniform(8.0, 12.0, size=(6, 3))
         self._tremor_phase = rng.uniform(0.0, 2 * np.pi, size=(6, 3))
         self._tremor_gain = params.tremor_amplitude * math.sqrt(2.0 / 6.0)
+        self._tremor_block: list[list[float]] = []
+        self._tremor_index = 0
         delay = round(params.reaction_delay / dt)
-        self._delayed: deque[tuple[np.ndarray, np.ndarray]] = deque(
-            [(start.copy(), np.zeros(3))] * (delay + 1), maxlen=delay + 1
+        at_rest = (tuple(start.tolist()), (0.0, 0.0, 0.0))
+        self._delayed: deque[tuple[tuple[float, ...], tuple[float, ...]]] = deque(
+            [at_rest] * (delay + 1), maxlen=delay + 1
         )
         self._segment, self._segment_start, self._ticks = 0, 0, 0
         self._begin_segment()
@@ -100,12 +103,33 @@ class ScriptedOperator:
             result = self._otg.update(self._input, self._output)
             if result not in (Result.Working, Result.Finished):
                 raise SimError(f"operator.script[{self._segment}]: ruckig failed with {result}")
-            self.target = np.array(self._output.new_position)
-            self.target_velocity = np.array(self._output.new_velocity)
+            self._target = tuple(self._output.new_position)
+            self._target_velocity = tuple(self._output.new_velocity)
             self._output.pass_to_input(self._input)
             return result == Result.Finished
-        self.target_velocity = np.zeros(3)
+        self._target_velocity = (0.0, 0.0, 0.0)
         return (self._ticks - self._segment_start) * self.dt >= segment.duration
+
+    @property
+    def target(self) -> np.ndarray:
+        """The intended hand position now (m, world), before delay and tremor."""
+        return np.array(self._target)
+
+    @property
+    def target_velocity(self) -> np.ndarray:
+        return np.array(self._target_velocity)
+
+    def _tremor(self) -> list[float]:
+        """The tremor displacement (m, 3) at the current tick, evaluated 1024 ticks at a time."""
+        if self._tremor_index == len(self._tremor_block):
+            first = self._ticks
+            t = (first + np.arange(1024))[:, None, None] * self.dt
+            phases = 2 * np.pi * self._tremor_frequency * t + self._tremor_phase
+            self._tremor_block = (self._tremor_gain * np.sin(phases).sum(axis=1)).tolist()
+            self._tremor_index = 0
+        value = self._tremor_block[self._tremor_index]
+        self._tremor_index += 1
+        return value
 
     @property
     def segment(self) -> Segment:
@@ -123,21 +147,21 @@ class ScriptedOperator:
         segment = self.segment
         self.clutch = segment.kind == "clutch"
         self.holding = segment.kind != "release"
-        self._delayed.append((self.target.copy(), self.target_velocity.copy()))
-        target, target_velocity = self._delayed[0]
-        t = self._ticks * self.dt
-        tremor = self._tremor_gain * np.sin(2 * np.pi * self._tremor_frequency * t + self._tremor_phase).sum(
-            axis=0
-        )
+        self._delayed.append((self._target, self._target_velocity))
+        (tx, ty, tz), (ux, uy, uz) = self._delayed[0]
+        ex, ey, ez = self._tremor()
         if not self.holding:
             return np.zeros(6)
-        p = self.params
-        force = p.stiffness * (target + tremor - handle_position) + p.damping * (
-            target_velocity - handle_velocity
-        )
+        k, c = self.params.stiffness, self.params.damping
+        px, py, pz = handle_position.tolist()
+        vx, vy, vz = handle_velocity.tolist()
+        fx = k * (tx + ex - px) + c * (ux - vx)
+        fy = k * (ty + ey - py) + c * (uy - vy)
+        fz = k * (tz + ez - pz) + c * (uz - vz)
         if segment.kind == "push":
-            force = force + segment.force
-        return np.concatenate((force, np.zeros(3)))
+            gx, gy, gz = segment.force.tolist()
+            fx, fy, fz = fx + gx, fy + gy, fz + gz
+        return np.array((fx, fy, fz, 0.0, 0.0, 0.0))
 
 
 def parse_script(data: object, file: str, start: np.ndarray, key: str = "operator.script") -> list[Segment]:

@@ -33,26 +33,8 @@ def _rotation_rows(x: float, y: float, z: float, w: float) -> tuple[Vector, Vect
     )
 
 
-def _apply(rows: tuple[Vector, Vector, Vector], v: Vector) -> Vector:
-    (a, b, c), (d, e, f), (g, h, i) = rows
-    x, y, z = v
-    return (a * x + b * y + c * z, d * x + e * y + f * z, g * x + h * y + i * z)
-
-
-def _neg(v: Vector) -> Vector:
-    return (-v[0], -v[1], -v[2])
-
-
-def _add(a: Vector, b: Vector) -> Vector:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _sub(a: Vector, b: Vector) -> Vector:
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _cross(a: Vector, b: Vector) -> Vector:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+def _within(low: float, value: float, high: float) -> bool:
+    return low <= value <= high
 
 
 def urdf_file(text: str) -> Path:
@@ -101,8 +83,8 @@ class SlaveRobot:
         self.velocity_limit = np.array([joints[j][11] for j in self.joint_indices])
         self._effort = [joints[j][10] for j in self.joint_indices]
         self._shape = (len(self.joint_indices),)
-        self._lower_tolerance = self.lower - 1e-12
-        self._upper_tolerance = self.upper + 1e-12
+        self._lower_list = (self.lower - 1e-12).tolist()
+        self._upper_list = (self.upper + 1e-12).tolist()
         self._unit_gains = [1.0] * len(self.joint_indices)
         for sensor in (self.tip_sensor, self.handle_sensor):
             client.enableJointForceTorqueSensor(self.body, sensor, True)
@@ -133,30 +115,26 @@ class SlaveRobot:
         self._cache_step = -1
         self.servo_jp(q)
 
-    def _check(self, q: np.ndarray) -> None:
-        # One pass for the usual case: NaN fails both comparisons, so it is caught here too.
-        if (
-            q.shape == self._shape
-            and (q >= self._lower_tolerance).all()
-            and (q <= self._upper_tolerance).all()
-        ):
-            return
+    def _check(self, q: np.ndarray) -> list[float]:
+        """q as floats, if within the limits (to 1e-12); raises SimError otherwise."""
+        if q.shape == self._shape:
+            values = q.tolist()
+            # NaN fails every comparison, so it is caught here too.
+            if all(map(_within, self._lower_list, values, self._upper_list)):
+                return values
         if q.shape != self._shape or not np.all(np.isfinite(q)):
             raise SimError(f"joint positions: expected {self.dof} finite values, got {q!r}")
-        if np.any(q < self._lower_tolerance) or np.any(q > self._upper_tolerance):
-            raise SimError(
-                f"joint positions {q.tolist()} outside the limits "
-                f"[{self.lower.tolist()}, {self.upper.tolist()}]"
-            )
+        raise SimError(
+            f"joint positions {q.tolist()} outside the limits [{self.lower.tolist()}, {self.upper.tolist()}]"
+        )
 
     def servo_jp(self, q: np.ndarray) -> None:
         """Command joint positions (rad or m); checked against the URDF's limits."""
-        self._check(q)
         pybullet.setJointMotorControlArray(
             self.body,
             self.joint_indices,
             pybullet.POSITION_CONTROL,
-            targetPositions=q.tolist(),
+            targetPositions=self._check(q),
             forces=self._effort,
             positionGains=self._unit_gains,
             velocityGains=self._unit_gains,
@@ -191,41 +169,63 @@ class SlaveRobot:
         tip_raw, handle_raw = (
             s[2] for s in pybullet.getJointStates(self.body, self._sensor_links, physicsClientId=client_id)
         )
-        # The tip link's frame is its centre of mass (see _link_pose).
+        # The tip link's frame is its centre of mass (see _link_pose). Plain floats, inlined:
+        # this runs every physics step.
         tip_rows = _rotation_rows(*tip_state[1])
         self._tip_position = tip_state[0]
         self._tip_rows = tip_rows
+        self._tip_quaternion = tip_state[1]
+        (a, b, c), (d, e, f), (g, h, i) = tip_rows
         # PyBullet reports, in the child link's frame, minus the loads the distal links put on
-        # the joint (gravity included), the moment about the child's centre of mass.
-        on_tip = _neg(_apply(tip_rows, tip_raw[:3]))
-        tip_moment = _neg(_apply(tip_rows, tip_raw[3:]))
-        # The tip's load is its weight plus the environment's push, -F_t: remove the weight.
-        weight = self._tip_weight_z
-        tip_force = (-on_tip[0], -on_tip[1], -(on_tip[2] - weight))
-        self._tip_wrench = (*tip_force, -tip_moment[0], -tip_moment[1], -tip_moment[2])
+        # the joint (gravity included), the moment about the child's centre of mass. The tip's
+        # load is its weight plus the environment's push, -F_t: remove the weight.
+        x, y, z, u, v, w = tip_raw
+        tip_fx = a * x + b * y + c * z
+        tip_fy = d * x + e * y + f * z
+        tip_fz = g * x + h * y + i * z + self._tip_weight_z
+        tip_mx = a * u + b * v + c * w
+        tip_my = d * u + e * v + f * w
+        tip_mz = g * u + h * v + i * w
+        self._tip_wrench = (tip_fx, tip_fy, tip_fz, tip_mx, tip_my, tip_mz)
 
-        handle_rows = _rotation_rows(*handle_state[1])
-        centre = _apply(handle_rows, handle_state[2])  # sensor point -> handle's centre of mass
-        sensor_point = _sub(handle_state[0], centre)
-        self._handle_point = sensor_point
-        on_handle = _neg(_apply(handle_rows, handle_raw[:3]))
-        moment = _add(_neg(_apply(handle_rows, handle_raw[3:])), _cross(centre, on_handle))
+        (a, b, c), (d, e, f), (g, h, i) = _rotation_rows(*handle_state[1])
+        ox, oy, oz = handle_state[2]  # sensor point -> handle's centre of mass, in the link
+        cx, cy, cz = a * ox + b * oy + c * oz, d * ox + e * oy + f * oz, g * ox + h * oy + i * oz
+        hx, hy, hz = handle_state[0]
+        sx, sy, sz = hx - cx, hy - cy, hz - cz  # the sensor point
+        self._handle_point = (sx, sy, sz)
+        x, y, z, u, v, w = handle_raw
+        nx, ny, nz = -(a * x + b * y + c * z), -(d * x + e * y + f * z), -(g * x + h * y + i * z)
+        # moment about the sensor point: -R m_raw + centre x on_handle
+        mx = -(a * u + b * v + c * w) + (cy * nz - cz * ny)
+        my = -(d * u + e * v + f * w) + (cz * nx - cx * nz)
+        mz = -(g * u + h * v + i * w) + (cx * ny - cy * nx)
         # Remove the tool's weight (at its centre) and the tip's load (at the tip point).
-        weight_arm = _apply(handle_rows, self._handle_weight_arm)
-        weight_force = (0.0, 0.0, self._handle_weight_z)
-        tip_arm = _sub(tip_state[0], sensor_point)
-        hand_force = _add(_sub(on_handle, weight_force), tip_force)
-        hand_moment = _sub(
-            _sub(moment, _cross(weight_arm, weight_force)),
-            _sub(_cross(tip_arm, _neg(tip_force)), self._tip_wrench[3:]),
+        _, _, arm = self._handle_weight_arm
+        wx, wy = c * arm, f * arm  # the weight arm (its z part has no moment with a vertical weight)
+        weight = self._handle_weight_z
+        px, py, pz = tip_state[0]
+        tx, ty, tz = px - sx, py - sy, pz - sz  # tip arm
+        self._handle_wrench = (
+            nx + tip_fx,
+            ny + tip_fy,
+            nz - weight + tip_fz,
+            # moment - weight_arm x (0, 0, weight) - (tip_arm x (-tip_force) - tip_moment)
+            mx - wy * weight + (ty * tip_fz - tz * tip_fy) + tip_mx,
+            my + wx * weight + (tz * tip_fx - tx * tip_fz) + tip_my,
+            mz + (tx * tip_fy - ty * tip_fx) + tip_mz,
         )
-        self._handle_wrench = (*hand_force, *hand_moment)
         self._cache_step = self.world.steps
 
     def measured_cp(self) -> tuple[np.ndarray, np.ndarray]:
         """Tip pose in the world: (position (3,) m, rotation (3, 3)); tool z along the shaft."""
         self._refresh()
         return np.array(self._tip_position), np.array(self._tip_rows)
+
+    def tip_quaternion(self) -> tuple[float, float, float, float]:
+        """Tip orientation as a unit quaternion (x, y, z, w), world frame."""
+        self._refresh()
+        return self._tip_quaternion
 
     def tip_point(self) -> np.ndarray:
         """Tip position (3,) in the world, m (measured_cp without the rotation)."""
@@ -242,6 +242,11 @@ class SlaveRobot:
         the tool's weight and for the tip load carried through the tool."""
         self._refresh()
         return np.array(self._handle_wrench)
+
+    def wrenches(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """`measured_cf()` and `handle_cf()` as tuples of floats (the slave side's hot path)."""
+        self._refresh()
+        return self._tip_wrench, self._handle_wrench
 
     def tip_velocity(self) -> np.ndarray:
         state = self._client.getLinkState(self.body, self.tip_link, computeLinkVelocity=True)
@@ -262,11 +267,18 @@ class SlaveRobot:
     def apply_handle_wrench(self, wrench: np.ndarray) -> None:
         """Apply the operator's world wrench on the handle (at its sensor point) for the next step."""
         self._refresh()
-        values = wrench.tolist()
-        self._client.applyExternalForce(
-            self.body, self.handle_link, values[:3], self._handle_point, pybullet.WORLD_FRAME
+        values, client_id = wrench.tolist(), self.world.client_id
+        pybullet.applyExternalForce(
+            self.body,
+            self.handle_link,
+            values[:3],
+            self._handle_point,
+            pybullet.WORLD_FRAME,
+            physicsClientId=client_id,
         )
-        self._client.applyExternalTorque(self.body, self.handle_link, values[3:], pybullet.WORLD_FRAME)
+        pybullet.applyExternalTorque(
+            self.body, self.handle_link, values[3:], pybullet.WORLD_FRAME, physicsClientId=client_id
+        )
 
     def kinematics(self) -> Kinematics:
         """The pinocchio model built from the same URDF, and the tip frame id."""

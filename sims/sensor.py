@@ -31,30 +31,50 @@ class SensorParams:
         check_fields(self, "sensor", ("dropout_probability", "spike_probability"), high=1.0)
 
 
+_BLOCK = 1024  # readings drawn per call to the generator
+
+
 class SensorModel:
-    """Corrupts exact 3-axis force readings; one seeded generator per sensor."""
+    """Corrupts exact 3-axis force readings; one seeded generator per sensor.
+
+    Every reading consumes 6 normal and 4 uniform numbers, whichever corruptions fire, so the
+    stream (and every later reading) does not depend on them. They are drawn in blocks of
+    1024 readings: one generator call instead of two per reading."""
 
     def __init__(self, params: SensorParams, seed: int, timestep: float) -> None:
         self.params = params
         self._rng = np.random.default_rng(seed)
         self._drift_step = params.bias_drift * math.sqrt(timestep)
         self.bias = np.zeros(3)
+        self._bias = [0.0, 0.0, 0.0]
         self.dropouts = 0
         self.spikes = 0
+        self._normals: list[list[float]] = []
+        self._uniforms: list[list[float]] = []
+        self._next = 0
 
-    def read(self, exact: np.ndarray) -> np.ndarray:
-        params, rng = self.params, self._rng
-        # Draw every random number every time, so that the stream (and so every later reading)
-        # does not depend on which corruptions happened to fire.
-        nx, ny, nz, dx, dy, dz = rng.standard_normal(6).tolist()
-        dropout, spike, spike_axis, spike_sign = rng.random(4).tolist()
-        bias = self.bias
+    def _draw(self) -> None:
+        self._normals = self._rng.standard_normal((_BLOCK, 6)).tolist()
+        self._uniforms = self._rng.random((_BLOCK, 4)).tolist()
+        self._next = 0
+
+    def read(self, exact: np.ndarray | tuple[float, float, float]) -> np.ndarray:
+        params = self.params
+        if self._next == len(self._normals):
+            self._draw()
+        nx, ny, nz, dx, dy, dz = self._normals[self._next]
+        dropout, spike, spike_axis, spike_sign = self._uniforms[self._next]
+        self._next += 1
+        bias = self._bias
         if self._drift_step:
             step = self._drift_step
-            bias += (step * dx, step * dy, step * dz)
-        bx, by, bz = bias.tolist()
+            bias[0] += step * dx
+            bias[1] += step * dy
+            bias[2] += step * dz
+            self.bias = np.array(bias)
+        bx, by, bz = bias
         sigma = params.noise
-        ex, ey, ez = exact.tolist()
+        ex, ey, ez = exact.tolist() if isinstance(exact, np.ndarray) else exact
         reading = [ex + sigma * nx + bx, ey + sigma * ny + by, ez + sigma * nz + bz]
         if spike < params.spike_probability:
             reading[int(spike_axis * 3)] += params.spike_magnitude * (1.0 if spike_sign < 0.5 else -1.0)

@@ -43,20 +43,23 @@ class SlaveSide:
         self.tip_force_sensed = np.zeros(3)
         self.handle_force_sensed = np.zeros(3)
         self.handle_wrench_command: np.ndarray | None = None
+        self._dt = world.timestep
+        self._rate = 1.0 / world.timestep
 
     def step(self) -> None:
-        dt = self.world.timestep
-        tip = self.robot.tip_point()
-        velocity = (tip - self._previous_tip) / dt
-        self._previous_tip = tip
+        robot = self.robot
+        tip = robot.tip_point()
         if self.tissue is not None:
-            on_tool = self.tissue.force_on_tool(tip, velocity, dt)
+            velocity = (tip - self._previous_tip) * self._rate
+            on_tool = self.tissue.force_on_tool(tip, velocity, self._dt)
             self.tissue_force = -on_tool
-            self.robot.apply_tip_force(on_tool)
+            robot.apply_tip_force(on_tool)
+        self._previous_tip = tip
         if self.handle_wrench_command is not None:
-            self.robot.apply_handle_wrench(self.handle_wrench_command)
+            robot.apply_handle_wrench(self.handle_wrench_command)
         self.world.step()
-        self.tip_wrench = self.robot.measured_cf()
-        self.handle_wrench = self.robot.handle_cf()
-        self.tip_force_sensed = self.tip_sensor.read(self.tip_wrench[:3])
-        self.handle_force_sensed = self.handle_sensor.read(self.handle_wrench[:3])
+        tip_wrench, handle_wrench = robot.wrenches()
+        self.tip_wrench = np.array(tip_wrench)
+        self.handle_wrench = np.array(handle_wrench)
+        self.tip_force_sensed = self.tip_sensor.read(tip_wrench[:3])
+        self.handle_force_sensed = self.handle_sensor.read(handle_wrench[:3])

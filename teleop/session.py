@@ -18,6 +18,7 @@ Deterministic for a seed; runs as fast as it can unless `realtime`.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -310,6 +311,7 @@ def run_session(
     split = dict.fromkeys(("operator", "master_loop", "controller", "physics", "trace"), 0.0)
     wall_start = time.perf_counter()
     membrane = slave.tissue if isinstance(slave.tissue, PeelableMembrane) else None
+    handle_reading = np.zeros(6)  # handle force sensed, no moment sensing
     try:
         for tick in range(ticks):
             tip, tip_rotation = robot.measured_cp()
@@ -325,9 +327,9 @@ def run_session(
                 slave.step()
                 split["physics"] += clock() - mark
                 mark = clock()
-                handle_reading = np.concatenate((slave.handle_force_sensed, np.zeros(3)))
-                if not np.all(np.isfinite(handle_reading)):
-                    handle_reading = np.zeros(6)  # a dropped handle sample: no intent this tick
+                handle_reading[:3] = slave.handle_force_sensed
+                if not math.isfinite(handle_reading[0] + handle_reading[1] + handle_reading[2]):
+                    handle_reading[:3] = 0.0  # a dropped handle sample: no intent this tick
                 twist = scaler.step(handle_reading, slave.tip_force_sensed)
                 target = {"tip": twist * control_dt}
                 split["master_loop"] += clock() - mark
@@ -369,7 +371,8 @@ def run_session(
             split["controller"] += clock() - mark
             mark = clock()
             if control_tick:  # between controller cycles the servos hold their last target
-                q = np.clip(q + solution.dq, robot.lower, robot.upper)
+                # The joint bounds of the QP keep q within the limits (servo_jp checks it).
+                q = q + solution.dq
                 robot.servo_jp(q)
             if teleop is not None:
                 slave.step()
@@ -395,8 +398,6 @@ def run_session(
                 ch["master/rotation_xyzw"][tick] = pin.Quaternion(master_rotation).coeffs()
                 ch["slave/desired_position"][tick] = desired_position
 
-            force = float(np.linalg.norm(slave.tissue_force))
-            peak = max(peak, force)
             status = scaler.status
             ch["hand/wrench"][tick] = hand
             ch["tip/force_sensed"][tick] = slave.tip_force_sensed
@@ -404,7 +405,7 @@ def run_session(
             ch["tip/force_exact"][tick] = slave.tip_wrench[:3]
             ch["tissue/force"][tick] = slave.tissue_force
             ch["tip/position"][tick] = tip
-            ch["tip/rotation_xyzw"][tick] = pin.Quaternion(tip_rotation).coeffs()
+            ch["tip/rotation_xyzw"][tick] = robot.tip_quaternion()
             ch["controller/status"][tick] = _STATUS_CODE[solution.status]
             ch["controller/max_slack"][tick] = solution.max_slack
             ch["tool/twist_command"][tick] = twist
@@ -435,6 +436,8 @@ def run_session(
         tick = ticks
     finally:
         wall = time.perf_counter() - wall_start
+        forces = ch["tissue/force"][:tick]
+        peak = float(np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()) if tick else 0.0
         safety_events = 0
         if teleop is not None:
             for event in safety.events:

@@ -32,6 +32,8 @@ from teleop.controller.controller import ConstrainedController, ControlSolution,
 from teleop.controller.objectives import JointMotion, TipTracking
 
 _INFINITY = 1e30  # daqp's bound for "no bound"
+_NO_ROWS = np.zeros(0, dtype=np.intp)
+_NO_SLACK = np.zeros(0)
 
 
 class CompiledCycle:
@@ -165,8 +167,9 @@ class CompiledCycle:
                 bound[k:] = -_INFINITY
         if self._any_variable:
             self._relabel()
-        matmul(self.coefficients, jacobian, out=self._row_view)
-        multiply(self.bound, self._inverse_dt, out=self._lower_rows)
+        if self.rows:
+            matmul(self.coefficients, jacobian, out=self._row_view)
+            multiply(self.bound, self._inverse_dt, out=self._lower_rows)
 
         if self._tracking:
             desired = targets["tip"]
@@ -220,7 +223,7 @@ class CompiledCycle:
             self.build_us,
             solve_us,
             labels,
-            info["lam"][self.size :].nonzero()[0],
+            info["lam"][self.size :].nonzero()[0] if self.rows else _NO_ROWS,
             tuple(map(labels.__getitem__, self._slack_rows)) if self._any_variable else self._slack_labels,
-            x[n:] * dt,
+            x[n:] * dt if self._slack_rows else _NO_SLACK,
         )
