@@ -1,5 +1,9 @@
 """The master loop of one tick: read the device, evaluate the fixtures, add the scaled tip
-force, pass the sum through the safety layer and command the device."""
+force, pass the sum through the safety layer and command the device.
+
+Without the operator (the device's operator-present button released: a hand off the handle,
+a head off the console) nothing is rendered: the command before safety is zero, and the safety
+layer's impulse limit brings the device's force down without a jump."""
 
 from __future__ import annotations
 
@@ -40,8 +44,11 @@ class MasterLoop:
             for fixture in self._kept:
                 fixture.rearm()
         self.fixture_wrench = self.fixtures.evaluate(position, rotation, velocity, angular_velocity)
-        command = self.fixture_wrench.copy()
-        command[:3] += feedback_force
+        if self.device.buttons().operator_present:
+            command = self.fixture_wrench.copy()
+            command[:3] += feedback_force
+        else:
+            command = np.zeros(6)
         self.command_before_safety = command
         self.command_after_safety = self.safety.apply(tick, command, command_fresh, velocity)
         self.device.servo_cf(self.command_after_safety)

@@ -1,8 +1,12 @@
 """A simulated session from a YAML file: operator -> scaling -> controller -> slave -> sensors.
 
-One tick is one physics step (1 ms by default); the controller runs every `control_every`
-ticks (`session.controller_rate_hz`), the servos holding their target in between. Cooperative
-(steady-hand) mode, in this order:
+One tick is 1 ms of simulated time. Three rates are configurable in the `session` section:
+`physics_rate_hz` (1000 Hz times a whole number: that many physics steps per tick, the tissue
+force and sensors updated at each), `master_loop_rate_hz` (the master loop and the scaling,
+1000 Hz divided by a whole number; between cycles the device holds its last command and the
+controller its last target) and `controller_rate_hz` (likewise; between cycles the servos
+hold their last position target). The hand, the operator script and the master device's
+dynamics run every tick. Cooperative (steady-hand) mode, in this order:
   1. the operator's hand wrench from its target and the handle (tip) state of the last tick;
   2. the slave side steps: hand wrench on the handle, tissue force on the tip, physics, sensors;
   3. uForce scaling with limiting turns the sensed handle force and tip force into a tool twist;
@@ -31,6 +35,7 @@ import compliance
 from compliance import FixtureSet
 from compliance.config import read_yaml
 from haptics import (
+    Buttons,
     DeviceSpec,
     MasterDynamics,
     MasterLoop,
@@ -71,7 +76,70 @@ class SessionConfig:
     hand: HandParams
     script: list[Any]
     teleop: TeleopSections | None = None
-    control_every: int = 1  # physics ticks per controller cycle
+    control_every: int = 1  # ticks per controller cycle
+    master_every: int = 1  # ticks per master-loop (and scaling) cycle
+    physics_substeps: int = 1  # physics steps per tick
+
+
+TICK_S = 0.001  # one session tick: 1 ms of simulated time
+_SESSION_KEYS = (
+    "name",
+    "mode",
+    "duration",
+    "seed",
+    "physics_rate_hz",
+    "master_loop_rate_hz",
+    "controller_rate_hz",
+)
+
+
+def _rate(head: dict, key: str, file: str) -> float | None:
+    value = head.get(key)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise SessionConfigError(file, f"session.{key}", value, "a rate > 0 (Hz)")
+    return float(value)
+
+
+def _ticks_per_cycle(head: dict, key: str, file: str) -> int:
+    """A loop slower than (or as fast as) the 1 kHz tick: 1000 Hz divided by a whole number."""
+    rate = _rate(head, key, file)
+    if rate is None:
+        return 1
+    every = 1.0 / (rate * TICK_S)
+    if abs(every - round(every)) > 1e-9 or round(every) < 1:
+        raise SessionConfigError(
+            file, f"session.{key}", rate, "1000 Hz (the tick rate) divided by a whole number: 1000, 500..."
+        )
+    return round(every)
+
+
+def _physics_substeps(head: dict, sim: SimConfig, file: str) -> int:
+    """Physics at the tick rate or faster: a whole number of physics steps per 1 ms tick, from
+    `session.physics_rate_hz` or else from `sim.world.timestep`."""
+    rate = _rate(head, "physics_rate_hz", file)
+    if rate is None:
+        steps = TICK_S / sim.world.timestep
+        if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+            raise SessionConfigError(
+                file,
+                "sim.world.timestep",
+                sim.world.timestep,
+                "1 ms (the tick) divided by a whole number, or set session.physics_rate_hz",
+            )
+        return round(steps)
+    steps = rate * TICK_S
+    if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+        raise SessionConfigError(
+            file, "session.physics_rate_hz", rate, "a whole multiple of 1000 Hz (the tick rate): 2000..."
+        )
+    timestep = sim.world.timestep
+    if abs(timestep - TICK_S / round(steps)) > 1e-12 and abs(timestep - 0.001) > 1e-12:
+        raise SessionConfigError(
+            file, "sim.world.timestep", timestep, f"{TICK_S / round(steps):g} s (1 / session.physics_rate_hz)"
+        )
+    return round(steps)
 
 
 @dataclass(frozen=True)
@@ -173,10 +241,8 @@ def load_session(path: str | Path) -> SessionConfig:
     if not isinstance(head, dict):
         raise SessionConfigError(file, "session", head, "a mapping")
     for key in head:
-        if key not in ("name", "mode", "duration", "seed", "controller_rate_hz"):
-            raise SessionConfigError(
-                file, f"session.{key}", key, "one of: name, mode, duration, seed, controller_rate_hz"
-            )
+        if key not in _SESSION_KEYS:
+            raise SessionConfigError(file, f"session.{key}", key, f"one of: {', '.join(_SESSION_KEYS)}")
     mode = head.get("mode", "cooperative")
     if mode not in ("cooperative", "teleop"):
         raise SessionConfigError(file, "session.mode", mode, "cooperative or teleop")
@@ -187,19 +253,12 @@ def load_session(path: str | Path) -> SessionConfig:
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise SessionConfigError(file, "session.seed", seed, "an integer >= 0")
     sim = parse_sim(document.get("sim") or {}, file)
-    rate = 1.0 / sim.world.timestep
-    control_rate = head.get("controller_rate_hz", rate)
-    if isinstance(control_rate, bool) or not isinstance(control_rate, int | float) or control_rate <= 0:
-        raise SessionConfigError(file, "session.controller_rate_hz", control_rate, "a rate > 0 (Hz)")
-    control_every = rate / control_rate
-    if abs(control_every - round(control_every)) > 1e-9 or round(control_every) < 1:
-        raise SessionConfigError(
-            file,
-            "session.controller_rate_hz",
-            control_rate,
-            f"the physics rate {rate:g} Hz divided by a whole number",
-        )
-    scaling = parse_scaling(document.get("scaling") or {}, file, rate_hz=rate)
+    substeps = _physics_substeps(head, sim, file)
+    if substeps != round(TICK_S / sim.world.timestep):
+        sim = dataclasses.replace(sim, world=dataclasses.replace(sim.world, timestep=TICK_S / substeps))
+    master_every = _ticks_per_cycle(head, "master_loop_rate_hz", file)
+    control_every = _ticks_per_cycle(head, "controller_rate_hz", file)
+    scaling = parse_scaling(document.get("scaling") or {}, file, rate_hz=1.0 / (TICK_S * master_every))
     if scaling.mode != mode:
         raise SessionConfigError(file, "scaling.mode", scaling.mode, f"the session's mode, {mode}")
     controller = parse_controller(document.get("controller") or {}, file)
@@ -230,7 +289,9 @@ def load_session(path: str | Path) -> SessionConfig:
         mode=mode,
         duration=float(duration),
         seed=seed,
-        control_every=round(control_every),
+        control_every=control_every,
+        master_every=master_every,
+        physics_substeps=substeps,
         file=file,
         sim=sim,
         scaling=scaling,
@@ -257,8 +318,9 @@ def run_session(
     `record`, when given, receives the in-memory channels (entity -> (ticks, k) array)."""
     seed = config.seed if seed is None else seed
     sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
-    dt = sim.world.timestep
+    dt = TICK_S
     ticks = round((duration or config.duration) / dt)
+    master_every, substeps = config.master_every, config.physics_substeps
     scaling = config.scaling if limit else dataclasses.replace(config.scaling, limit=None)
     slave = sim.build()
     robot, world = slave.robot, slave.world
@@ -312,11 +374,13 @@ def run_session(
     wall_start = time.perf_counter()
     membrane = slave.tissue if isinstance(slave.tissue, PeelableMembrane) else None
     handle_reading = np.zeros(6)  # handle force sensed, no moment sensing
+    pressed = (False, True)  # the device's buttons: clutch, operator present
     try:
         for tick in range(ticks):
             tip, tip_rotation = robot.measured_cp()
             tip_velocity = (tip - previous_tip) / dt
             previous_tip = tip
+            master_tick = tick % master_every == 0
             if teleop is None:
                 # Cooperative: the hand holds the tool; its force, sensed at the handle, drives it.
                 mark = clock()
@@ -324,14 +388,16 @@ def run_session(
                 slave.handle_wrench_command = hand
                 split["operator"] += clock() - mark
                 mark = clock()
-                slave.step()
+                for _ in range(substeps):
+                    slave.step()
                 split["physics"] += clock() - mark
                 mark = clock()
-                handle_reading[:3] = slave.handle_force_sensed
-                if not math.isfinite(handle_reading[0] + handle_reading[1] + handle_reading[2]):
-                    handle_reading[:3] = 0.0  # a dropped handle sample: no intent this tick
-                twist = scaler.step(handle_reading, slave.tip_force_sensed)
-                target = {"tip": twist * control_dt}
+                if master_tick:
+                    handle_reading[:3] = slave.handle_force_sensed
+                    if not math.isfinite(handle_reading[0] + handle_reading[1] + handle_reading[2]):
+                        handle_reading[:3] = 0.0  # a dropped handle sample: no intent this tick
+                    twist = scaler.step(handle_reading, slave.tip_force_sensed)
+                    target = {"tip": twist * control_dt}
                 split["master_loop"] += clock() - mark
             else:
                 # Teleoperation: the hand moves the master; the slave follows the mapped pose.
@@ -339,6 +405,10 @@ def run_session(
                 master_position, master_rotation = master.measured_cp()
                 master_velocity, _ = master.measured_cv()
                 hand = operator.step(master_position, master_velocity)
+                buttons = (operator.clutch, operator.holding)
+                if buttons != pressed:  # the hand's clutch, and its presence on the handle
+                    master.set_buttons(Buttons(clutch=buttons[0], operator_present=buttons[1]))
+                    pressed = buttons
                 split["operator"] += clock() - mark
                 mark = clock()
                 if operator.clutch and mapping.engaged:
@@ -350,13 +420,14 @@ def run_session(
                 master.step(hand)
                 master_position, master_rotation = master.measured_cp()
                 desired_position, desired_rotation = mapping.desired(master_position, master_rotation)
-                motion = desired_position - tip
-                feedback, limited_velocity = scaler.step(
-                    motion / control_dt, slave.tip_force_sensed, np.eye(3)
-                )
-                rotation = pin.log3(desired_rotation @ tip_rotation.T)
-                target = {"tip": np.concatenate((limited_velocity * control_dt, rotation))}
-                twist = np.concatenate((limited_velocity, rotation / control_dt))
+                if master_tick:
+                    motion = desired_position - tip
+                    feedback, limited_velocity = scaler.step(
+                        motion / control_dt, slave.tip_force_sensed, np.eye(3)
+                    )
+                    rotation = pin.log3(desired_rotation @ tip_rotation.T)
+                    target = {"tip": np.concatenate((limited_velocity * control_dt, rotation))}
+                    twist = np.concatenate((limited_velocity, rotation / control_dt))
                 split["master_loop"] += clock() - mark
             mark = clock()
             control_tick = tick % control_every == 0
@@ -375,13 +446,15 @@ def run_session(
                 q = q + solution.dq
                 robot.servo_jp(q)
             if teleop is not None:
-                slave.step()
+                for _ in range(substeps):
+                    slave.step()
             split["physics"] += clock() - mark
             mark = clock()
             if teleop is not None:
-                stall = teleop.updater_stall
-                alive = stall is None or not (stall[0] <= tick * dt < stall[1])
-                command = master_loop.step(tick, feedback, alive)
+                if master_tick:  # between cycles the device holds its last command
+                    stall = teleop.updater_stall
+                    alive = stall is None or not (stall[0] <= tick * dt < stall[1])
+                    command = master_loop.step(tick, feedback, alive)
                 split["master_loop"] += clock() - mark
                 mark = clock()
                 ch["master/position"][tick] = master_position
@@ -444,6 +517,7 @@ def run_session(
                 trace.event(event.tick, f"safety {event.kind} ({event.value:.4g})", "WARN")
             safety_events = len(safety.events)
         trace.close(tick)
+        physics_steps = world.steps
         world.close()
     limit_params = scaling.limit
     return {
@@ -457,6 +531,9 @@ def run_session(
         "tears": membrane.tear_events if membrane else 0,
         "peeled_length_m": membrane.peeled_length if membrane else 0.0,
         "controller_failures": failures,
+        "physics_steps": physics_steps,
+        "master_loop_cycles": -(-tick // master_every),
+        "controller_cycles": -(-tick // control_every),
         "safety_events": safety_events,
         "trace": str(trace.path),
         "split_us": {stage: round(total / max(tick, 1) * 1e6, 1) for stage, total in split.items()},

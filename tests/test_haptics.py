@@ -9,6 +9,7 @@ import pytest
 from compliance import FixtureSet, plane_forbidden_region, point_attractor
 from haptics import (
     DEVICE_SPECS,
+    Buttons,
     MasterDynamics,
     MasterLoop,
     OperatingState,
@@ -146,3 +147,26 @@ def test_master_loop_sums_fixtures_and_feedback_and_expires_a_stalled_fixture() 
     assert all(f == pytest.approx(0.5) for f in forces[:19])
     assert all(f == 0.0 for f in forces[19:])
     assert loop.step(200, feedback, updater_alive=True)[2] == pytest.approx(0.5)  # re-armed
+
+
+def test_nothing_is_rendered_without_the_operator() -> None:
+    master = SimulatedMaster(TOUCH)
+    master.enable()
+    master.position = np.array([0.0, 0.0, -0.001])
+    floor = plane_forbidden_region("floor", [0, 0, 0], [0, 0, 1], stiffness=500.0)
+    step = 0.1  # N per cycle
+    loop = MasterLoop(master, FixtureSet([floor]), started(layer(max_force_step=step)))
+    feedback = np.array([0.0, 0.2, 0.0])
+    for tick in range(100, 110):  # ramp up to the full command, 0.1 N per cycle at most
+        out = loop.step(tick, feedback, updater_alive=True)
+    np.testing.assert_allclose(out[:3], [0.0, 0.2, 0.5], atol=1e-12)
+    master.set_buttons(Buttons(operator_present=False))
+    norms = []
+    for tick in range(110, 120):
+        out = loop.step(tick, feedback, updater_alive=True)
+        np.testing.assert_array_equal(loop.command_before_safety, np.zeros(6))
+        norms.append(float(np.linalg.norm(out[:3])))
+    # Down along the command's own direction by at most 0.1 N per cycle, then nothing.
+    start = float(np.hypot(0.2, 0.5))
+    np.testing.assert_allclose(norms[:5], [start - step * (k + 1) for k in range(5)], atol=1e-12)
+    assert norms[6:] == [0.0] * 4

@@ -9,7 +9,7 @@ import pytest
 
 from teleop.cli import main
 from teleop.report import summarize, write_report
-from teleop.session import load_session, run_session
+from teleop.session import SessionConfigError, load_session, run_session
 from teleop.trace import read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -216,6 +216,27 @@ def test_controller_rate_is_configurable(tmp_path: Path) -> None:
     bad = tmp_path / "peel_333.yaml"
     bad.write_text(PEEL.read_text().replace("  seed: 1\n", "  seed: 1\n  controller_rate_hz: 333.0\n"))
     assert main(["check", str(bad)]) == 1
+
+
+def test_physics_and_master_loop_rates_are_configurable(tmp_path: Path) -> None:
+    rates = "  seed: 1\n  physics_rate_hz: 2000.0\n  master_loop_rate_hz: 500.0\n"
+    path = tmp_path / "peel_rates.yaml"
+    path.write_text(PEEL.read_text().replace("  seed: 1\n", rates))
+    config = load_session(path)
+    assert (config.physics_substeps, config.master_every, config.control_every) == (2, 2, 1)
+    assert config.sim.world.timestep == pytest.approx(0.0005)
+    assert config.scaling.filter.rate_hz == pytest.approx(500.0)  # the filter runs with the loop
+    summary = run_session(config, tmp_path / "peel_rates.rrd", duration=3.0)
+    ticks = 3000
+    assert summary["simulated_s"] == pytest.approx(3.0)  # a tick is 1 ms whatever the rates
+    assert summary["physics_steps"] == 2 * ticks
+    assert (summary["master_loop_cycles"], summary["controller_cycles"]) == (ticks // 2, ticks)
+    assert summary["tears"] == 0
+    for key, value in (("physics_rate_hz", 1500.0), ("master_loop_rate_hz", 300.0), ("physics_rate_hz", 0)):
+        bad = tmp_path / f"bad_{key}.yaml"
+        bad.write_text(PEEL.read_text().replace("  seed: 1\n", f"  seed: 1\n  {key}: {value}\n"))
+        with pytest.raises(SessionConfigError, match=key):
+            load_session(bad)
 
 
 def test_teleop_check_accepts_every_shipped_config(capsys: pytest.CaptureFixture[str]) -> None:
