@@ -375,10 +375,15 @@ def run_session(
     membrane = slave.tissue if isinstance(slave.tissue, PeelableMembrane) else None
     handle_reading = np.zeros(6)  # handle force sensed, no moment sensing
     pressed = (False, True)  # the device's buttons: clutch, operator present
+    target: dict[str, np.ndarray] = {}  # the controller's targets, updated in place
+    rate = 1.0 / dt
     try:
         for tick in range(ticks):
-            tip, tip_rotation = robot.measured_cp()
-            tip_velocity = (tip - previous_tip) / dt
+            if teleop is None:
+                tip = robot.tip_point()  # the rotation is not needed in cooperative mode
+            else:
+                tip, tip_rotation = robot.measured_cp()
+            tip_velocity = (tip - previous_tip) * rate
             previous_tip = tip
             master_tick = tick % master_every == 0
             if teleop is None:
@@ -397,7 +402,7 @@ def run_session(
                     if not math.isfinite(handle_reading[0] + handle_reading[1] + handle_reading[2]):
                         handle_reading[:3] = 0.0  # a dropped handle sample: no intent this tick
                     twist = scaler.step(handle_reading, slave.tip_force_sensed)
-                    target = {"tip": twist * control_dt}
+                    target["tip"] = twist * control_dt
                 split["master_loop"] += clock() - mark
             else:
                 # Teleoperation: the hand moves the master; the slave follows the mapped pose.
@@ -426,7 +431,7 @@ def run_session(
                         motion / control_dt, slave.tip_force_sensed, np.eye(3)
                     )
                     rotation = pin.log3(desired_rotation @ tip_rotation.T)
-                    target = {"tip": np.concatenate((limited_velocity * control_dt, rotation))}
+                    target["tip"] = np.concatenate((limited_velocity * control_dt, rotation))
                     twist = np.concatenate((limited_velocity, rotation / control_dt))
                 split["master_loop"] += clock() - mark
             mark = clock()
@@ -486,7 +491,6 @@ def run_session(
             ch["controller/solve_us"][tick] = solution.solve_us
             ch["controller/active_rows"][tick] = len(solution.active_rows)
             ch["operator/target"][tick] = operator.target
-            ch["scaling/force_limit"][tick] = force_limit
             if membrane is not None:
                 ch["tissue/state"][tick] = (
                     membrane.peeled_length,
@@ -509,6 +513,7 @@ def run_session(
         tick = ticks
     finally:
         wall = time.perf_counter() - wall_start
+        ch["scaling/force_limit"][:tick] = force_limit  # constant: written once
         forces = ch["tissue/force"][:tick]
         peak = float(np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()) if tick else 0.0
         safety_events = 0
