@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -106,6 +107,12 @@ def command_run(arguments: argparse.Namespace) -> int:
     if arguments.gui:
         from dataclasses import replace
 
+        if sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        ):
+            # PyBullet's GUI would end the process from C ("cannot connect to X server").
+            print("ERROR --gui: no display (DISPLAY is not set); run without --gui", file=sys.stderr)
+            return EXIT_USAGE
         config = replace(config, sim=replace(config.sim, world=replace(config.sim.world, gui=True)))
     if arguments.duration is not None and arguments.duration <= 0:
         print(f"ERROR --duration: got {arguments.duration}, expected seconds > 0", file=sys.stderr)

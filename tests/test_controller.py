@@ -271,3 +271,12 @@ def test_steady_hand_model_works_too() -> None:
     assert ctl.state.jacobian[2] @ solution.dq == pytest.approx(-3e-5, abs=1e-9)
     free = ctl.step(q, [TipTracking(), JointMotion(0.01)], {"tip": np.r_[0, 0, -1e-3, 0, 0, 0]}, [])
     assert abs(free.q_dot[2]) == pytest.approx(model.velocityLimit[2], rel=1e-9)  # the speed limit binds
+
+
+@pytest.mark.parametrize("constraint", [case[0] for case in CASES], ids=IDS)
+def test_rows_are_unit_coefficients_on_the_tip_twist(constraint) -> None:
+    # The controller's invariant: H J = C J_tip with |C_i| = 1, at any configuration.
+    ctl = controller()
+    ctl.state.update(ARM_HOME + np.array([0.02, -0.01, 0.03, 0.02, -0.02, 0.01, 0.05]))
+    rows = constraint.rows(ctl.state)
+    np.testing.assert_allclose(np.linalg.norm(rows.coefficients, axis=1), 1.0, rtol=0, atol=1e-12)

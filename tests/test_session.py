@@ -70,6 +70,17 @@ def test_a_session_that_raises_leaves_a_readable_trace(tmp_path: Path) -> None:
     assert main(["report", str(trace)]) == 0
 
 
+def test_cli_gui_without_a_display_is_a_clear_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    assert main(["run", str(PEEL), "--gui", "--trace", str(tmp_path / "gui.rrd")]) == 2
+    assert "--gui: no display" in capsys.readouterr().err
+    assert not (tmp_path / "gui.rrd").exists()  # nothing was started
+
+
 def test_cli_run_json_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import json
 
