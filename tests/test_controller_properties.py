@@ -13,6 +13,7 @@ from sims.robots import ARM_HOME, STEADY_HAND_HOME
 from sims.urdf import iiwa_tool_urdf, steady_hand_urdf
 from teleop.controller import (
     BoundaryPlanes,
+    CompiledCycle,
     ConstrainedController,
     JointMotion,
     RemoteCenterOfMotion,
@@ -47,6 +48,8 @@ def test_random_motion_never_crosses_limits_and_keeps_the_floor(robot, seed, spe
     floor = BoundaryPlanes(
         "floor", np.array([start_tip - [0, 0, 0.002]]), np.array([[0.0, 0, 1]]), shaft_points=(0.0,)
     )
+    # The compiled cycle, with its own bounds code near the limits, must give the same steps.
+    compiled = CompiledCycle(ConstrainedController(model, frame), OBJECTIVES, [floor])
     rng = np.random.default_rng(seed)
     q = home.copy()
     direction = rng.normal(size=6)
@@ -57,6 +60,7 @@ def test_random_motion_never_crosses_limits_and_keeps_the_floor(robot, seed, spe
         ]
         solution = ctl.step(q, OBJECTIVES, {"tip": desired}, [floor])
         assert solution.status is SolveStatus.OPTIMAL
+        np.testing.assert_allclose(compiled.step(q, {"tip": desired}).dq, solution.dq, rtol=0, atol=1e-12)
         assert np.all(np.abs(solution.q_dot) <= model.velocityLimit + 1e-9)
         q = q + solution.dq
         assert np.all(q >= model.lowerPositionLimit - 1e-12) and np.all(q <= model.upperPositionLimit + 1e-12)

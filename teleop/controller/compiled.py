@@ -36,6 +36,10 @@ _NO_ROWS = np.zeros(0, dtype=np.intp)
 _NO_SLACK = np.zeros(0)
 
 
+def _within(low: float, value: float, high: float) -> bool:
+    return low <= value <= high
+
+
 class CompiledCycle:
     def __init__(
         self, controller: ConstrainedController, objectives: list, constraints: list[Constraint]
@@ -147,6 +151,12 @@ class CompiledCycle:
         self._speed = controller.velocity_limit.copy()
         self._minus_speed = -self._speed
         self._joint_bounds = self._bounds[:, :n]
+        # Where (limit - q) gain / dt is beyond the velocity limit on both sides, as floats.
+        reach = controller.velocity_limit * dt / controller.limit_gain
+        self._interior_low = (controller.lower + reach).tolist()
+        self._interior_high = (controller.upper - reach).tolist()
+        self._speed_bounds = np.vstack((self._speed, self._minus_speed))
+        self._at_speed_limits = False
         self._settings = controller.solver_settings
         self.build_us = 0.0
 
@@ -191,11 +201,19 @@ class CompiledCycle:
             self._hessian += 2.0 * (weighted_t @ term.matrix)
             self._gradient -= (2.0 / self.dt) * (weighted_t @ term.target)
 
-        bounds = self._joint_bounds
-        np.subtract(self._limits, q, out=bounds)
-        multiply(bounds, self._limit_scale, out=bounds)
-        np.minimum(bounds, self._speed, out=bounds)
-        np.maximum(bounds, self._minus_speed, out=bounds)
+        # Far from every position limit the bounds are the velocity limits themselves: one
+        # comparison in floats instead of four array operations.
+        if all(map(_within, self._interior_low, q.tolist(), self._interior_high)):
+            if not self._at_speed_limits:
+                self._joint_bounds[:] = self._speed_bounds
+                self._at_speed_limits = True
+        else:
+            bounds = self._joint_bounds
+            np.subtract(self._limits, q, out=bounds)
+            multiply(bounds, self._limit_scale, out=bounds)
+            np.minimum(bounds, self._speed, out=bounds)
+            np.maximum(bounds, self._minus_speed, out=bounds)
+            self._at_speed_limits = False
         self.build_us = (time.perf_counter() - start) * 1e6
 
     def _relabel(self) -> None:
