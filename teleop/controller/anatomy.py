@@ -22,7 +22,7 @@ import numpy as np
 
 from compliance import MeshSurface, TriangleMesh
 from teleop.controller.constraints import Constraint, Softness
-from teleop.controller.state import CycleState
+from teleop.controller.state import CycleState, skew
 
 
 class MeshBoundary(Constraint):
@@ -138,10 +138,10 @@ class MeshBoundary(Constraint):
         if not k:
             return 0
         normals = self.mesh.face_normals[triangles]
-        ax, ay, az = state.tool_axis.tolist()
         rows = coefficients[:k]
+        # [n, d n^T [axis]x] for a shaft point d behind the tip (constraints.shaft_coefficients)
         rows[:, :3] = normals
-        np.matmul(normals, ((0.0, -az, ay), (az, 0.0, -ax), (-ay, ax, 0.0)), out=rows[:, 3:])
+        np.matmul(normals, skew(state.tool_axis), out=rows[:, 3:])
         rows[:, 3:] *= distances[:, None]
         norms = np.sqrt(np.einsum("ij,ij->i", rows, rows))
         rows /= norms[:, None]

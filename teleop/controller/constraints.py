@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from teleop.controller.state import CycleState
+from teleop.controller.state import CycleState, skew
 
 
 @dataclass(frozen=True)
@@ -165,8 +165,7 @@ def shaft_coefficients(
     if distance == 0.0:
         out[:, 3:] = 0.0
         return _ONES
-    ax, ay, az = axis.tolist()
-    np.matmul(directions, ((0.0, -az, ay), (az, 0.0, -ax), (-ay, ax, 0.0)), out=out[:, 3:])
+    np.matmul(directions, skew(axis), out=out[:, 3:])
     out[:, 3:] *= distance
     return np.sqrt(np.einsum("ij,ij->i", out, out))
 
