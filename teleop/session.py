@@ -49,6 +49,7 @@ from sims.config import SimConfig, parse_sim, read_params
 from sims.errors import SimConfigError, SimError
 from sims.membrane import PeelableMembrane
 from sims.operator import HandParams, ScriptedOperator, parse_script
+from sims.world import WorldParams
 from teleop.controller import CompiledCycle, SolveStatus
 from teleop.controller.config import ControllerConfig, ControllerConfigError, parse_controller
 from teleop.mapping import TeleopMapping
@@ -102,44 +103,51 @@ def _rate(head: dict, key: str, file: str) -> float | None:
     return float(value)
 
 
+def _whole(ratio: float) -> int | None:
+    """`ratio` as a whole number >= 1, or None when it is not one."""
+    count = round(ratio)
+    return count if count >= 1 and abs(ratio - count) <= 1e-9 else None
+
+
 def _ticks_per_cycle(head: dict, key: str, file: str) -> int:
     """A loop slower than (or as fast as) the 1 kHz tick: 1000 Hz divided by a whole number."""
     rate = _rate(head, key, file)
     if rate is None:
         return 1
-    every = 1.0 / (rate * TICK_S)
-    if abs(every - round(every)) > 1e-9 or round(every) < 1:
+    every = _whole(1.0 / (rate * TICK_S))
+    if every is None:
         raise SessionConfigError(
             file, f"session.{key}", rate, "1000 Hz (the tick rate) divided by a whole number: 1000, 500..."
         )
-    return round(every)
+    return every
 
 
 def _physics_substeps(head: dict, sim: SimConfig, file: str) -> int:
     """Physics at the tick rate or faster: a whole number of physics steps per 1 ms tick, from
     `session.physics_rate_hz` or else from `sim.world.timestep`."""
     rate = _rate(head, "physics_rate_hz", file)
+    timestep = sim.world.timestep
     if rate is None:
-        steps = TICK_S / sim.world.timestep
-        if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+        steps = _whole(TICK_S / timestep)
+        if steps is None:
             raise SessionConfigError(
                 file,
                 "sim.world.timestep",
-                sim.world.timestep,
+                timestep,
                 "1 ms (the tick) divided by a whole number, or set session.physics_rate_hz",
             )
-        return round(steps)
-    steps = rate * TICK_S
-    if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+        return steps
+    steps = _whole(rate * TICK_S)
+    if steps is None:
         raise SessionConfigError(
             file, "session.physics_rate_hz", rate, "a whole multiple of 1000 Hz (the tick rate): 2000..."
         )
-    timestep = sim.world.timestep
-    if abs(timestep - TICK_S / round(steps)) > 1e-12 and abs(timestep - 0.001) > 1e-12:
+    # The rate decides; a timestep given beside it (not the default) must agree with it.
+    if abs(timestep - TICK_S / steps) > 1e-12 and abs(timestep - WorldParams().timestep) > 1e-12:
         raise SessionConfigError(
-            file, "sim.world.timestep", timestep, f"{TICK_S / round(steps):g} s (1 / session.physics_rate_hz)"
+            file, "sim.world.timestep", timestep, f"{TICK_S / steps:g} s (1 / session.physics_rate_hz)"
         )
-    return round(steps)
+    return steps
 
 
 @dataclass(frozen=True)
@@ -254,7 +262,7 @@ def load_session(path: str | Path) -> SessionConfig:
         raise SessionConfigError(file, "session.seed", seed, "an integer >= 0")
     sim = parse_sim(document.get("sim") or {}, file)
     substeps = _physics_substeps(head, sim, file)
-    if substeps != round(TICK_S / sim.world.timestep):
+    if sim.world.timestep != TICK_S / substeps:
         sim = dataclasses.replace(sim, world=dataclasses.replace(sim.world, timestep=TICK_S / substeps))
     master_every = _ticks_per_cycle(head, "master_loop_rate_hz", file)
     control_every = _ticks_per_cycle(head, "controller_rate_hz", file)
@@ -365,7 +373,7 @@ def run_session(
     ch = {name: trace.channel(name, width) for name, width in widths.items()}
     if record is not None:
         record.update(ch)
-    failures, tears_seen, peak, tick = 0, 0, 0.0, 0
+    failures, tears_seen, tick = 0, 0, 0
     force_limit = scaling.limit.f_max if scaling.limit else np.nan
     previous_tip = robot.tip_point()
     q = robot.measured_jp()
@@ -416,10 +424,11 @@ def run_session(
                     pressed = buttons
                 split["operator"] += clock() - mark
                 mark = clock()
-                if operator.clutch and mapping.engaged:
+                clutch = master.buttons().clutch  # the device's button, as with a real master
+                if clutch and mapping.engaged:
                     mapping.disengage()
                     trace.event(tick, "clutch pressed: slave holds")
-                elif not operator.clutch and not mapping.engaged:
+                elif not clutch and not mapping.engaged:
                     mapping.engage(master_position, master_rotation, tip, tip_rotation)
                     trace.event(tick, "engaged: start poses captured")
                 master.step(hand)

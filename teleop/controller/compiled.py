@@ -112,7 +112,8 @@ class CompiledCycle:
         self._labels = tuple(self.row_labels)
         self._slack_labels = tuple(self.row_labels[r] for r in slack_rows)
 
-        # Objective: P[:n, :n] = A_obj^T A_obj + (dynamic generic terms), c = ...
+        # Objective: P[:n, :n] = A_obj^T A_obj (+ generic terms), A_obj = [sqrt(2) W J_tip per
+        # tracking objective; R, R^T R = the constant joint-motion Hessian]; c[:n] likewise.
         self.P = np.zeros((size, size))
         self.c = np.zeros(size)
         for r, column in zip(slack_rows, range(n, size), strict=True):
@@ -130,19 +131,19 @@ class CompiledCycle:
         tracked = 6 * len(tracking)
         self._objective_rows = np.zeros((tracked + n, n))
         self._objective_rows[tracked:] = root
+        root_weights = [np.sqrt(2.0) * o.term(state, np.zeros(6)).weights for o in tracking]
         self._tracking = [
             (
                 self._objective_rows[6 * k : 6 * (k + 1)],
                 self._objective_rows[6 * k : 6 * (k + 1)].T,
-                np.sqrt(2.0) * o.term(state, np.zeros(6)).weights[:, None],
-                -np.sqrt(2.0) * o.term(state, np.zeros(6)).weights / dt,
+                weights[:, None],
+                -weights / dt,
                 np.zeros(6),
             )
-            for k, o in enumerate(tracking)
+            for k, weights in enumerate(root_weights)
         ]
         self._objective_rows_t = self._objective_rows.T
         self._hessian, self._gradient = self.P[:n, :n], self.c[:n]
-        self._gradient_part = np.zeros(n)
         self._constant_hessian = constant
 
         # Joint bounds (ConstrainedController.joint_bounds), written into [upper; lower][:, :n].
