@@ -194,27 +194,18 @@ class SlaveRobot:
         hx, hy, hz = handle_state[0]
         sx, sy, sz = hx - cx, hy - cy, hz - cz  # the sensor point
         self._handle_point = (sx, sy, sz)
-        x, y, z, u, v, w = handle_raw
+        x, y, z = handle_raw[:3]
         nx, ny, nz = -(a * x + b * y + c * z), -(d * x + e * y + f * z), -(g * x + h * y + i * z)
-        # moment about the sensor point: -R m_raw + centre x on_handle
-        mx = -(a * u + b * v + c * w) + (cy * nz - cz * ny)
-        my = -(d * u + e * v + f * w) + (cz * nx - cx * nz)
-        mz = -(g * u + h * v + i * w) + (cx * ny - cy * nx)
         # Remove the tool's weight (at its centre) and the tip's load (at the tip point).
-        _, _, arm = self._handle_weight_arm
-        wx, wy = c * arm, f * arm  # the weight arm (its z part has no moment with a vertical weight)
-        weight = self._handle_weight_z
-        px, py, pz = tip_state[0]
-        tx, ty, tz = px - sx, py - sy, pz - sz  # tip arm
-        self._handle_wrench = (
-            nx + tip_fx,
-            ny + tip_fy,
-            nz - weight + tip_fz,
-            # moment - weight_arm x (0, 0, weight) - (tip_arm x (-tip_force) - tip_moment)
-            mx - wy * weight + (ty * tip_fz - tz * tip_fy) + tip_mx,
-            my + wx * weight + (tz * tip_fx - tx * tip_fz) + tip_my,
-            mz + (tx * tip_fy - ty * tip_fx) + tip_mz,
+        self._handle_force = (nx + tip_fx, ny + tip_fy, nz - self._handle_weight_z + tip_fz)
+        # The moment needs more work and only handle_cf() reads it: computed there, on demand.
+        self._handle_moment_inputs = (
+            ((a, b, c), (d, e, f), (g, h, i)),
+            (cx, cy, cz),
+            (nx, ny, nz),
+            handle_raw[3:],
         )
+        self._handle_wrench: tuple[float, ...] | None = None  # built by handle_cf()
         self._cache_step = self.world.steps
 
     def measured_cp(self) -> tuple[np.ndarray, np.ndarray]:
@@ -241,12 +232,37 @@ class SlaveRobot:
         """Exact operator wrench on the handle (world, about the handle sensor point), tared for
         the tool's weight and for the tip load carried through the tool."""
         self._refresh()
+        if self._handle_wrench is None:
+            self._handle_wrench = (*self._handle_force, *self._handle_moment())
         return np.array(self._handle_wrench)
 
-    def wrenches(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """`measured_cf()` and `handle_cf()` as tuples of floats (the slave side's hot path)."""
+    def _handle_moment(self) -> tuple[float, float, float]:
+        rows, (cx, cy, cz), (nx, ny, nz), (u, v, w) = self._handle_moment_inputs
+        (a, b, c), (d, e, f), (g, h, i) = rows  # the handle's rotation; n = -R f_raw
+        # moment about the sensor point: -R m_raw + centre x on_handle
+        mx = -(a * u + b * v + c * w) + (cy * nz - cz * ny)
+        my = -(d * u + e * v + f * w) + (cz * nx - cx * nz)
+        mz = -(g * u + h * v + i * w) + (cx * ny - cy * nx)
+        # Remove the tool's weight (at its centre) and the tip's load (at the tip point):
+        # moment - weight_arm x (0, 0, weight) - (tip_arm x (-tip_force) - tip_moment).
+        _, _, arm = self._handle_weight_arm
+        wx, wy = c * arm, f * arm  # the weight arm (its z part has no moment with a vertical weight)
+        weight = self._handle_weight_z
+        sx, sy, sz = self._handle_point
+        px, py, pz = self._tip_position
+        tx, ty, tz = px - sx, py - sy, pz - sz  # tip arm
+        tip_fx, tip_fy, tip_fz, tip_mx, tip_my, tip_mz = self._tip_wrench
+        return (
+            mx - wy * weight + (ty * tip_fz - tz * tip_fy) + tip_mx,
+            my + wx * weight + (tz * tip_fx - tx * tip_fz) + tip_my,
+            mz + (tx * tip_fy - ty * tip_fx) + tip_mz,
+        )
+
+    def tip_and_handle_force(self) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+        """`measured_cf()` and the force part of `handle_cf()` as floats (the slave side's hot
+        path: the sensors read forces only)."""
         self._refresh()
-        return self._tip_wrench, self._handle_wrench
+        return self._tip_wrench, self._handle_force
 
     def tip_velocity(self) -> np.ndarray:
         state = self._client.getLinkState(self.body, self.tip_link, computeLinkVelocity=True)
@@ -276,9 +292,10 @@ class SlaveRobot:
             pybullet.WORLD_FRAME,
             physicsClientId=client_id,
         )
-        pybullet.applyExternalTorque(
-            self.body, self.handle_link, values[3:], pybullet.WORLD_FRAME, physicsClientId=client_id
-        )
+        if values[3] or values[4] or values[5]:  # a hand's push often carries no torque
+            pybullet.applyExternalTorque(
+                self.body, self.handle_link, values[3:], pybullet.WORLD_FRAME, physicsClientId=client_id
+            )
 
     def kinematics(self) -> Kinematics:
         """The pinocchio model built from the same URDF, and the tip frame id."""

@@ -39,7 +39,6 @@ class SlaveSide:
         self._previous_tip = robot.tip_point()
         self.tissue_force = np.zeros(3)
         self.tip_wrench = np.zeros(6)
-        self.handle_wrench = np.zeros(6)
         self.tip_force_sensed = np.zeros(3)
         self.handle_force_sensed = np.zeros(3)
         self.handle_wrench_command: np.ndarray | None = None
@@ -58,8 +57,12 @@ class SlaveSide:
         if self.handle_wrench_command is not None:
             robot.apply_handle_wrench(self.handle_wrench_command)
         self.world.step()
-        tip_wrench, handle_wrench = robot.wrenches()
+        tip_wrench, handle_force = robot.tip_and_handle_force()
         self.tip_wrench = np.array(tip_wrench)
-        self.handle_wrench = np.array(handle_wrench)
         self.tip_force_sensed = self.tip_sensor.read(tip_wrench[:3])
-        self.handle_force_sensed = self.handle_sensor.read(handle_wrench[:3])
+        self.handle_force_sensed = self.handle_sensor.read(handle_force)
+
+    @property
+    def handle_wrench(self) -> np.ndarray:
+        """The exact operator wrench on the handle after the last step (robot.handle_cf())."""
+        return self.robot.handle_cf()
