@@ -84,11 +84,13 @@ class FrontPath:
         self, start: np.ndarray, direction: np.ndarray | None = None, center: np.ndarray | None = None
     ) -> None:
         self.start = np.asarray(start, dtype=float)
+        self._start_floats = tuple(self.start.tolist())
         if (direction is None) == (center is None):
             raise SimError("tissue.path: expected either a line direction or a circle center")
         if direction is not None:
             direction = np.asarray(direction, dtype=float)
             self.direction = direction / np.linalg.norm(direction)
+            self._direction_floats = tuple(self.direction.tolist())
             self.center = None
         else:
             self.center = np.asarray(center, dtype=float)
@@ -96,16 +98,19 @@ class FrontPath:
             if self.radius <= 0:
                 raise SimError("tissue.path.center: expected a point away from the front's start")
             self._start_angle = math.atan2(*(self.start - self.center)[1::-1])
+            self._center_floats = tuple(self.center.tolist())
 
     def at(self, u: float) -> np.ndarray:
+        return np.array(self.at_floats(u))
+
+    def at_floats(self, u: float) -> tuple[float, float, float]:
+        """`at(u)` as floats (the membrane's per-step path)."""
         if self.center is None:
-            return self.start + u * self.direction
+            (sx, sy, sz), (dx, dy, dz) = self._start_floats, self._direction_floats
+            return (sx + u * dx, sy + u * dy, sz + u * dz)
         angle = self._start_angle + u / self.radius  # counter-clockwise seen from +z
-        return (
-            self.center
-            + self.radius * np.array((math.cos(angle), math.sin(angle), 0.0))
-            + np.array((0, 0, self.start[2] - self.center[2]))
-        )
+        cx, cy, _ = self._center_floats
+        return (cx + self.radius * math.cos(angle), cy + self.radius * math.sin(angle), self._start_floats[2])
 
 
 class PeelableMembrane:
@@ -162,7 +167,7 @@ class PeelableMembrane:
         excess = tension - self._adhesion(px, py)
         if excess > 0.0:
             self.peeled_length += excess / self.params.peel_viscosity * dt
-            self.front = self.path.at(self.peeled_length)
+            self._front = self.path.at_floats(self.peeled_length)
         if distance == 0.0:
             return np.zeros(3)
         k = -tension / distance  # the flap pulls the tip back toward the front
