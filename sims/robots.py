@@ -89,6 +89,8 @@ class SlaveRobot:
         for sensor in (self.tip_sensor, self.handle_sensor):
             client.enableJointForceTorqueSensor(self.body, sensor, True)
         self._cache_step = -1
+        self._ramp: tuple[np.ndarray, np.ndarray, int, int] | None = None
+        self._setpoint = np.asarray(initial_q, dtype=float)
 
         # Weight beyond each sensor, and where it acts in the sensor's (child link) frame.
         tip_mass = tool.tip_mass
@@ -129,7 +131,37 @@ class SlaveRobot:
         )
 
     def servo_jp(self, q: np.ndarray) -> None:
-        """Command joint positions (rad or m); checked against the URDF's limits."""
+        """Command joint positions (rad or m) now; checked against the URDF's limits."""
+        self._ramp = None
+        self._servo(q)
+
+    def interpolate_jp(self, q: np.ndarray, steps: int) -> None:
+        """Move the joint setpoint to q linearly over the next `steps` physics steps (CRTK's
+        interpolate_jp; `advance_servo` before each step moves it on). A controller slower than
+        the physics needs this: a setpoint that jumps once per cycle and then holds drives the
+        tool in stop-and-go, whose accelerations the F/T sensors read as force (a stage moving at
+        3 mm/s with 2 physics steps per 1 kHz cycle: 1.1 mN on the tip sensor, against 1e-5 mN
+        interpolated; tests/test_sims_sensing.py)."""
+        if steps <= 1:
+            self.servo_jp(q)
+            return
+        self._check(q)
+        self._ramp = (self._setpoint, q, steps, 0)
+
+    def advance_servo(self) -> None:
+        if self._ramp is None:
+            return
+        start, goal, steps, done = self._ramp
+        done += 1
+        if done == steps:
+            self._ramp = None
+            self._servo(goal)
+        else:
+            self._ramp = (start, goal, steps, done)
+            self._servo(start + (goal - start) * (done / steps))
+
+    def _servo(self, q: np.ndarray) -> None:
+        self._setpoint = q
         pybullet.setJointMotorControlArray(
             self.body,
             self.joint_indices,

@@ -21,7 +21,8 @@ class SlaveSide:
     """Steps the world with the tissue's force on the tip and reads both sensors.
 
     Order within `step()`: tip pose -> tip velocity (finite difference over the last step) ->
-    tissue force -> operator wrench on the handle (if any) -> physics step -> exact sensor
+    tissue force -> operator wrench on the handle (if any) -> the servo setpoint's next
+    interpolation step (if one runs) -> physics step -> exact sensor
     wrenches -> sensor models. `tissue_force` is the true force ON the tissue (= -force on the
     tool), `tip_force_sensed` the corrupted tip reading, both world frame, N.
     """
@@ -56,6 +57,7 @@ class SlaveSide:
         self._previous_tip = tip
         if self.handle_wrench_command is not None:
             robot.apply_handle_wrench(self.handle_wrench_command)
+        robot.advance_servo()
         self.world.step()
         tip_wrench, handle_force = robot.tip_and_handle_force()
         self.tip_wrench = np.array(tip_wrench)

@@ -4,9 +4,10 @@ One tick is 1 ms of simulated time. Three rates are configurable in the `session
 `physics_rate_hz` (1000 Hz times a whole number: that many physics steps per tick, the tissue
 force and sensors updated at each), `master_loop_rate_hz` (the master loop and the scaling,
 1000 Hz divided by a whole number; between cycles the device holds its last command and the
-controller its last target) and `controller_rate_hz` (likewise; between cycles the servos
-hold their last position target). The hand, the operator script and the master device's
-dynamics run every tick. Cooperative (steady-hand) mode, in this order:
+controller its last target) and `controller_rate_hz` (likewise; the servo setpoint moves
+linearly to each new target over the physics steps of one controller period). The hand, the
+operator script and the master device's dynamics run every tick. Cooperative (steady-hand)
+mode, in this order:
   1. the operator's hand wrench from its target and the handle (tip) state of the last tick;
   2. the slave side steps: hand wrench on the handle, tissue force on the tip, physics, sensors;
   3. uForce scaling with limiting turns the sensed handle force and tip force into a tool twist;
@@ -329,6 +330,7 @@ def run_session(
     dt = TICK_S
     ticks = round((duration or config.duration) / dt)
     master_every, substeps = config.master_every, config.physics_substeps
+    servo_steps = config.control_every * substeps  # physics steps per controller cycle
     scaling = config.scaling if limit else dataclasses.replace(config.scaling, limit=None)
     slave = sim.build()
     robot, world = slave.robot, slave.world
@@ -456,9 +458,10 @@ def run_session(
             split["controller"] += clock() - mark
             mark = clock()
             if control_tick:  # between controller cycles the servos hold their last target
-                # The joint bounds of the QP keep q within the limits (servo_jp checks it).
+                # The joint bounds of the QP keep q within the limits (the robot checks it).
+                # The setpoint moves linearly over the physics steps of the controller period.
                 q = q + solution.dq
-                robot.servo_jp(q)
+                robot.interpolate_jp(q, servo_steps)
             if teleop is not None:
                 for _ in range(substeps):
                     slave.step()

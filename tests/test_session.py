@@ -237,12 +237,15 @@ def test_physics_and_master_loop_rates_are_configurable(tmp_path: Path) -> None:
     assert (config.physics_substeps, config.master_every, config.control_every) == (2, 2, 1)
     assert config.sim.world.timestep == pytest.approx(0.0005)
     assert config.scaling.filter.rate_hz == pytest.approx(500.0)  # the filter runs with the loop
-    summary = run_session(config, tmp_path / "peel_rates.rrd", duration=3.0)
-    ticks = 3000
-    assert summary["simulated_s"] == pytest.approx(3.0)  # a tick is 1 ms whatever the rates
+    summary = run_session(config, tmp_path / "peel_rates.rrd", duration=9.0)
+    ticks = 9000
+    assert summary["simulated_s"] == pytest.approx(9.0)  # a tick is 1 ms whatever the rates
     assert summary["physics_steps"] == 2 * ticks
     assert (summary["master_loop_cycles"], summary["controller_cycles"]) == (ticks // 2, ticks)
-    assert summary["tears"] == 0
+    # The same protocol peels within the limit: faster physics, a slower force loop, and the
+    # servo setpoints interpolated between controller cycles (without that, 8.9 mN here).
+    assert summary["tears"] == 0 and summary["peeled_length_m"] > 0.005
+    assert summary["peak_tip_force_n"] <= config.scaling.limit.f_max * (1 + MARGIN)
     for key, value in (("physics_rate_hz", 1500.0), ("master_loop_rate_hz", 300.0), ("physics_rate_hz", 0)):
         bad = tmp_path / f"bad_{key}.yaml"
         bad.write_text(PEEL.read_text().replace("  seed: 1\n", f"  seed: 1\n  {key}: {value}\n"))

@@ -10,7 +10,7 @@ from sims.contact import HuntCrossleyParams, SlabContact
 from sims.robots import STEADY_HAND_HOME, make_arm, make_steady_hand
 from sims.sensor import SensorModel, SensorParams
 from sims.slave import SlaveSide
-from sims.world import World
+from sims.world import World, WorldParams
 
 QUIET = SensorParams(noise=0.0)
 
@@ -125,3 +125,32 @@ def test_sensor_model_corruptions() -> None:
     for _ in range(10000):
         drifting.read(exact)
     assert 0 < np.linalg.norm(drifting.bias) < 0.01  # a random walk of 0.001 N/sqrt(s) for 10 s
+
+
+def test_interpolated_setpoints_move_the_tool_without_stop_and_go_forces() -> None:
+    # A 1 kHz setpoint stream on 2 kHz physics: jumping then holding makes the tool accelerate
+    # and stop every cycle, which the tip sensor reads as force; interpolating does not.
+    worst = {}
+    for mode in ("interpolate", "hold"):
+        with World(WorldParams(timestep=0.0005)) as world:
+            robot = make_steady_hand(world)
+            for _ in range(200):
+                robot.advance_servo()
+                world.step()
+            q = robot.measured_jp()
+            worst[mode] = 0.0
+            for cycle in range(300):
+                q = q.copy()
+                q[0] += 3e-3 * 1e-3  # the x stage at 3 mm/s
+                if mode == "interpolate":
+                    robot.interpolate_jp(q, 2)
+                else:
+                    robot.servo_jp(q)
+                for _ in range(2):
+                    robot.advance_servo()
+                    world.step()
+                    if cycle > 100:
+                        worst[mode] = max(worst[mode], float(np.linalg.norm(robot.measured_cf()[:3])))
+            assert robot.measured_jp()[0] == pytest.approx(q[0], abs=1e-9)  # both arrive
+    assert worst["interpolate"] < 1e-5  # N: under 0.01 mN
+    assert worst["hold"] > 5e-4  # the control: stop-and-go reads as 0.5 mN and more
