@@ -24,6 +24,8 @@ class CycleState:
         self.tip_position = np.zeros(3)
         self.tip_rotation = np.eye(3)
         self.jacobian = np.zeros((6, model.nv))
+        # A reference into data.oMf (updated in place by every update), looked up once.
+        self._tip_placement = self.data.oMf[tip_frame]
 
     def update(self, q: np.ndarray) -> None:
         """One pinocchio call: computeFrameJacobian runs the forward kinematics of the tip's
@@ -32,7 +34,7 @@ class CycleState:
         self.jacobian = pin.computeFrameJacobian(
             self.model, self.data, q, self.tip_frame, pin.LOCAL_WORLD_ALIGNED
         )
-        pose = self.data.oMf[self.tip_frame].homogeneous  # a copy: data is overwritten next cycle
+        pose = self._tip_placement.homogeneous  # a copy: data is overwritten next cycle
         self.tip_position, self.tip_rotation = pose[:3, 3], pose[:3, :3]
 
     @property
