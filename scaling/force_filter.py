@@ -7,6 +7,7 @@ loop runs the steady-state form x = F x; x += K_ss (z - H x), a few float operat
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,13 +108,13 @@ class TipForceFilter:
         self.consecutive_misses = 0
         self.sensor_fault = False
 
-    def step(self, reading: np.ndarray | None) -> list[float]:
+    def step(self, reading: np.ndarray | Sequence[float] | None) -> list[float]:
         """Filtered force (N, 3 floats; this filter's own list, read it before the next step)."""
         force, rate, dt = self.force, self.rate, self._dt
         if reading is None:
             values = None
         else:
-            values = reading.tolist()
+            values = reading.tolist() if isinstance(reading, np.ndarray) else reading
             if math.isnan(values[0] + values[1] + values[2]):
                 values = None
         if values is None:

@@ -7,6 +7,8 @@ reading neither the scaling nor the limit can be honoured.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from scaling.admittance import AdmittanceParams
@@ -43,7 +45,9 @@ class ScalerStatus:
         self.sensor_fault = False
 
 
-def _filter_tip(filter_: TipForceFilter, reading: np.ndarray | None, status: ScalerStatus) -> list[float]:
+def _filter_tip(
+    filter_: TipForceFilter, reading: np.ndarray | Sequence[float] | None, status: ScalerStatus
+) -> list[float]:
     force = filter_.step(reading)
     status.filtered_force = (force[0], force[1], force[2])
     status.outliers = filter_.outliers
@@ -95,12 +99,18 @@ class CooperativeScaler:
             effective_lateral_gain(admittance.gamma, lateral) if lateral is not None else admittance.gamma
         )
 
-    def step(self, handle_wrench: np.ndarray, tip_reading: np.ndarray | None) -> np.ndarray:
+    def step(
+        self, handle_wrench: np.ndarray | Sequence[float], tip_reading: np.ndarray | Sequence[float] | None
+    ) -> np.ndarray:
+        """The tool twist (6,) for the handle wrench (6 values) and the raw tip reading (3
+        values; None or NaN: a missed sample). Arrays or floats (the slave side's tuples)."""
         status = self.status
         force = _filter_tip(self.filter, tip_reading, status)
         if status.sensor_fault:
             return np.zeros(6)
-        hx, hy, hz, mx, my, mz = handle_wrench.tolist()
+        if isinstance(handle_wrench, np.ndarray):
+            handle_wrench = handle_wrench.tolist()
+        hx, hy, hz, mx, my, mz = handle_wrench
         a = self.admittance
         velocity = lateral_velocity(
             hx, hy, hz, force[0], force[1], force[2], a.alpha, a.gamma, self._gamma_lateral
@@ -129,7 +139,10 @@ class TeleopScaler:
         self.status = ScalerStatus()
 
     def step(
-        self, slave_velocity: np.ndarray, tip_reading: np.ndarray | None, master_R_slave: np.ndarray
+        self,
+        slave_velocity: np.ndarray,
+        tip_reading: np.ndarray | Sequence[float] | None,
+        master_R_slave: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         status = self.status
         force = _filter_tip(self.filter, tip_reading, status)

@@ -8,11 +8,14 @@ withdrawal would make F negative the force is zero (the tissue does not pull the
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from sims.errors import SimError, check_fields
+
+Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -55,13 +58,18 @@ class SlabContact:
         self.force_magnitude = 0.0
 
     def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
+        """World force (N) on the tool tip at `tip` (m) moving at `tip_velocity` (m/s)."""
+        return np.array(self.force_at(tuple(tip.tolist()), tuple(tip_velocity.tolist()), dt))
+
+    def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
+        """`force_on_tool` in floats (the slave side's per-step call)."""
         nx, ny, nz = self._normal
         ox, oy, oz = self._point
-        px, py, pz = tip.tolist()
-        vx, vy, vz = tip_velocity.tolist()
+        px, py, pz = tip
+        vx, vy, vz = tip_velocity
         self.depth = nx * (ox - px) + ny * (oy - py) + nz * (oz - pz)
         self.force_magnitude = force = self.params.force(self.depth, -(nx * vx + ny * vy + nz * vz))
-        return np.array((force * nx, force * ny, force * nz))
+        return (force * nx, force * ny, force * nz)
 
 
 class SphereContact:
@@ -71,15 +79,23 @@ class SphereContact:
         if not (isinstance(radius, int | float) and radius > 0):
             raise SimError(f"tissue.radius: expected metres > 0, got {radius!r}")
         self.center = np.asarray(center, dtype=float)
+        self._center = tuple(self.center.tolist())
         self.radius = float(radius)
         self.params = params
         self.depth = 0.0
         self.force_magnitude = 0.0
 
     def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
-        offset = tip - self.center
-        distance = float(np.linalg.norm(offset))
-        normal = offset / distance if distance > 0 else np.array([0.0, 0.0, 1.0])
+        """World force (N) on the tool tip at `tip` (m) moving at `tip_velocity` (m/s)."""
+        return np.array(self.force_at(tuple(tip.tolist()), tuple(tip_velocity.tolist()), dt))
+
+    def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
+        """`force_on_tool` in floats (the slave side's per-step call)."""
+        cx, cy, cz = self._center
+        ox, oy, oz = tip[0] - cx, tip[1] - cy, tip[2] - cz
+        distance = math.sqrt(ox * ox + oy * oy + oz * oz)
+        nx, ny, nz = (ox / distance, oy / distance, oz / distance) if distance > 0 else (0.0, 0.0, 1.0)
         self.depth = self.radius - distance
-        self.force_magnitude = self.params.force(self.depth, -float(normal @ tip_velocity))
-        return self.force_magnitude * normal
+        vx, vy, vz = tip_velocity
+        self.force_magnitude = force = self.params.force(self.depth, -(nx * vx + ny * vy + nz * vz))
+        return (force * nx, force * ny, force * nz)

@@ -23,6 +23,8 @@ import numpy as np
 
 from sims.errors import SimError, check_fields
 
+_NO_FORCE = (0.0, 0.0, 0.0)
+
 
 @dataclass(frozen=True)
 class MembraneParams:
@@ -148,10 +150,18 @@ class PeelableMembrane:
         return p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)
 
     def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
+        """The flap's world force (N) on the tool tip at `tip` (m); advances the front by dt."""
+        return np.array(self.force_at(tuple(tip.tolist()), (0.0, 0.0, 0.0), dt))
+
+    def force_at(
+        self, tip: tuple[float, float, float], tip_velocity: tuple[float, float, float], dt: float
+    ) -> tuple[float, float, float]:
+        """`force_on_tool` in floats (the slave side's per-step call). The flap's tension
+        depends on the stretch only, so the velocity is unused."""
         if self.torn:
             self.tension = 0.0
-            return np.zeros(3)
-        tx, ty, tz = tip.tolist()
+            return _NO_FORCE
+        tx, ty, tz = tip
         fx, fy, fz = self._front
         px, py, pz = tx - fx, ty - fy, tz - fz
         distance = math.sqrt(px * px + py * py + pz * pz)
@@ -161,7 +171,7 @@ class PeelableMembrane:
             self.torn = True
             self.tear_events += 1
             self.tension = 0.0
-            return np.zeros(3)
+            return _NO_FORCE
         self.tension = tension
         self.peak_tension = max(self.peak_tension, tension)
         excess = tension - self._adhesion(px, py)
@@ -169,9 +179,9 @@ class PeelableMembrane:
             self.peeled_length += excess / self.params.peel_viscosity * dt
             self._front = self.path.at_floats(self.peeled_length)
         if distance == 0.0:
-            return np.zeros(3)
+            return _NO_FORCE
         k = -tension / distance  # the flap pulls the tip back toward the front
-        return np.array((k * px, k * py, k * pz))
+        return (k * px, k * py, k * pz)
 
     @property
     def front(self) -> np.ndarray:

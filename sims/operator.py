@@ -18,6 +18,9 @@ from ruckig import InputParameter, OutputParameter, Result, Ruckig
 
 from sims.errors import SimError, check_fields
 
+Vec3 = tuple[float, float, float]
+_NO_WRENCH = (0.0,) * 6
+
 
 @dataclass(frozen=True)
 class HandParams:
@@ -116,6 +119,11 @@ class ScriptedOperator:
         return np.array(self._target)
 
     @property
+    def target_xyz(self) -> Vec3:
+        """`target` as 3 floats."""
+        return self._target
+
+    @property
     def target_velocity(self) -> np.ndarray:
         return np.array(self._target_velocity)
 
@@ -135,8 +143,11 @@ class ScriptedOperator:
     def segment(self) -> Segment:
         return self.script[min(self._segment, len(self.script) - 1)]
 
-    def step(self, handle_position: np.ndarray, handle_velocity: np.ndarray) -> np.ndarray:
-        """The hand's wrench on the handle this tick (6,), world frame, N and N m."""
+    def step(
+        self, handle_position: np.ndarray | Vec3, handle_velocity: np.ndarray | Vec3
+    ) -> tuple[float, ...]:
+        """The hand's wrench on the handle this tick (6 floats), world frame, N and N m, from
+        the handle's position (m) and velocity (m/s), arrays or floats."""
         if not self.finished and self._advance_target():
             if self._segment + 1 < len(self.script):
                 self._segment += 1
@@ -151,17 +162,17 @@ class ScriptedOperator:
         (tx, ty, tz), (ux, uy, uz) = self._delayed[0]
         ex, ey, ez = self._tremor()
         if not self.holding:
-            return np.zeros(6)
+            return _NO_WRENCH
         k, c = self.params.stiffness, self.params.damping
-        px, py, pz = handle_position.tolist()
-        vx, vy, vz = handle_velocity.tolist()
+        px, py, pz = handle_position.tolist() if isinstance(handle_position, np.ndarray) else handle_position
+        vx, vy, vz = handle_velocity.tolist() if isinstance(handle_velocity, np.ndarray) else handle_velocity
         fx = k * (tx + ex - px) + c * (ux - vx)
         fy = k * (ty + ey - py) + c * (uy - vy)
         fz = k * (tz + ez - pz) + c * (uz - vz)
         if segment.kind == "push":
             gx, gy, gz = segment.force.tolist()
             fx, fy, fz = fx + gx, fy + gy, fz + gz
-        return np.array((fx, fy, fz, 0.0, 0.0, 0.0))
+        return (fx, fy, fz, 0.0, 0.0, 0.0)
 
 
 def parse_script(data: object, file: str, start: np.ndarray, key: str = "operator.script") -> list[Segment]:

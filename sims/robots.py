@@ -255,6 +255,11 @@ class SlaveRobot:
         self._refresh()
         return np.array(self._tip_position)
 
+    def tip_xyz(self) -> Vector:
+        """`tip_point()` as 3 floats (the per-step path: no array to build)."""
+        self._refresh()
+        return self._tip_position
+
     def measured_cf(self) -> np.ndarray:
         """Exact tip wrench on the environment (world, about the tip point), weight tared."""
         self._refresh()
@@ -300,22 +305,24 @@ class SlaveRobot:
         state = self._client.getLinkState(self.body, self.tip_link, computeLinkVelocity=True)
         return np.array(state[6])
 
-    def apply_tip_force(self, force_on_tool: np.ndarray) -> None:
+    def apply_tip_force(self, force_on_tool: np.ndarray | Vector) -> None:
         """Apply a world force (N) at the tip point for the next step (tissue models use this)."""
         self._refresh()
         pybullet.applyExternalForce(
             self.body,
             self.tip_link,
-            force_on_tool.tolist(),
+            force_on_tool.tolist() if isinstance(force_on_tool, np.ndarray) else force_on_tool,
             self._tip_position,
             pybullet.WORLD_FRAME,
             physicsClientId=self.world.client_id,
         )
 
-    def apply_handle_wrench(self, wrench: np.ndarray) -> None:
-        """Apply the operator's world wrench on the handle (at its sensor point) for the next step."""
+    def apply_handle_wrench(self, wrench: np.ndarray | tuple[float, ...]) -> None:
+        """Apply the operator's world wrench (N, N m; 6 values) on the handle (at its sensor
+        point) for the next step."""
         self._refresh()
-        values, client_id = wrench.tolist(), self.world.client_id
+        values = wrench.tolist() if isinstance(wrench, np.ndarray) else wrench
+        client_id = self.world.client_id
         pybullet.applyExternalForce(
             self.body,
             self.handle_link,

@@ -4,6 +4,7 @@ spikes. Seeded: the same seed gives the same corruption, and the physics never s
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,7 @@ class SensorParams:
 
 
 _BLOCK = 1024  # readings drawn per call to the generator
+_DROPOUT = (math.nan, math.nan, math.nan)
 
 
 class SensorModel:
@@ -58,7 +60,10 @@ class SensorModel:
         self._uniforms = self._rng.random((_BLOCK, 4)).tolist()
         self._next = 0
 
-    def read(self, exact: np.ndarray | tuple[float, float, float]) -> np.ndarray:
+    def read(self, exact: np.ndarray | Sequence[float]) -> tuple[float, float, float]:
+        """One corrupted reading (N, 3 floats; NaN on all axes for a dropout) of the first
+        three values of `exact`. Floats, as PyBullet gives them: the slave side calls this at
+        every physics step and a 3-array costs more to build than the arithmetic."""
         params = self.params
         if self._next == len(self._normals):
             self._draw()
@@ -74,15 +79,22 @@ class SensorModel:
             self.bias = np.array(bias)
         bx, by, bz = bias
         sigma = params.noise
-        ex, ey, ez = exact.tolist() if isinstance(exact, np.ndarray) else exact
-        reading = [ex + sigma * nx + bx, ey + sigma * ny + by, ez + sigma * nz + bz]
+        ex, ey, ez = exact[:3].tolist() if isinstance(exact, np.ndarray) else exact[:3]
+        rx, ry, rz = ex + sigma * nx + bx, ey + sigma * ny + by, ez + sigma * nz + bz
         if spike < params.spike_probability:
-            reading[int(spike_axis * 3)] += params.spike_magnitude * (1.0 if spike_sign < 0.5 else -1.0)
+            kick = params.spike_magnitude * (1.0 if spike_sign < 0.5 else -1.0)
+            axis = int(spike_axis * 3)
+            if axis == 0:
+                rx += kick
+            elif axis == 1:
+                ry += kick
+            else:
+                rz += kick
             self.spikes += 1
         if params.quantization:
             q = params.quantization
-            reading = [round(value / q) * q for value in reading]
+            rx, ry, rz = round(rx / q) * q, round(ry / q) * q, round(rz / q) * q
         if dropout < params.dropout_probability:
             self.dropouts += 1
-            return np.full(3, np.nan)
-        return np.array(reading)
+            return _DROPOUT
+        return (rx, ry, rz)

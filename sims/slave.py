@@ -10,10 +10,13 @@ from sims.robots import SlaveRobot
 from sims.sensor import SensorModel
 from sims.world import World
 
+Vec3 = tuple[float, float, float]
+
 
 class Tissue(Protocol):
-    def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
-        """World force (N) the tissue exerts on the tool tip this step."""
+    def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
+        """World force (N) the tissue exerts on the tool tip (at `tip`, m, moving at
+        `tip_velocity`, m/s) this step."""
         ...
 
 
@@ -24,7 +27,10 @@ class SlaveSide:
     tissue force -> operator wrench on the handle (if any) -> the servo setpoint's next
     interpolation step (if one runs) -> physics step -> exact sensor
     wrenches -> sensor models. `tissue_force` is the true force ON the tissue (= -force on the
-    tool), `tip_force_sensed` the corrupted tip reading, both world frame, N.
+    tool), `tip_force_sensed` the corrupted tip reading, `handle_force_sensed` the handle's,
+    `tip_wrench` the exact tip wrench (6), all world frame, N (N m), and all tuples of floats:
+    this runs at every physics step, where building arrays would cost more than the physics
+    step's Python does otherwise. `handle_wrench_command` takes an array or 6 floats.
     """
 
     def __init__(
@@ -37,22 +43,23 @@ class SlaveSide:
     ) -> None:
         self.world, self.robot, self.tissue = world, robot, tissue
         self.tip_sensor, self.handle_sensor = tip_sensor, handle_sensor
-        self._previous_tip = robot.tip_point()
-        self.tissue_force = np.zeros(3)
-        self.tip_wrench = np.zeros(6)
-        self.tip_force_sensed = np.zeros(3)
-        self.handle_force_sensed = np.zeros(3)
-        self.handle_wrench_command: np.ndarray | None = None
+        self._previous_tip = robot.tip_xyz()
+        self.tissue_force: Vec3 = (0.0, 0.0, 0.0)
+        self.tip_wrench: tuple[float, ...] = (0.0,) * 6
+        self.tip_force_sensed: Vec3 = (0.0, 0.0, 0.0)
+        self.handle_force_sensed: Vec3 = (0.0, 0.0, 0.0)
+        self.handle_wrench_command: np.ndarray | tuple[float, ...] | None = None
         self._dt = world.timestep
         self._rate = 1.0 / world.timestep
 
     def step(self) -> None:
         robot = self.robot
-        tip = robot.tip_point()
+        tip = robot.tip_xyz()
         if self.tissue is not None:
-            velocity = (tip - self._previous_tip) * self._rate
-            on_tool = self.tissue.force_on_tool(tip, velocity, self._dt)
-            self.tissue_force = -on_tool
+            (x, y, z), (px, py, pz), rate = tip, self._previous_tip, self._rate
+            velocity = ((x - px) * rate, (y - py) * rate, (z - pz) * rate)
+            on_tool = self.tissue.force_at(tip, velocity, self._dt)
+            self.tissue_force = (-on_tool[0], -on_tool[1], -on_tool[2])
             robot.apply_tip_force(on_tool)
         self._previous_tip = tip
         if self.handle_wrench_command is not None:
@@ -60,8 +67,8 @@ class SlaveSide:
         robot.advance_servo()
         self.world.step()
         tip_wrench, handle_force = robot.tip_and_handle_force()
-        self.tip_wrench = np.array(tip_wrench)
-        self.tip_force_sensed = self.tip_sensor.read(tip_wrench[:3])
+        self.tip_wrench = tip_wrench
+        self.tip_force_sensed = self.tip_sensor.read(tip_wrench)
         self.handle_force_sensed = self.handle_sensor.read(handle_force)
 
     @property

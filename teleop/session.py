@@ -360,7 +360,8 @@ def run_session(
         parse_script(config.script, config.file, hand_start), hand_start, config.hand, seed, dt
     )
 
-    widths = {**_CHANNELS, **(_TELEOP_CHANNELS if teleop is not None else {})}
+    widths = dict(_TELEOP_CHANNELS) if teleop is not None else {}
+    widths["scaling/force_limit"] = 1
     fixture_count = len(teleop.fixtures) if teleop is not None and teleop.fixtures is not None else 0
     if fixture_count:
         widths["fixtures/remaining_cycles"] = widths["fixtures/enabled"] = fixture_count
@@ -372,51 +373,58 @@ def run_session(
     else:
         names = _SERIES_NAMES
     trace = TraceRecorder(trace_path, ticks, dt, names=names)
+    # The channels every tick writes share one buffer: one row assignment per tick.
+    frame = trace.frame(_FRAME)
     ch = {name: trace.channel(name, width) for name, width in widths.items()}
     if record is not None:
-        record.update(ch)
+        record.update(trace.channels)
     failures, tears_seen, tick = 0, 0, 0
     force_limit = scaling.limit.f_max if scaling.limit else np.nan
-    previous_tip = robot.tip_point()
+    previous_tip = robot.tip_xyz()
     q = robot.measured_jp()
     clock = time.perf_counter
-    split = dict.fromkeys(("operator", "master_loop", "controller", "physics", "trace"), 0.0)
+    operator_s = master_loop_s = controller_s = physics_s = trace_s = 0.0
     wall_start = time.perf_counter()
     membrane = slave.tissue if isinstance(slave.tissue, PeelableMembrane) else None
-    handle_reading = np.zeros(6)  # handle force sensed, no moment sensing
+    contact = None if membrane is not None or not hasattr(slave.tissue, "depth") else slave.tissue
+    tissue_state = _NO_TISSUE_STATE
     pressed = (False, True)  # the device's buttons: clutch, operator present
-    target: dict[str, np.ndarray] = {}  # the controller's targets, updated in place
+    target_tip = np.zeros(6)  # the tip target (twist x dt), updated in place
+    target: dict[str, np.ndarray] = {"tip": target_tip}
+    twist_values: list[float] = [0.0] * 6
+    status_code = 0.0
+    optimal = SolveStatus.OPTIMAL
     rate = 1.0 / dt
     try:
         for tick in range(ticks):
-            if teleop is None:
-                tip = robot.tip_point()  # the rotation is not needed in cooperative mode
-            else:
-                tip, tip_rotation = robot.measured_cp()
-            tip_velocity = (tip - previous_tip) * rate
-            previous_tip = tip
+            tip_xyz = robot.tip_xyz()
+            (x, y, z), (px, py, pz) = tip_xyz, previous_tip
+            tip_velocity = ((x - px) * rate, (y - py) * rate, (z - pz) * rate)
+            previous_tip = tip_xyz
             master_tick = tick % master_every == 0
+            mark = clock()
             if teleop is None:
                 # Cooperative: the hand holds the tool; its force, sensed at the handle, drives it.
-                mark = clock()
-                hand = operator.step(tip, tip_velocity)
+                hand = operator.step(tip_xyz, tip_velocity)
                 slave.handle_wrench_command = hand
-                split["operator"] += clock() - mark
-                mark = clock()
+                now = clock()
+                operator_s += now - mark
                 for _ in range(substeps):
                     slave.step()
-                split["physics"] += clock() - mark
                 mark = clock()
+                physics_s += mark - now
                 if master_tick:
-                    handle_reading[:3] = slave.handle_force_sensed
-                    if not math.isfinite(handle_reading[0] + handle_reading[1] + handle_reading[2]):
-                        handle_reading[:3] = 0.0  # a dropped handle sample: no intent this tick
-                    twist = scaler.step(handle_reading, slave.tip_force_sensed)
-                    target["tip"] = twist * control_dt
-                split["master_loop"] += clock() - mark
+                    hx, hy, hz = slave.handle_force_sensed
+                    if not math.isfinite(hx + hy + hz):
+                        hx = hy = hz = 0.0  # a dropped handle sample: no intent this tick
+                    twist = scaler.step((hx, hy, hz, 0.0, 0.0, 0.0), slave.tip_force_sensed)
+                    np.multiply(twist, control_dt, out=target_tip)
+                    twist_values = twist.tolist()
+                now = clock()
+                master_loop_s += now - mark
             else:
                 # Teleoperation: the hand moves the master; the slave follows the mapped pose.
-                mark = clock()
+                tip, tip_rotation = robot.measured_cp()
                 master_position, master_rotation = master.measured_cp()
                 master_velocity, _ = master.measured_cv()
                 hand = operator.step(master_position, master_velocity)
@@ -424,8 +432,9 @@ def run_session(
                 if buttons != pressed:  # the hand's clutch, and its presence on the handle
                     master.set_buttons(Buttons(clutch=buttons[0], operator_present=buttons[1]))
                     pressed = buttons
-                split["operator"] += clock() - mark
-                mark = clock()
+                now = clock()
+                operator_s += now - mark
+                mark = now
                 clutch = master.buttons().clutch  # the device's button, as with a real master
                 if clutch and mapping.engaged:
                     mapping.disengage()
@@ -433,7 +442,7 @@ def run_session(
                 elif not clutch and not mapping.engaged:
                     mapping.engage(master_position, master_rotation, tip, tip_rotation)
                     trace.event(tick, "engaged: start poses captured")
-                master.step(hand)
+                master.step(np.asarray(hand))
                 master_position, master_rotation = master.measured_cp()
                 desired_position, desired_rotation = mapping.desired(master_position, master_rotation)
                 if master_tick:
@@ -443,20 +452,23 @@ def run_session(
                     )
                     rotation = pin.log3(desired_rotation @ tip_rotation.T)
                     target["tip"] = np.concatenate((limited_velocity * control_dt, rotation))
-                    twist = np.concatenate((limited_velocity, rotation / control_dt))
-                split["master_loop"] += clock() - mark
-            mark = clock()
+                    twist_values = [*limited_velocity.tolist(), *(rotation / control_dt).tolist()]
+                now = clock()
+                master_loop_s += now - mark
             control_tick = tick % control_every == 0
             if control_tick:
                 if cycle is not None:
                     solution = cycle.step(q, target)
                 else:
                     solution = controller.step(q, objectives, target, constraints)
-                if solution.status is not SolveStatus.OPTIMAL:
+                if solution.status is optimal:
+                    status_code = 0.0
+                else:
+                    status_code = _STATUS_CODE[solution.status]
                     failures += 1
                     trace.event(tick, f"controller {solution.status.value}", "WARN")
-            split["controller"] += clock() - mark
             mark = clock()
+            controller_s += mark - now
             if control_tick:  # between controller cycles the servos hold their last target
                 # The joint bounds of the QP keep q within the limits (the robot checks it).
                 # The setpoint moves linearly over the physics steps of the controller period.
@@ -465,15 +477,16 @@ def run_session(
             if teleop is not None:
                 for _ in range(substeps):
                     slave.step()
-            split["physics"] += clock() - mark
-            mark = clock()
+            now = clock()
+            physics_s += now - mark
             if teleop is not None:
                 if master_tick:  # between cycles the device holds its last command
                     stall = teleop.updater_stall
                     alive = stall is None or not (stall[0] <= tick * dt < stall[1])
                     command = master_loop.step(tick, feedback, alive)
-                split["master_loop"] += clock() - mark
                 mark = clock()
+                master_loop_s += mark - now
+                now = mark
                 ch["master/position"][tick] = master_position
                 ch["master/command_before_safety"][tick] = master_loop.command_before_safety
                 ch["master/command_after_safety"][tick] = command
@@ -488,23 +501,8 @@ def run_session(
                 ch["master/rotation_xyzw"][tick] = pin.Quaternion(master_rotation).coeffs()
                 ch["slave/desired_position"][tick] = desired_position
 
-            status = scaler.status
-            ch["hand/wrench"][tick] = hand
-            ch["tip/force_sensed"][tick] = slave.tip_force_sensed
-            ch["tip/force_filtered"][tick] = status.filtered_force
-            ch["tip/force_exact"][tick] = slave.tip_wrench[:3]
-            ch["tissue/force"][tick] = slave.tissue_force
-            ch["tip/position"][tick] = tip
-            ch["tip/rotation_xyzw"][tick] = robot.tip_quaternion()
-            ch["controller/status"][tick] = _STATUS_CODE[solution.status]
-            ch["controller/max_slack"][tick] = solution.max_slack
-            ch["tool/twist_command"][tick] = twist
-            ch["scaling/limit_factors"][tick] = status.limit_factors
-            ch["controller/solve_us"][tick] = solution.solve_us
-            ch["controller/active_rows"][tick] = len(solution.active_rows)
-            ch["operator/target"][tick] = operator.target
             if membrane is not None:
-                ch["tissue/state"][tick] = (
+                tissue_state = (
                     membrane.peeled_length,
                     membrane.peeled_area,
                     membrane.tension,
@@ -513,9 +511,31 @@ def run_session(
                 if membrane.tear_events > tears_seen:
                     tears_seen = membrane.tear_events
                     trace.event(tick, f"membrane torn at {membrane.peak_tension * 1e3:.2f} mN", "ERROR")
-            elif hasattr(slave.tissue, "depth"):
-                ch["tissue/state"][tick] = (slave.tissue.depth, 0.0, slave.tissue.force_magnitude, 0.0)
-            split["trace"] += clock() - mark
+            elif contact is not None:
+                tissue_state = (contact.depth, 0.0, contact.force_magnitude, 0.0)
+            status = scaler.status
+            exact = slave.tip_wrench
+            # In the order of _FRAME.
+            frame[tick] = (
+                *hand,
+                *slave.tip_force_sensed,
+                *status.filtered_force,
+                exact[0],
+                exact[1],
+                exact[2],
+                *slave.tissue_force,
+                *tissue_state,
+                *tip_xyz,
+                *robot.tip_quaternion(),
+                status_code,
+                solution.max_slack,
+                *twist_values,
+                *status.limit_factors,
+                solution.solve_us,
+                len(solution.active_rows),
+                *operator.target_xyz,
+            )
+            trace_s += clock() - now
             if progress is not None and tick % 500 == 0:
                 progress(tick, ticks)
             if realtime:
@@ -526,7 +546,7 @@ def run_session(
     finally:
         wall = time.perf_counter() - wall_start
         ch["scaling/force_limit"][:tick] = force_limit  # constant: written once
-        forces = ch["tissue/force"][:tick]
+        forces = trace.channels["tissue/force"][:tick]
         peak = float(np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()) if tick else 0.0
         safety_events = 0
         if teleop is not None:
@@ -537,6 +557,13 @@ def run_session(
         physics_steps = world.steps
         world.close()
     limit_params = scaling.limit
+    split = {
+        "operator": operator_s,
+        "master_loop": master_loop_s,
+        "controller": controller_s,
+        "physics": physics_s,
+        "trace": trace_s,
+    }
     return {
         "session": config.name,
         "mode": config.mode,
@@ -567,24 +594,25 @@ _TELEOP_CHANNELS = {
     "master/rotation_xyzw": 4,
     "slave/desired_position": 3,
 }
-_CHANNELS = {
-    "hand/wrench": 6,
-    "tip/force_sensed": 3,
-    "tip/force_filtered": 3,
-    "tip/force_exact": 3,
-    "tissue/force": 3,
-    "tissue/state": 4,
-    "tip/position": 3,
-    "tool/twist_command": 6,
-    "scaling/limit_factors": 3,
-    "controller/solve_us": 1,
-    "controller/active_rows": 1,
-    "operator/target": 3,
-    "scaling/force_limit": 1,
-    "tip/rotation_xyzw": 4,
-    "controller/status": 1,
-    "controller/max_slack": 1,
-}
+# The channels written every tick, in the order the loop builds their row.
+_FRAME = (
+    ("hand/wrench", 6),
+    ("tip/force_sensed", 3),
+    ("tip/force_filtered", 3),
+    ("tip/force_exact", 3),
+    ("tissue/force", 3),
+    ("tissue/state", 4),
+    ("tip/position", 3),
+    ("tip/rotation_xyzw", 4),
+    ("controller/status", 1),
+    ("controller/max_slack", 1),
+    ("tool/twist_command", 6),
+    ("scaling/limit_factors", 3),
+    ("controller/solve_us", 1),
+    ("controller/active_rows", 1),
+    ("operator/target", 3),
+)
+_NO_TISSUE_STATE = (math.nan,) * 4
 _STATUS_CODE = {SolveStatus.OPTIMAL: 0.0, SolveStatus.RELAXED: 1.0, SolveStatus.HELD: 2.0}
 _SERIES_NAMES = {
     "hand/wrench": ["fx", "fy", "fz", "tx", "ty", "tz"],

@@ -11,6 +11,7 @@ and `tip/force_sensed` (the sensor reading, N), on the `sim_time` (duration) and
 from __future__ import annotations
 
 import uuid
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,17 @@ class TraceRecorder:
         self.channels[entity] = buffer
         return buffer
 
+    def frame(self, layout: Sequence[tuple[str, int]]) -> np.ndarray:
+        """One buffer (capacity, total width) for channels written together: each channel in
+        `layout` (entity, width) is a view of its columns, in order. A loop then writes all of
+        them with one row assignment per tick instead of one per channel (about 0.5 us each)."""
+        buffer = np.full((self.capacity, sum(width for _, width in layout)), np.nan)
+        start = 0
+        for entity, width in layout:
+            self.channels[entity] = buffer[:, start : start + width]
+            start += width
+        return buffer
+
     def event(self, tick: int, text: str, level: str = "INFO") -> None:
         self.events.append((tick, level, text))
 
@@ -79,7 +91,9 @@ class TraceRecorder:
                 recording.log(entity, rr.SeriesLines(names=self.names[entity]), static=True)
             if ticks:
                 recording.send_columns(
-                    entity, indexes=times, columns=rr.Scalars.columns(scalars=buffer[:ticks])
+                    entity,
+                    indexes=times,
+                    columns=rr.Scalars.columns(scalars=np.ascontiguousarray(buffer[:ticks])),
                 )
         for tick, level, text in self.events:
             recording.set_time("tick", sequence=tick)
