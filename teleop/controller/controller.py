@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 from enum import Enum
+from typing import NamedTuple
 
 import daqp
 import numpy as np
@@ -67,11 +68,16 @@ class ControlProblem:
     build_us: float
 
 
-@dataclass(frozen=True)
-class ControlSolution:
-    """One cycle's answer. `active` (labels of the rows with a nonzero multiplier) and `slack`
-    (label -> slack, m) are derived on demand from `active_rows` and `slack_values`, so a
-    1 kHz loop that only counts them never builds label tuples."""
+_NO_ACTIVE_ROWS = np.zeros(0, dtype=np.intp)
+_NO_SLACK_VALUES = np.zeros(0)
+_NO_ACTIVE_ROWS.flags.writeable = _NO_SLACK_VALUES.flags.writeable = False  # shared defaults
+
+
+class ControlSolution(NamedTuple):
+    """One cycle's answer, immutable. `active` (labels of the rows with a nonzero multiplier)
+    and `slack` (label -> slack, m) are derived on demand from `active_rows` and
+    `slack_values`, so a 1 kHz loop that only counts them never builds label tuples. A named
+    tuple rather than a frozen dataclass: it is built every cycle, in a quarter of the time."""
 
     dq: np.ndarray
     q_dot: np.ndarray
@@ -79,9 +85,9 @@ class ControlSolution:
     build_us: float
     solve_us: float
     row_labels: Sequence[str | None] = ()
-    active_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))  # into row_labels
+    active_rows: np.ndarray = _NO_ACTIVE_ROWS  # into row_labels
     slack_labels: Sequence[str | None] = ()  # None: a padding row
-    slack_values: np.ndarray = field(default_factory=lambda: np.zeros(0))  # m, one per soft row
+    slack_values: np.ndarray = _NO_SLACK_VALUES  # m, one per soft row
 
     @property
     def active(self) -> tuple[str, ...]:
@@ -286,6 +292,6 @@ class ConstrainedController:
         relaxed = self.build(q, terms, constraints, relax_hard=True)
         solution = self.solve(relaxed)
         if solution is not None:
-            return replace(solution, status=SolveStatus.RELAXED, build_us=relaxed.build_us)
+            return solution._replace(status=SolveStatus.RELAXED, build_us=relaxed.build_us)
         zero = np.zeros(problem.dof)
         return ControlSolution(zero, zero, SolveStatus.HELD, problem.build_us, 0.0)

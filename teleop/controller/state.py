@@ -21,11 +21,10 @@ class CycleState:
         self.data = model.createData()
         self.tip_frame = tip_frame
         self.q = np.zeros(model.nq)
-        self.tip_position = np.zeros(3)
-        self.tip_rotation = np.eye(3)
         self.jacobian = np.zeros((6, model.nv))
         # A reference into data.oMf (updated in place by every update), looked up once.
         self._tip_placement = self.data.oMf[tip_frame]
+        self._pose: np.ndarray | None = np.eye(4)  # the tip's, copied when first read
 
     def update(self, q: np.ndarray) -> None:
         """One pinocchio call: computeFrameJacobian runs the forward kinematics of the tip's
@@ -34,8 +33,24 @@ class CycleState:
         self.jacobian = pin.computeFrameJacobian(
             self.model, self.data, q, self.tip_frame, pin.LOCAL_WORLD_ALIGNED
         )
-        pose = self._tip_placement.homogeneous  # a copy: data is overwritten next cycle
-        self.tip_position, self.tip_rotation = pose[:3, 3], pose[:3, :3]
+        self._pose = None  # objectives that only use the Jacobian never copy the pose
+
+    @property
+    def tip_pose(self) -> np.ndarray:
+        """world_T_tip (4, 4) at q; a copy, as data is overwritten next cycle."""
+        if self._pose is None:
+            self._pose = self._tip_placement.homogeneous
+        return self._pose
+
+    @property
+    def tip_position(self) -> np.ndarray:
+        """Tip position (3,) in the world, m."""
+        return self.tip_pose[:3, 3]
+
+    @property
+    def tip_rotation(self) -> np.ndarray:
+        """world_R_tip (3, 3)."""
+        return self.tip_pose[:3, :3]
 
     @property
     def tool_axis(self) -> np.ndarray:
