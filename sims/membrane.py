@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -55,7 +56,7 @@ class MembraneParams:
                 "tissue.tensile_strength: expected above the adhesion strengths, or it could never peel"
             )
 
-    @property
+    @cached_property  # the tension law runs every physics step: its constants are kept
     def linear_modulus(self) -> float:
         """E (N/m), the slope of the linear region, equal to the toe's slope at s_toe."""
         b, s = self.toe_curvature, self.toe_stretch
@@ -66,8 +67,12 @@ class MembraneParams:
             return 0.0
         b, s_toe, t_toe = self.toe_curvature, self.toe_stretch, self.toe_tension
         if stretch < s_toe:
-            return t_toe * math.expm1(b * stretch) / math.expm1(b * s_toe)
+            return t_toe * math.expm1(b * stretch) / self._toe_span
         return t_toe + self.linear_modulus * (stretch - s_toe)
+
+    @cached_property
+    def _toe_span(self) -> float:
+        return math.expm1(self.toe_curvature * self.toe_stretch)
 
     def stretch_for(self, tension: float) -> float:
         """Inverse of `tension` (for force-controlled protocols)."""

@@ -230,7 +230,7 @@ class CompiledCycle:
         start = time.perf_counter()
         x, _, exitflag, info = daqp.solve(self.P, self.c, self.A, self.upper, self.lower, **self._settings)
         solve_us = (time.perf_counter() - start) * 1e6
-        if exitflag < 1 or not math.isfinite(x @ x):
+        if exitflag < 1 or not math.isfinite(sum(x.tolist())):  # NaN and inf propagate
             return self.controller.step(q, self.objectives, targets, self.constraints)
         n, dt = self.n, self.dt
         q_dot = x[:n]
