@@ -198,9 +198,10 @@ class SlaveRobot:
         tip_state, handle_state = pybullet.getLinkStates(
             self.body, self._sensor_links, computeForwardKinematics=True, physicsClientId=client_id
         )
-        tip_raw, handle_raw = (
-            s[2] for s in pybullet.getJointStates(self.body, self._sensor_links, physicsClientId=client_id)
+        tip_joint, handle_joint = pybullet.getJointStates(
+            self.body, self._sensor_links, physicsClientId=client_id
         )
+        tip_raw, handle_raw = tip_joint[2], handle_joint[2]  # the reaction wrenches
         # The tip link's frame is its centre of mass (see _link_pose). Plain floats, inlined:
         # this runs every physics step.
         tip_rows = _rotation_rows(*tip_state[1])
