@@ -57,7 +57,9 @@ def distribute(ix: float, iy: float, iz: float, f_max: float) -> tuple[float, fl
 
 def limit_axis(velocity: float, tip_force: float, limit: float, f_spring: float) -> tuple[float, float]:
     """One axis of the virtual-spring law: (limited velocity, factor applied)."""
-    if velocity * tip_force < 0.0:
+    # Signs compared, not multiplied: the product of two tiny values underflows to 0 and would
+    # turn an unloading component into a loading one (hypothesis found 4e-165 m/s x 4e-163 N).
+    if (velocity < 0.0 < tip_force) or (tip_force < 0.0 < velocity):
         return velocity, 1.0
     factor = (limit - abs(tip_force)) / f_spring
     if factor > 1.0:

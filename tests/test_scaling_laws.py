@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from scaling import (
@@ -127,6 +127,14 @@ def test_sensitivity_zero_is_plain_uforce(handle, tip) -> None:
     gamma=st.floats(0.0, 1000.0),
     f_max=st.floats(0.001, 0.02),
     spring_share=st.floats(0.01, 1.0),
+)
+# Velocity times tip force underflows to 0 here: a sign test by product misreads it as loading.
+@example(
+    handle=(0.0, 1.0, 0.0),
+    tip=(0.0, 0.0, 4.452872400602051e-163),
+    gamma=1.0,
+    f_max=0.015625,
+    spring_share=0.03125,
 )
 def test_limited_velocity_never_loads_an_axis_at_or_over_its_limit(
     handle, tip, gamma, f_max, spring_share
