@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 
 # No per-example deadline: CI machines differ in speed, and timing is for benchmarks/.
 settings.register_profile("vfteleop", deadline=None)
+# A longer hunt for counterexamples, not for CI: pytest --hypothesis-profile=thorough
+settings.register_profile("thorough", deadline=None, max_examples=3000)
 settings.load_profile("vfteleop")
 
 finite = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False, allow_infinity=False)
