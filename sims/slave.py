@@ -29,8 +29,8 @@ class SlaveSide:
     wrenches -> sensor models. `tissue_force` is the true force ON the tissue (= -force on the
     tool), `tip_force_sensed` the corrupted tip reading, `handle_force_sensed` the handle's,
     `tip_wrench` the exact tip wrench (6), all world frame, N (N m), and all tuples of floats:
-    this runs at every physics step, where building arrays would cost more than the physics
-    step's Python does otherwise. `handle_wrench_command` takes an array or 6 floats.
+    this runs at every physics step, where a small numpy array costs more to build than the
+    arithmetic done on it. `handle_wrench_command` takes an array or 6 floats.
     """
 
     def __init__(

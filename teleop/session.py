@@ -131,13 +131,13 @@ def run_session(
     try:
         for tick in range(ticks):
             tip_xyz = robot.tip_xyz()
-            (x, y, z), (px, py, pz) = tip_xyz, previous_tip
-            tip_velocity = ((x - px) * rate, (y - py) * rate, (z - pz) * rate)
-            previous_tip = tip_xyz
             master_tick = tick % master_every == 0
             mark = clock()
             if teleop is None:
                 # Cooperative: the hand holds the tool; its force, sensed at the handle, drives it.
+                (x, y, z), (px, py, pz) = tip_xyz, previous_tip
+                tip_velocity = ((x - px) * rate, (y - py) * rate, (z - pz) * rate)
+                previous_tip = tip_xyz
                 hand = operator.step(tip_xyz, tip_velocity)
                 slave.handle_wrench_command = hand
                 now = clock()
