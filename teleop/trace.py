@@ -11,7 +11,7 @@ and `tip/force_sensed` (the sensor reading, N), on the `sim_time` (duration) and
 from __future__ import annotations
 
 import uuid
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -104,10 +104,27 @@ class TraceRecorder:
         return self.path
 
 
+class TraceReadError(ValueError):
+    """A file that rerun cannot decode as a recording (not an .rrd, or cut short)."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        self.path = path
+        super().__init__(reason)
+
+
+def _chunks(path: str | Path) -> Iterator:
+    """The chunks of a recording; rerun's decoding errors become TraceReadError."""
+    path = Path(path)
+    try:
+        yield from RrdReader(path).stream()
+    except RuntimeError as exc:  # what rerun's reader raises for undecodable data
+        raise TraceReadError(path, str(exc)) from exc
+
+
 def read_trace(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Every scalar channel of a trace: entity path (no leading '/') -> (ticks, values (N, k))."""
     parts: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
-    for chunk in RrdReader(Path(path)).stream():
+    for chunk in _chunks(path):
         if chunk.is_static:
             continue
         batch = chunk.to_record_batch()
@@ -129,7 +146,7 @@ def read_trace(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 def read_events(path: str | Path) -> list[tuple[int, str]]:
     events = []
-    for chunk in RrdReader(Path(path)).stream():
+    for chunk in _chunks(path):
         if chunk.entity_path != "/events" or chunk.is_static:
             continue
         batch = chunk.to_record_batch()

@@ -106,6 +106,13 @@ def test_cli_run_json_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert "scaling.limit.f_max" in capsys.readouterr().err
     assert main(["check", str(broken)]) == 1
     assert main(["report", str(tmp_path / "missing.rrd")]) == 1
+    capsys.readouterr()
+    # A file rerun cannot decode, and a trace cut short: a clear error, not a traceback.
+    (tmp_path / "junk.rrd").write_text("not a recording")
+    (tmp_path / "cut.rrd").write_bytes(trace.read_bytes()[: trace.stat().st_size // 2])
+    for bad in ("junk.rrd", "cut.rrd"):
+        assert main(["report", str(tmp_path / bad)]) == 1
+        assert f"{tmp_path / bad}: not a readable vfteleop trace" in capsys.readouterr().err
     assert main(["list"]) == 0
 
 
