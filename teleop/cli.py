@@ -16,6 +16,7 @@ from compliance.config import read_yaml
 from compliance.errors import ConfigError
 from teleop.report import summarize, write_report
 from teleop.session import SessionConfigError, SessionErrors, load_session, run_session
+from teleop.trace import TraceWriteError
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -117,15 +118,22 @@ def command_run(arguments: argparse.Namespace) -> int:
     if arguments.duration is not None and arguments.duration <= 0:
         print(f"ERROR --duration: got {arguments.duration}, expected seconds > 0", file=sys.stderr)
         return EXIT_USAGE
+    if arguments.seed is not None and arguments.seed < 0:
+        print(f"ERROR --seed: got {arguments.seed}, expected an integer >= 0", file=sys.stderr)
+        return EXIT_USAGE
     trace = Path(arguments.trace) if arguments.trace else Path("out") / f"{config.name}.rrd"
-    summary = run_session(
-        config,
-        trace,
-        seed=arguments.seed,
-        duration=arguments.duration,
-        realtime=arguments.realtime,
-        progress=None if arguments.json else _progress,
-    )
+    try:
+        summary = run_session(
+            config,
+            trace,
+            seed=arguments.seed,
+            duration=arguments.duration,
+            realtime=arguments.realtime,
+            progress=None if arguments.json else _progress,
+        )
+    except TraceWriteError as exc:
+        print(f"ERROR {exc.path}: {exc}", file=sys.stderr)
+        return EXIT_INVALID
     if arguments.json:
         print(json.dumps(summary))
     else:

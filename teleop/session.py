@@ -59,40 +59,17 @@ def run_session(
     `limit=False` runs the same session without tip-force limiting (for comparisons);
     `record`, when given, receives the in-memory channels (entity -> (ticks, k) array)."""
     seed = config.seed if seed is None else seed
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed: got {seed!r}, expected an integer >= 0")
+    if duration is not None and not duration > 0:
+        raise ValueError(f"duration: got {duration!r}, expected seconds > 0")
     sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
     dt = TICK_S
     ticks = round((duration or config.duration) / dt)
     master_every, substeps = config.master_every, config.physics_substeps
     servo_steps = config.control_every * substeps  # physics steps per controller cycle
     scaling = config.scaling if limit else dataclasses.replace(config.scaling, limit=None)
-    slave = sim.build()
-    robot, world = slave.robot, slave.world
-    kinematics = robot.kinematics()
-    control_every = config.control_every
-    control_dt = dt * control_every
-    controller, objectives, constraints = config.controller.build(
-        kinematics.model,
-        kinematics.tip_frame,
-        control_dt,
-        sim.phantom_geometry() if config.controller.needs_phantom() else None,
-    )
-    cycle = CompiledCycle(controller, objectives, constraints) if controller.solver == "daqp" else None
-    scaler = scaling.build()
     teleop = config.teleop
-    if teleop is not None:
-        master = SimulatedMaster(teleop.device, teleop.dynamics, dt)
-        master.enable()
-        safety = SafetyLayer(teleop.device, teleop.safety, dt)
-        fixtures = teleop.fixtures or FixtureSet([])
-        master_loop = MasterLoop(master, fixtures, safety, teleop.kept_updated)
-        mapping = TeleopMapping(teleop.scale)
-        hand_start = master.measured_cp()[0]
-    else:
-        hand_start = robot.tip_point()
-    operator = ScriptedOperator(
-        parse_script(config.script, config.file, hand_start), hand_start, config.hand, seed, dt
-    )
-
     widths = dict(_TELEOP_CHANNELS) if teleop is not None else {}
     widths["scaling/force_limit"] = 1
     fixture_count = len(teleop.fixtures) if teleop is not None and teleop.fixtures is not None else 0
@@ -105,10 +82,40 @@ def run_session(
         }
     else:
         names = _SERIES_NAMES
-    trace = TraceRecorder(trace_path, ticks, dt, names=names)
+    trace = TraceRecorder(trace_path, ticks, dt, names=names)  # first: it checks the path
     # The channels every tick writes share one buffer: one row assignment per tick.
     frame = trace.frame(_FRAME)
     ch = {name: trace.channel(name, width) for name, width in widths.items()}
+    slave = sim.build()
+    try:  # the set-up: a failure here leaves no PyBullet client behind
+        robot, world = slave.robot, slave.world
+        kinematics = robot.kinematics()
+        control_every = config.control_every
+        control_dt = dt * control_every
+        controller, objectives, constraints = config.controller.build(
+            kinematics.model,
+            kinematics.tip_frame,
+            control_dt,
+            sim.phantom_geometry() if config.controller.needs_phantom() else None,
+        )
+        cycle = CompiledCycle(controller, objectives, constraints) if controller.solver == "daqp" else None
+        scaler = scaling.build()
+        if teleop is not None:
+            master = SimulatedMaster(teleop.device, teleop.dynamics, dt)
+            master.enable()
+            safety = SafetyLayer(teleop.device, teleop.safety, dt)
+            fixtures = teleop.fixtures or FixtureSet([])
+            master_loop = MasterLoop(master, fixtures, safety, teleop.kept_updated)
+            mapping = TeleopMapping(teleop.scale)
+            hand_start = master.measured_cp()[0]
+        else:
+            hand_start = robot.tip_point()
+        operator = ScriptedOperator(
+            parse_script(config.script, config.file, hand_start), hand_start, config.hand, seed, dt
+        )
+    except BaseException:
+        slave.world.close()
+        raise
     if record is not None:
         record.update(trace.channels)
     failures, tears_seen, tick = 0, 0, 0

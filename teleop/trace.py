@@ -39,13 +39,30 @@ def force_analysis_blueprint() -> rrb.Blueprint:
     )
 
 
+class TraceWriteError(OSError):
+    """The trace file cannot be created (its folder cannot be made, it is a folder, no rights)."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        self.path = path
+        super().__init__(f"cannot write the trace: {reason}")
+
+
 class TraceRecorder:
-    """Preallocated channels (entity path -> (capacity, width) float array) and events."""
+    """Preallocated channels (entity path -> (capacity, width) float array) and events.
+
+    The file is created (empty) by the constructor, so a path that cannot be written fails
+    before a session runs rather than after it (TraceWriteError)."""
 
     def __init__(
         self, path: str | Path, capacity: int, dt: float, names: dict[str, list[str]] | None = None
     ) -> None:
         self.path = Path(path)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.path, "ab"):
+                pass
+        except OSError as exc:
+            raise TraceWriteError(self.path, exc.strerror or str(exc)) from exc
         self.dt = dt
         self.capacity = capacity
         self.channels: dict[str, np.ndarray] = {}

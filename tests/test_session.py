@@ -10,7 +10,7 @@ import pytest
 from teleop.cli import main
 from teleop.report import summarize, write_report
 from teleop.session import SessionConfigError, load_session, run_session
-from teleop.trace import read_trace
+from teleop.trace import TraceWriteError, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
@@ -114,6 +114,21 @@ def test_cli_run_json_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[s
         assert main(["report", str(tmp_path / bad)]) == 1
         assert f"{tmp_path / bad}: not a readable vfteleop trace" in capsys.readouterr().err
     assert main(["list"]) == 0
+    # A trace path that cannot be written fails before the session runs; a bad seed is usage.
+    assert main(["run", str(PEEL), "--trace", str(tmp_path), "--duration", "0.1"]) == 1
+    assert f"{tmp_path}: cannot write the trace" in capsys.readouterr().err
+    assert main(["run", str(PEEL), "--seed", "-1", "--trace", str(trace)]) == 2
+    assert "--seed" in capsys.readouterr().err
+
+
+def test_run_session_rejects_bad_arguments_before_running(tmp_path: Path) -> None:
+    config = load_session(PEEL)
+    with pytest.raises(TraceWriteError, match="cannot write the trace"):
+        run_session(config, tmp_path, duration=0.1)  # a folder
+    with pytest.raises(ValueError, match="seed"):
+        run_session(config, tmp_path / "t.rrd", seed=-1)
+    with pytest.raises(ValueError, match="duration"):
+        run_session(config, tmp_path / "t.rrd", duration=-1.0)
 
 
 SURFACE = ROOT / "configs" / "sessions" / "surface_following.yaml"
