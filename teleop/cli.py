@@ -60,6 +60,9 @@ def command_check(arguments: argparse.Namespace) -> int:
 
 def command_grid(arguments: argparse.Namespace) -> int:
     """Print the fixture set's wrench along a line of positions: a quick look at a config."""
+    if arguments.steps < 1:
+        print(f"ERROR --steps: got {arguments.steps}, expected a number of positions >= 1", file=sys.stderr)
+        return EXIT_USAGE
     try:
         fixtures = compliance.load(arguments.file)
     except ConfigError as exc:

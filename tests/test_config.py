@@ -227,3 +227,9 @@ def test_teleop_grid_prints_the_floor(capsys: pytest.CaptureFixture[str]) -> Non
     )
     rows = [line.split() for line in capsys.readouterr().out.splitlines()[2:]]
     assert [float(row[5]) for row in rows] == pytest.approx([1.0, 0.0, -0.1])
+
+
+def test_teleop_grid_rejects_an_empty_line(capsys: pytest.CaptureFixture[str]) -> None:
+    for steps in ("0", "-3"):
+        assert main(["grid", str(ROOT / "configs/fixtures/floor.yaml"), "--steps", steps]) == 2
+        assert "--steps" in capsys.readouterr().err
