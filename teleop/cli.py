@@ -118,8 +118,8 @@ def command_run(arguments: argparse.Namespace) -> int:
             print("ERROR --gui: no display (DISPLAY is not set); run without --gui", file=sys.stderr)
             return EXIT_USAGE
         config = replace(config, sim=replace(config.sim, world=replace(config.sim.world, gui=True)))
-    if arguments.duration is not None and arguments.duration <= 0:
-        print(f"ERROR --duration: got {arguments.duration}, expected seconds > 0", file=sys.stderr)
+    if arguments.duration is not None and not 0 < arguments.duration < float("inf"):
+        print(f"ERROR --duration: got {arguments.duration}, expected finite seconds > 0", file=sys.stderr)
         return EXIT_USAGE
     if arguments.seed is not None and arguments.seed < 0:
         print(f"ERROR --seed: got {arguments.seed}, expected an integer >= 0", file=sys.stderr)

@@ -61,8 +61,8 @@ def run_session(
     seed = config.seed if seed is None else seed
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed: got {seed!r}, expected an integer >= 0")
-    if duration is not None and not duration > 0:
-        raise ValueError(f"duration: got {duration!r}, expected seconds > 0")
+    if duration is not None and not 0 < duration < math.inf:
+        raise ValueError(f"duration: got {duration!r}, expected finite seconds > 0")
     sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
     dt = TICK_S
     ticks = round((duration or config.duration) / dt)

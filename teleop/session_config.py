@@ -9,6 +9,7 @@ whole divisors (master loop, controller) of the tick rate.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -69,8 +70,8 @@ def _rate(head: dict, key: str, file: str) -> float | None:
     value = head.get(key)
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise SessionConfigError(file, f"session.{key}", value, "a rate > 0 (Hz)")
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
+        raise SessionConfigError(file, f"session.{key}", value, "a finite rate > 0 (Hz)")
     return float(value)
 
 
@@ -226,8 +227,8 @@ def load_session(path: str | Path) -> SessionConfig:
     if mode not in ("cooperative", "teleop"):
         raise SessionConfigError(file, "session.mode", mode, "cooperative or teleop")
     duration = head.get("duration", 10.0)
-    if isinstance(duration, bool) or not isinstance(duration, int | float) or duration <= 0:
-        raise SessionConfigError(file, "session.duration", duration, "seconds > 0")
+    if isinstance(duration, bool) or not isinstance(duration, int | float) or not 0 < duration < math.inf:
+        raise SessionConfigError(file, "session.duration", duration, "finite seconds > 0")
     seed = head.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise SessionConfigError(file, "session.seed", seed, "an integer >= 0")

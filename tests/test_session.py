@@ -268,9 +268,19 @@ def test_physics_and_master_loop_rates_are_configurable(tmp_path: Path) -> None:
     # servo setpoints interpolated between controller cycles (without that, 8.9 mN here).
     assert summary["tears"] == 0 and summary["peeled_length_m"] > 0.005
     assert summary["peak_tip_force_n"] <= config.scaling.limit.f_max * (1 + MARGIN)
-    for key, value in (("physics_rate_hz", 1500.0), ("master_loop_rate_hz", 300.0), ("physics_rate_hz", 0)):
+    bad_values = (
+        ("physics_rate_hz", 1500.0),
+        ("master_loop_rate_hz", 300.0),
+        ("physics_rate_hz", 0),
+        ("physics_rate_hz", ".inf"),  # was an OverflowError from round()
+        ("controller_rate_hz", ".nan"),
+        ("duration", ".inf"),  # was accepted
+        ("duration", ".nan"),  # was accepted
+    )
+    for key, value in bad_values:
         bad = tmp_path / f"bad_{key}.yaml"
-        bad.write_text(PEEL.read_text().replace("  seed: 1\n", f"  seed: 1\n  {key}: {value}\n"))
+        text = PEEL.read_text().replace("  duration: 12.0\n", "")
+        bad.write_text(text.replace("  seed: 1\n", f"  seed: 1\n  {key}: {value}\n"))
         with pytest.raises(SessionConfigError, match=key):
             load_session(bad)
 
