@@ -241,6 +241,9 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
         if phantom["kind"] not in ("sinus", "skull"):
             raise SimConfigError(file, f"{key}.phantom.kind", phantom["kind"], "one of sinus, skull")
         phantom.setdefault("seed", 0)
+        phantom_seed = phantom["seed"]
+        if isinstance(phantom_seed, bool) or not isinstance(phantom_seed, int) or phantom_seed < 0:
+            raise SimConfigError(file, f"{key}.phantom.seed", phantom_seed, "an integer >= 0")
         phantom["position"] = _vector(phantom, "position", file, f"{key}.phantom", [0.0, 0.0, 0.0])
     return SimConfig(
         seed=seed,

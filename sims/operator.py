@@ -217,8 +217,10 @@ def parse_script(data: object, file: str, start: np.ndarray, key: str = "operato
 
         def vector(v: object, name: str, where: str = where) -> np.ndarray:
             numeric = isinstance(v, list) and len(v) == 3
-            if not numeric or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in v):
-                raise SimConfigError(file, f"{where}.{name}", v, "a list of 3 numbers")
+            if not numeric or not all(
+                isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in v
+            ):
+                raise SimConfigError(file, f"{where}.{name}", v, "a list of 3 finite numbers")
             return np.array(v, dtype=float)
 
         if kind in ("hold", "release", "clutch"):

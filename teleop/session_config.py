@@ -152,8 +152,8 @@ def _teleop_sections(document: dict, file: str) -> TeleopSections:
     if not isinstance(mapping, dict) or any(key != "scale" for key in mapping):
         raise SessionConfigError(file, "mapping", mapping, "a mapping with only: scale")
     scale = mapping.get("scale", 0.2)
-    if isinstance(scale, bool) or not isinstance(scale, int | float) or scale <= 0:
-        raise SessionConfigError(file, "mapping.scale", scale, "a number > 0")
+    if isinstance(scale, bool) or not isinstance(scale, int | float) or not 0 < scale < math.inf:
+        raise SessionConfigError(file, "mapping.scale", scale, "a finite number > 0")
     fixtures_section = document.get("fixtures")
     fixtures, kept, stall = None, (), None
     if fixtures_section is not None:
