@@ -23,6 +23,7 @@ CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 EXIT_OK = 0
 EXIT_INVALID = 1
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130  # the shell's code for SIGINT
 
 
 def _check_file(path: Path) -> list[Exception]:
@@ -136,6 +137,16 @@ def command_run(arguments: argparse.Namespace) -> int:
         )
     except TraceWriteError as exc:
         print(f"ERROR {exc.path}: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: the trace of the ticks run is in {trace}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a failure inside the simulation: say what, and where the trace is
+        print(
+            f"\nERROR {arguments.session}: the session failed ({type(exc).__name__}: {exc});"
+            f" the trace up to the failure is in {trace}",
+            file=sys.stderr,
+        )
         return EXIT_INVALID
     if arguments.json:
         print(json.dumps(summary))

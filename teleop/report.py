@@ -13,9 +13,19 @@ import numpy as np
 from teleop.trace import read_events, read_trace
 
 
+def _tissue_force(channels: dict, path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """(ticks, tissue force (N, 3)) of a trace. A session that failed in its set-up leaves a
+    trace with no ticks but with its error event; a recording with neither is not ours."""
+    if "tissue/force" in channels:
+        return channels["tissue/force"]
+    if not read_events(path):
+        raise KeyError("no tissue/force channel and no events")
+    return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+
+
 def summarize(path: str | Path, limit: float | None = None) -> dict:
     channels = read_trace(path)
-    ticks, tissue = channels["tissue/force"]
+    ticks, tissue = _tissue_force(channels, path)
     force = np.linalg.norm(tissue, axis=1)
     summary = {
         "trace": str(path),
@@ -48,7 +58,7 @@ def write_report(
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     files = []
-    ticks, tissue = channels["tissue/force"]
+    ticks, tissue = _tissue_force(channels, path)
     time = ticks * dt
     sensed = channels.get("tip/force_sensed", (ticks, np.full_like(tissue, np.nan)))[1]
     filtered = channels.get("tip/force_filtered", (ticks, np.full_like(tissue, np.nan)))[1]

@@ -86,8 +86,9 @@ def run_session(
     # The channels every tick writes share one buffer: one row assignment per tick.
     frame = trace.frame(_FRAME)
     ch = {name: trace.channel(name, width) for name, width in widths.items()}
-    slave = sim.build()
-    try:  # the set-up: a failure here leaves no PyBullet client behind
+    slave = None
+    try:  # the set-up: a failure leaves a trace with the error and no PyBullet client behind
+        slave = sim.build()
         robot, world = slave.robot, slave.world
         kinematics = robot.kinematics()
         control_every = config.control_every
@@ -113,8 +114,11 @@ def run_session(
         operator = ScriptedOperator(
             parse_script(config.script, config.file, hand_start), hand_start, config.hand, seed, dt
         )
-    except BaseException:
-        slave.world.close()
+    except BaseException as exc:
+        trace.event(0, f"set-up failed: {type(exc).__name__}: {exc}", "ERROR")
+        trace.close(0)
+        if slave is not None:
+            slave.world.close()
         raise
     if record is not None:
         record.update(trace.channels)

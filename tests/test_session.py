@@ -10,7 +10,7 @@ import pytest
 from teleop.cli import main
 from teleop.report import summarize, write_report
 from teleop.session import SessionConfigError, load_session, run_session
-from teleop.trace import TraceWriteError, read_trace
+from teleop.trace import TraceWriteError, read_events, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
@@ -67,6 +67,39 @@ def test_a_session_that_raises_leaves_a_readable_trace(tmp_path: Path) -> None:
     summary = summarize(trace)
     assert summary["ticks"] == 1000
     assert len(write_report(trace, tmp_path / "interrupted")) == 3
+    assert main(["report", str(trace)]) == 0
+
+
+def test_failures_in_the_set_up_and_in_the_loop_are_reported_with_their_trace(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    class Broken:
+        def __init__(self, *args: object) -> None:
+            raise RuntimeError("no hand")
+
+    with monkeypatch.context() as patch:
+        patch.setattr("teleop.session.ScriptedOperator", Broken)
+        trace = tmp_path / "setup.rrd"
+        with pytest.raises(RuntimeError, match="no hand"):
+            run_session(load_session(PEEL), trace, duration=0.1)
+        # The set-up failure is in the trace, which has no ticks; report reads it.
+        assert read_events(trace) == [(0, "set-up failed: RuntimeError: no hand")]
+        assert summarize(trace)["ticks"] == 0
+        assert main(["run", str(PEEL), "--trace", str(trace), "--duration", "0.1"]) == 1
+        assert f"no hand); the trace up to the failure is in {trace}" in capsys.readouterr().err
+
+    def fail_at_tick_500(tick: int, ticks: int) -> None:  # progress is called every 500 ticks
+        if tick >= 500:
+            raise ZeroDivisionError("in the loop")
+
+    trace = tmp_path / "loop.rrd"
+    with pytest.raises(ZeroDivisionError):
+        run_session(load_session(PEEL), trace, duration=1.0, progress=fail_at_tick_500)
+    assert summarize(trace)["ticks"] == 500
+    with monkeypatch.context() as patch:
+        patch.setattr("teleop.cli._progress", fail_at_tick_500)
+        assert main(["run", str(PEEL), "--trace", str(trace), "--duration", "1.0"]) == 1
+    assert "(ZeroDivisionError: in the loop); the trace up to the failure is in" in capsys.readouterr().err
     assert main(["report", str(trace)]) == 0
 
 
