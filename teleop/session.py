@@ -141,7 +141,8 @@ def run_session(
     rate = 1.0 / dt
     try:
         for tick in range(ticks):
-            tip_xyz = robot.tip_xyz()
+            # The tip pose this tick's decisions use (and the trace records): before physics.
+            tip_xyz, tip_quaternion = robot.tip_xyz(), robot.tip_quaternion()
             master_tick = tick % master_every == 0
             mark = clock()
             if teleop is None:
@@ -270,7 +271,7 @@ def run_session(
                 *slave.tissue_force,
                 *tissue_state,
                 *tip_xyz,
-                *robot.tip_quaternion(),
+                *tip_quaternion,
                 status_code,
                 solution.max_slack,
                 *twist_values,
