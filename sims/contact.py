@@ -14,8 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sims.errors import SimError, check_fields
-
-Vec3 = tuple[float, float, float]
+from sims.tissue import Tissue, Vec3
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,7 @@ class HuntCrossleyParams:
         return max(spring * (1.0 + self.damping * rate), 0.0)
 
 
-class SlabContact:
+class SlabContact(Tissue):
     """A tissue slab filling the half-space below the plane through `point` with outward
     `normal`."""
 
@@ -57,12 +56,7 @@ class SlabContact:
         self.depth = 0.0
         self.force_magnitude = 0.0
 
-    def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
-        """World force (N) on the tool tip at `tip` (m) moving at `tip_velocity` (m/s)."""
-        return np.array(self.force_at(tuple(tip.tolist()), tuple(tip_velocity.tolist()), dt))
-
     def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
-        """`force_on_tool` in floats (the slave side's per-step call)."""
         nx, ny, nz = self._normal
         ox, oy, oz = self._point
         px, py, pz = tip
@@ -72,7 +66,7 @@ class SlabContact:
         return (force * nx, force * ny, force * nz)
 
 
-class SphereContact:
+class SphereContact(Tissue):
     """An eye or egg: a sphere of tissue pressed from outside."""
 
     def __init__(self, center: np.ndarray, radius: float, params: HuntCrossleyParams) -> None:
@@ -85,12 +79,7 @@ class SphereContact:
         self.depth = 0.0
         self.force_magnitude = 0.0
 
-    def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
-        """World force (N) on the tool tip at `tip` (m) moving at `tip_velocity` (m/s)."""
-        return np.array(self.force_at(tuple(tip.tolist()), tuple(tip_velocity.tolist()), dt))
-
     def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
-        """`force_on_tool` in floats (the slave side's per-step call)."""
         cx, cy, cz = self._center
         ox, oy, oz = tip[0] - cx, tip[1] - cy, tip[2] - cz
         distance = math.sqrt(ox * ox + oy * oy + oz * oz)

@@ -23,6 +23,7 @@ from functools import cached_property
 import numpy as np
 
 from sims.errors import SimError, check_fields
+from sims.tissue import Tissue, Vec3
 
 _NO_FORCE = (0.0, 0.0, 0.0)
 
@@ -120,8 +121,8 @@ class FrontPath:
         return (cx + self.radius * math.cos(angle), cy + self.radius * math.sin(angle), self._start_floats[2])
 
 
-class PeelableMembrane:
-    """The flap and its peel front; `force_on_tool` advances the state by one step."""
+class PeelableMembrane(Tissue):
+    """The flap and its peel front; `force_at` (or `force_on_tool`) advances them by one step."""
 
     def __init__(self, params: MembraneParams, path: FrontPath, grasp: np.ndarray) -> None:
         self.params = params
@@ -154,15 +155,9 @@ class PeelableMembrane:
         cos_phi = (px * sx + py * sy) / norm
         return p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)
 
-    def force_on_tool(self, tip: np.ndarray, tip_velocity: np.ndarray, dt: float) -> np.ndarray:
-        """The flap's world force (N) on the tool tip at `tip` (m); advances the front by dt."""
-        return np.array(self.force_at(tuple(tip.tolist()), (0.0, 0.0, 0.0), dt))
-
-    def force_at(
-        self, tip: tuple[float, float, float], tip_velocity: tuple[float, float, float], dt: float
-    ) -> tuple[float, float, float]:
-        """`force_on_tool` in floats (the slave side's per-step call). The flap's tension
-        depends on the stretch only, so the velocity is unused."""
+    def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
+        """The flap's world force (N) on the tool tip at `tip` (m); advances the front by dt.
+        The tension depends on the stretch only, so the velocity is unused."""
         if self.torn:
             self.tension = 0.0
             return _NO_FORCE

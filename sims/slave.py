@@ -2,22 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Protocol
-
 import numpy as np
 
 from sims.robots import SlaveRobot
 from sims.sensor import SensorModel
+from sims.tissue import Tissue, Vec3
 from sims.world import World
-
-Vec3 = tuple[float, float, float]
-
-
-class Tissue(Protocol):
-    def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
-        """World force (N) the tissue exerts on the tool tip (at `tip`, m, moving at
-        `tip_velocity`, m/s) this step."""
-        ...
 
 
 class SlaveSide:
