@@ -8,7 +8,7 @@ import pinocchio as pin
 from compliance.base import Fixture
 from compliance.errors import ActiveGainError, FixtureError
 from compliance.gains import SignedGains, as_vector3
-from compliance.rotations import check_rotation, log3_many
+from core.so3 import check_rotation, log3_many
 
 _IDENTITY = np.eye(3)
 

@@ -18,7 +18,7 @@ import yaml
 
 from compliance.base import Fixture
 from compliance.compliance_fixture import ComplianceFixture
-from compliance.errors import ConfigError, FixtureError
+from compliance.errors import ConfigError
 from compliance.fixture_set import FixtureSet
 from compliance.gains import SignedGains
 from compliance.library import line_guidance, orientation_guidance, plane_forbidden_region, point_attractor
@@ -220,7 +220,7 @@ def _surface(reader: Reader, table: dict, key: str, name: str, cycles: int | Non
         path = reader.path(mesh["file"], f"{where}.file")
         try:
             surface = MeshSurface(TriangleMesh.load(path))
-        except FixtureError as exc:
+        except ValueError as exc:
             raise reader.fail(f"{where}.file", mesh["file"], f"a valid triangle mesh ({exc})") from exc
     return SurfaceFixture(
         name,
@@ -379,7 +379,9 @@ def _fixture(reader: Reader, entry: object, key: str, rate_hz: float) -> tuple[F
     enabled = reader.boolean(table.get("enabled", True), f"{key}.enabled")
     try:
         return builder(reader, table, key, name, cycles), enabled
-    except FixtureError as exc:
+    except ConfigError:
+        raise
+    except ValueError as exc:
         # The constructors validate physics (passivity, frames); report it at this fixture.
         raise reader.fail(key, name, str(exc)) from exc
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from compliance.compliance_fixture import ComplianceFixture
 from compliance.gains import SignedGains, as_vector3
-from compliance.rotations import frame_from_z_axis, unit
 from compliance.surface_fixture import check_magnitude
+from core.so3 import frame_from_z_axis, unit
 
 
 def point_attractor(

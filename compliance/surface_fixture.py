@@ -8,8 +8,8 @@ from compliance.base import Fixture
 from compliance.compliance_fixture import ComplianceFixture
 from compliance.errors import FixtureError
 from compliance.gains import SignedGains
-from compliance.rotations import frame_rows_from_z_axis, frames_from_z_axes
 from compliance.surfaces import Surface
+from core.so3 import frame_rows_from_z_axis, frames_from_z_axes
 
 
 def check_magnitude(value: float, what: str, unit: str) -> float:

@@ -9,7 +9,7 @@ import numpy as np
 
 from compliance.errors import FixtureError
 from compliance.gains import as_vector3
-from compliance.rotations import unit
+from core.so3 import unit
 
 
 class Surface(Protocol):

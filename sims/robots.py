@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 import pybullet
 
+from core.so3 import rotation_rows
 from sims.errors import SimError
 from sims.urdf import (
     DEFAULT_TOOL,
@@ -29,15 +30,6 @@ from sims.urdf import (
 from sims.world import GRAVITY, World
 
 Vector = tuple[float, float, float]
-
-
-def _rotation_rows(x: float, y: float, z: float, w: float) -> tuple[Vector, Vector, Vector]:
-    """Rows of the rotation of a unit quaternion (x, y, z, w), in plain floats."""
-    return (
-        (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-        (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-        (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
-    )
 
 
 def _within(low: float, value: float, high: float) -> bool:
@@ -193,7 +185,7 @@ class SlaveRobot:
         # frame (0/1) and its offset in the link (2) in double: our URDFs never rotate an
         # inertial frame, so the link frame is the inertial one moved back by that offset.
         state = self._client.getLinkState(self.body, link, computeForwardKinematics=True)
-        rotation = np.array(_rotation_rows(*state[1]))
+        rotation = np.array(rotation_rows(*state[1]))
         return np.array(state[0]) - rotation @ np.array(state[2]), rotation
 
     def _refresh(self) -> None:
@@ -211,7 +203,7 @@ class SlaveRobot:
         tip_raw, handle_raw = tip_joint[2], handle_joint[2]  # the reaction wrenches
         # The tip link's frame is its centre of mass (see _link_pose). Plain floats, inlined:
         # this runs every physics step.
-        tip_rows = _rotation_rows(*tip_state[1])
+        tip_rows = rotation_rows(*tip_state[1])
         self._tip_position = tip_state[0]
         self._tip_rows = tip_rows
         self._tip_quaternion = tip_state[1]
@@ -228,7 +220,7 @@ class SlaveRobot:
         tip_mz = g * u + h * v + i * w
         self._tip_wrench = (tip_fx, tip_fy, tip_fz, tip_mx, tip_my, tip_mz)
 
-        (a, b, c), (d, e, f), (g, h, i) = _rotation_rows(*handle_state[1])
+        (a, b, c), (d, e, f), (g, h, i) = rotation_rows(*handle_state[1])
         ox, oy, oz = handle_state[2]  # sensor point -> handle's centre of mass, in the link
         cx, cy, cz = a * ox + b * oy + c * oz, d * ox + e * oy + f * oz, g * ox + h * oy + i * oz
         hx, hy, hz = handle_state[0]

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from compliance import ActiveGainError, ComplianceFixture, FixtureError, SignedGains
-from compliance.rotations import log3_many
+from core.so3 import log3_many
 
 R_C = pin.rpy.rpyToMatrix(0.3, -0.4, 1.1)
 P_C = np.array([0.01, -0.02, 0.03])
@@ -194,7 +194,7 @@ def test_active_gains_need_allow_active(gains: dict) -> None:
 
 
 def test_rejects_bad_frames_and_vectors() -> None:
-    with pytest.raises(FixtureError, match="rotation"):
+    with pytest.raises(ValueError, match="rotation"):
         ComplianceFixture("bad", position_rotation=np.diag([1.0, 1.0, -1.0]))
     with pytest.raises(FixtureError, match="translation"):
         ComplianceFixture("bad", position_origin=[0.0, np.nan, 0.0])

@@ -173,7 +173,7 @@ def test_surface_vectorised_equals_looped(seed, count, timeout) -> None:
 def test_surface_parameters_are_validated() -> None:
     with pytest.raises(FixtureError, match="stiffness"):
         SurfaceFixture("s", Plane([0, 0, 0], [0, 0, 1]), stiffness=-1.0)
-    with pytest.raises(FixtureError, match="normal"):
+    with pytest.raises(ValueError, match="normal"):
         Plane([0, 0, 0], [0, 0, 0])
     with pytest.raises(FixtureError, match="radius"):
         Sphere([0, 0, 0], 0.0)

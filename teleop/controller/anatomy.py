@@ -21,8 +21,9 @@ import math
 import numpy as np
 
 from compliance import MeshSurface, TriangleMesh
+from core.so3 import skew
 from teleop.controller.constraints import Constraint, Softness
-from teleop.controller.state import CycleState, skew
+from teleop.controller.state import CycleState
 
 
 class MeshBoundary(Constraint):

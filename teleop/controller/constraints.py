@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from teleop.controller.state import CycleState, skew
+from core.so3 import perpendicular_basis, perpendicular_rows, skew, unit
+from teleop.controller.state import CycleState
 
 
 @dataclass(frozen=True)
@@ -118,25 +119,6 @@ class FixedRows(Constraint):
 
     def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
         return self._fixed.write(state.tip_position, coefficients, bound)
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v)
-
-
-def _perpendicular_basis(axis: np.ndarray) -> np.ndarray:
-    """Two unit vectors (2, 3) completing the unit `axis` to a right-handed frame."""
-    ax, ay, az = axis.tolist()
-    if abs(ax) <= abs(ay) and abs(ax) <= abs(az):
-        ux, uy, uz = 0.0, az, -ay  # axis x e_x
-    elif abs(ay) <= abs(az):
-        ux, uy, uz = -az, 0.0, ax  # axis x e_y
-    else:
-        ux, uy, uz = ay, -ax, 0.0  # axis x e_z
-    length = (ux * ux + uy * uy + uz * uz) ** 0.5
-    ux, uy, uz = ux / length, uy / length, uz / length
-    return np.array(((ux, uy, uz), (ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux)))
 
 
 def _on_position(directions: np.ndarray) -> np.ndarray:
@@ -306,7 +288,7 @@ class MoveAlongLine(FixedRows):
     soft: Softness | None = None
 
     def __post_init__(self) -> None:
-        basis = _perpendicular_basis(_unit(self.direction))
+        basis = perpendicular_basis(unit(self.direction, f"{self.name}.direction"))
         error = basis @ np.asarray(self.point, dtype=float)
         rows = _band_rows(_on_position(basis), error, basis, self.tolerance)
         self._fix(*rows, _band_labels(self.name, "uv"))
@@ -355,7 +337,7 @@ class StayOnPlane(FixedRows):
     soft: Softness | None = None
 
     def __post_init__(self) -> None:
-        n = _unit(self.normal)[None, :]
+        n = unit(self.normal, f"{self.name}.normal")[None, :]
         error = n @ np.asarray(self.point, dtype=float)
         self._fix(*_band_rows(_on_position(n), error, n, self.tolerance), _band_labels(self.name, "n"))
 
@@ -371,7 +353,7 @@ class RotateAboutLine(FixedRows):
     soft: Softness | None = None
 
     def __post_init__(self) -> None:
-        basis = _perpendicular_basis(_unit(self.axis))
+        basis = perpendicular_basis(unit(self.axis, f"{self.name}.axis"))
         on_rotation = np.hstack((np.zeros((2, 3)), basis))
         rows = _band_rows(on_rotation, np.zeros(2), np.zeros((2, 3)), self.tolerance)
         self._fix(*rows, _band_labels(self.name, "uv"))
@@ -406,15 +388,7 @@ class RemoteCenterOfMotion(Constraint):
         px, py, pz = state.tip_position.tolist()
         ox, oy, oz = self._port
         a = min(max((px - ox) * ax + (py - oy) * ay + (pz - oz) * az, 0.0), self.shaft_length)
-        if abs(ax) <= abs(ay) and abs(ax) <= abs(az):  # u = axis x (least aligned world axis)
-            ux, uy, uz = 0.0, az, -ay
-        elif abs(ay) <= abs(az):
-            ux, uy, uz = -az, 0.0, ax
-        else:
-            ux, uy, uz = ay, -ax, 0.0
-        length = (ux * ux + uy * uy + uz * uz) ** 0.5
-        ux, uy, uz = ux / length, uy / length, uz / length
-        vx, vy, vz = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
+        (ux, uy, uz), (vx, vy, vz) = perpendicular_rows(ax, ay, az)
         scale = 1.0 / (1.0 + a * a) ** 0.5
         ux, uy, uz, vx, vy, vz = ux * scale, uy * scale, uz * scale, vx * scale, vy * scale, vz * scale
         avx, avy, avz, aux, auy, auz = a * vx, a * vy, a * vz, a * ux, a * uy, a * uz

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from teleop.controller.state import CycleState, skew
+from core.so3 import skew
+from teleop.controller.state import CycleState
 
 
 @dataclass(frozen=True)

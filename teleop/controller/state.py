@@ -6,11 +6,6 @@ import numpy as np
 import pinocchio as pin
 
 
-def skew(v: np.ndarray) -> np.ndarray:
-    x, y, z = v.tolist()
-    return np.array(((0.0, -z, y), (z, 0.0, -x), (-y, x, 0.0)))
-
-
 class CycleState:
     """q, the tip pose and the tip Jacobian (world-aligned, at the tip) for one cycle. A
     tool-fixed point at world position p moves with J_v - [p - p_tip]x J_w: constraints use
