@@ -1,0 +1,39 @@
+"""Behaviour kept through refactors: the two cooperative sessions whose physics nothing has
+changed write, channel by channel, the very bits they wrote before the session package was
+reshaped (issue Order 2). The checksums were taken from traces of the code before the change;
+`controller/solve_us` is wall-clock time and differs run to run, so it is left out. The tissue's
+old `tissue/state` row is compared as the named record that replaced it (`tissue/peel`, or the
+depth and force columns of `tissue/contact`)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from teleop.session import load_session, run_session
+from teleop.trace import read_events, read_trace
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = json.loads((Path(__file__).parent / "data" / "reference_traces.json").read_text())
+
+
+def _digest(ticks: np.ndarray, values: np.ndarray) -> str:
+    data = np.ascontiguousarray(ticks, dtype=np.int64).tobytes()
+    return hashlib.sha256(data + np.ascontiguousarray(values, dtype=np.float64).tobytes()).hexdigest()
+
+
+@pytest.mark.parametrize("session", sorted(REFERENCE["sessions"]))
+def test_trace_is_bit_identical_to_the_reference(session: str, tmp_path: Path) -> None:
+    config = load_session(ROOT / "configs" / "sessions" / f"{session}.yaml")
+    trace = tmp_path / f"{session}.rrd"
+    run_session(config, trace, duration=REFERENCE["duration_s"])
+    channels = read_trace(trace)
+    expected = REFERENCE["sessions"][session]
+    found = {name: _digest(*channels[name]) for name in expected if name in channels}
+    found["events"] = hashlib.sha256(json.dumps(read_events(trace)).encode()).hexdigest()
+    changed = sorted(name for name in expected if found.get(name) != expected[name])
+    assert not changed, f"channels that differ from the reference: {changed}"
