@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,7 +54,27 @@ class HuntCrossleyParams:
         return max(spring * (1.0 + self.damping * rate), 0.0)
 
 
-class SlabContact(Tissue):
+class ContactState(NamedTuple):
+    """A contact's record (channel `tissue/contact`): penetration depth (m, > 0 inside) and the
+    normal force magnitude (N)."""
+
+    depth: float
+    force: float
+
+
+class _Contact(Tissue):
+    """A Hunt-Crossley contact: its depth and normal force after the last step."""
+
+    channel = "tissue/contact"
+    labels = ("depth [m]", "force [N]")
+    depth = 0.0
+    force_magnitude = 0.0
+
+    def state(self) -> ContactState:
+        return ContactState(self.depth, self.force_magnitude)
+
+
+class SlabContact(_Contact):
     """A tissue slab filling the half-space below the plane through `point` with outward
     `normal`."""
 
@@ -79,7 +100,7 @@ class SlabContact(Tissue):
         return (force * nx, force * ny, force * nz)
 
 
-class SphereContact(Tissue):
+class SphereContact(_Contact):
     """An eye or egg: a sphere of tissue pressed from outside."""
 
     def __init__(self, center: np.ndarray, radius: float, params: HuntCrossleyParams) -> None:

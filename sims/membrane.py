@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -132,8 +133,21 @@ class FrontPath:
         return (cx + self.radius * math.cos(angle), cy + self.radius * math.sin(angle), self._start_floats[2])
 
 
+class PeelState(NamedTuple):
+    """A membrane's record (channel `tissue/peel`): peeled length (m), peeled area (m^2),
+    flap tension (N), tears so far."""
+
+    peeled_length: float
+    peeled_area: float
+    tension: float
+    tears: float
+
+
 class PeelableMembrane(Tissue):
     """The flap and its peel front; `force_at` (or `force_on_tool`) advances them by one step."""
+
+    channel = "tissue/peel"
+    labels = ("peeled length [m]", "peeled area [m^2]", "tension [N]", "tears")
 
     def __init__(self, params: MembraneParams, path: FrontPath, grasp: np.ndarray) -> None:
         self.params = params
@@ -153,6 +167,22 @@ class PeelableMembrane(Tissue):
     @property
     def peeled_area(self) -> float:
         return self.peeled_length * self.params.width
+
+    @property
+    def faults(self) -> int:
+        return self.tear_events
+
+    def state(self) -> PeelState:
+        return PeelState(self.peeled_length, self.peeled_area, self.tension, self.tear_events)
+
+    def fault_text(self) -> str:
+        return (
+            f"membrane torn at {self.tear_tension * 1e3:.3f} mN"
+            f" (tensile strength {self.params.tensile_strength * 1e3:.2f} mN)"
+        )
+
+    def summary(self) -> dict[str, float]:
+        return {"tears": self.tear_events, "peeled_length_m": self.peeled_length}
 
     def adhesion(self, pull: np.ndarray) -> float:
         px, py = float(pull[0]), float(pull[1])

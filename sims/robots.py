@@ -180,14 +180,6 @@ class SlaveRobot:
         states = pybullet.getJointStates(self.body, self.joint_indices, physicsClientId=self.world.client_id)
         return np.array([s[1] for s in states])
 
-    def _link_pose(self, link: int) -> tuple[np.ndarray, np.ndarray]:
-        # PyBullet rounds the link frame (index 4/5) to single precision, but gives the inertial
-        # frame (0/1) and its offset in the link (2) in double: our URDFs never rotate an
-        # inertial frame, so the link frame is the inertial one moved back by that offset.
-        state = self._client.getLinkState(self.body, link, computeForwardKinematics=True)
-        rotation = np.array(rotation_rows(*state[1]))
-        return np.array(state[0]) - rotation @ np.array(state[2]), rotation
-
     def _refresh(self) -> None:
         """Read both sensor links and joints once per physics step, in plain floats."""
         if self._cache_step == self.world.steps:
@@ -201,8 +193,10 @@ class SlaveRobot:
             self.body, self._sensor_links, physicsClientId=client_id
         )
         tip_raw, handle_raw = tip_joint[2], handle_joint[2]  # the reaction wrenches
-        # The tip link's frame is its centre of mass (see _link_pose). Plain floats, inlined:
-        # this runs every physics step.
+        # PyBullet rounds the link frame (index 4/5) to single precision, but gives the inertial
+        # frame (0/1) and its offset in the link (2) in double: our URDFs never rotate an
+        # inertial frame, so the link frame is the inertial one moved back by that offset.
+        # Plain floats, inlined: this runs every physics step.
         tip_rows = rotation_rows(*tip_state[1])
         self._tip_position = tip_state[0]
         self._tip_rows = tip_rows
@@ -300,10 +294,6 @@ class SlaveRobot:
         path: the sensors read forces only)."""
         self._refresh()
         return self._tip_wrench, self._handle_force
-
-    def tip_velocity(self) -> np.ndarray:
-        state = self._client.getLinkState(self.body, self.tip_link, computeLinkVelocity=True)
-        return np.array(state[6])
 
     def apply_tip_force(self, force_on_tool: np.ndarray | Vector) -> None:
         """Apply a world force (N) at the tip point for the next step (tissue models use this)."""

@@ -20,7 +20,8 @@ class SlaveSide:
     tool), `tip_force_sensed` the corrupted tip reading, `handle_force_sensed` the handle's,
     `tip_wrench` the exact tip wrench (6), all world frame, N (N m), and all tuples of floats:
     this runs at every physics step, where a small numpy array costs more to build than the
-    arithmetic done on it. `handle_wrench_command` takes an array or 6 floats.
+    arithmetic done on it. `step(handle_wrench)` takes the operator's wrench on the handle (an
+    array or 6 floats; None when no hand holds the tool) for this step.
     """
 
     def __init__(
@@ -38,11 +39,10 @@ class SlaveSide:
         self.tip_wrench: tuple[float, ...] = (0.0,) * 6
         self.tip_force_sensed: Vec3 = (0.0, 0.0, 0.0)
         self.handle_force_sensed: Vec3 = (0.0, 0.0, 0.0)
-        self.handle_wrench_command: np.ndarray | tuple[float, ...] | None = None
         self._dt = world.timestep
         self._rate = 1.0 / world.timestep
 
-    def step(self) -> None:
+    def step(self, handle_wrench: np.ndarray | tuple[float, ...] | None = None) -> None:
         robot = self.robot
         tip = robot.tip_xyz()
         if self.tissue is not None:
@@ -52,8 +52,8 @@ class SlaveSide:
             self.tissue_force = (-on_tool[0], -on_tool[1], -on_tool[2])
             robot.apply_tip_force(on_tool)
         self._previous_tip = tip
-        if self.handle_wrench_command is not None:
-            robot.apply_handle_wrench(self.handle_wrench_command)
+        if handle_wrench is not None:
+            robot.apply_handle_wrench(handle_wrench)
         robot.advance_servo()
         self.world.step()
         tip_wrench, handle_force = robot.tip_and_handle_force()

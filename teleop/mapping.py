@@ -67,12 +67,12 @@ class MappingParams:
 
 
 class TeleopMapping:
-    def __init__(
-        self, scale: float | MappingParams = 0.2, lock_translation: bool = False, lock_rotation: bool = False
-    ) -> None:
+    def __init__(self, scale: float | MappingParams = 0.2, lock_rotation: bool = False) -> None:
+        """`lock_rotation`: the slave keeps its orientation whatever the master's (a
+        translation-only mapping)."""
         self.params = scale if isinstance(scale, MappingParams) else MappingParams(scale=scale)
         self.scale = self.params.scale
-        self.lock_translation, self.lock_rotation = lock_translation, lock_rotation
+        self.lock_rotation = lock_rotation
         self.state = MappingState.CLUTCHED
         self._master_start = np.zeros(3)
         self._slave_start = np.zeros(3)
@@ -114,13 +114,22 @@ class TeleopMapping:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The slave's desired tip pose (world); the held pose unless engaged."""
         if self.state is MappingState.ENGAGED:
-            if not self.lock_translation:
-                self.desired_position = self._slave_start + self.scale * (
-                    master_position - self._master_start
-                )
+            self.desired_position = self._slave_start + self.scale * (master_position - self._master_start)
             if not self.lock_rotation:
                 self.desired_rotation = master_rotation @ self._offset
         return self.desired_position, self.desired_rotation
+
+    def slave_in_master(self, slave_position: tuple[float, float, float]) -> tuple[float, float, float]:
+        """The slave tip's position (world, m) mapped back into the master frame (m): the master
+        position that would ask for it, p_m0 + (p_s - p_s0) / s, with the start poses of the last
+        engage. Comparing it with the master's position shows the tracking in the hand's frame."""
+        (sx, sy, sz), (s0x, s0y, s0z), (m0x, m0y, m0z) = (
+            slave_position,
+            self._slave_start.tolist(),
+            self._master_start.tolist(),
+        )
+        inverse = 1.0 / self.scale
+        return (m0x + (sx - s0x) * inverse, m0y + (sy - s0y) * inverse, m0z + (sz - s0z) * inverse)
 
     def intent(
         self,
@@ -146,7 +155,7 @@ class TeleopMapping:
         angular = k * saturation_scale(rx, ry, rz, p.correction_angular_speed / k)
         cx, cy, cz = linear * ex, linear * ey, linear * ez
         ax, ay, az = angular * rx, angular * ry, angular * rz
-        s = 0.0 if self.lock_translation else self.scale
+        s = self.scale
         vx, vy, vz = master_velocity.tolist()
         wx, wy, wz = (0.0, 0.0, 0.0) if self.lock_rotation else master_angular_velocity.tolist()
         return (s * vx + cx, s * vy + cy, s * vz + cz, wx + ax, wy + ay, wz + az)

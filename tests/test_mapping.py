@@ -20,6 +20,10 @@ def test_scaled_translation_and_offset_rotation() -> None:
     _, rotated = mapping.desired(np.zeros(3), turn @ master_r)
     np.testing.assert_allclose(rotated, turn @ slave_r, atol=1e-12)  # world rotation carried over
 
+    # The slave's desired position mapped back is the master's: 0.02 - 0.01 / 0.2 ... by hand:
+    # p_m0 + (p_s - p_s0) / s = [0.01, 0.02, 0.03] + [0.002, 0, -0.004] / 0.2.
+    np.testing.assert_allclose(mapping.slave_in_master(tuple(position)), [0.02, 0.02, 0.01], atol=1e-15)
+
 
 def test_clutch_holds_and_reengage_does_not_jump() -> None:
     mapping = TeleopMapping(scale=0.2)

@@ -2,8 +2,9 @@
 changed write, channel by channel, the very bits they wrote before the session package was
 reshaped (issue Order 2). The checksums were taken from traces of the code before the change;
 `controller/solve_us` is wall-clock time and differs run to run, so it is left out. The tissue's
-old `tissue/state` row is compared as the named record that replaced it (`tissue/peel`, or the
-depth and force columns of `tissue/contact`)."""
+old `tissue/state` row is compared as the named record that replaced it (`tissue/peel`); the skull
+session has no tissue, so its all-NaN `tissue/state` is gone and nothing replaces it (the
+reference file's `absent`)."""
 
 from __future__ import annotations
 
@@ -37,3 +38,4 @@ def test_trace_is_bit_identical_to_the_reference(session: str, tmp_path: Path) -
     found["events"] = hashlib.sha256(json.dumps(read_events(trace)).encode()).hexdigest()
     changed = sorted(name for name in expected if found.get(name) != expected[name])
     assert not changed, f"channels that differ from the reference: {changed}"
+    assert not set(REFERENCE["absent"].get(session, {})) & set(channels)

@@ -181,7 +181,7 @@ def surface_run(tmp_path_factory):
 
 def test_surface_fixture_keeps_the_tip_in_its_band(surface_run) -> None:
     _, summary, record = surface_run
-    depth = record["tissue/state"][:, 0]
+    depth = record["tissue/contact"][:, 0]
     engaged_on_surface = slice(2000, 8000)  # after the approach, before the stall
     assert np.all(depth[engaged_on_surface] > 0.0)  # in contact throughout
     assert np.all(depth[engaged_on_surface] < 0.0005)  # and never deeper than 0.5 mm

@@ -166,3 +166,12 @@ def test_phantoms_load_into_pybullet_as_the_same_geometry() -> None:
             radii = np.linalg.norm(cavity.vertices, axis=1)
             along = cavity.vertices @ direction / radii
             assert abs(distance - radii[np.argmax(along)]) < 0.001
+
+
+def test_tissues_report_their_state_as_named_records() -> None:
+    slab = SlabContact(np.zeros(3), np.array([0.0, 0.0, 1.0]), HuntCrossleyParams())
+    slab.force_at((0.0, 0.0, -0.001), (0.0, 0.0, 0.0), 1e-3)
+    state = slab.state()
+    assert slab.channel == "tissue/contact" and len(slab.labels) == len(state) == 2
+    assert state.depth == 0.001  # 1 mm below the surface through the origin
+    assert state.force == slab.params.force(0.001, 0.0) > 0.0

@@ -10,14 +10,12 @@ import numpy as np
 from compliance import FixtureSet
 from haptics import MasterLoop, PassivityController, SafetyLayer, SimulatedMaster
 from scaling.speed_bound import SpeedBound
-from sims.contact import SlabContact, SphereContact
-from sims.membrane import PeelableMembrane
 from sims.operator import ScriptedOperator, parse_script
 from teleop.admission import Admission
 from teleop.controller import CompiledCycle
 from teleop.fault_schedule import FaultSchedule
 from teleop.mapping import TeleopMapping
-from teleop.session.channels import FRAME, SERIES_NAMES, TELEOP_FRAME
+from teleop.session.channels import TELEOP_FRAME, frame_layout, series_names
 from teleop.session_config import TICK_S, SessionConfig
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
@@ -57,10 +55,7 @@ class Parts:
         the run is without limiting)."""
         self.config, self.seed, self.ticks, self.admission = config, seed, ticks, admission
         sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
-        self.trace = TraceRecorder(trace_path, ticks, TICK_S, names=self._names())  # first: checks the path
-        self.frame = self.trace.frame(FRAME)
-        self.teleop_frame = self.trace.frame(TELEOP_FRAME) if config.teleop is not None else None
-        self.channels = {name: self.trace.channel(name, width) for name, width in self._widths().items()}
+        self.trace = TraceRecorder(trace_path, ticks, TICK_S)  # first: checks the path
         self.supervisor = Supervisor(watched_limit, TICK_S, config.mode)
         self.schedule = FaultSchedule(config.faults, TICK_S)
         self.slave = None
@@ -72,13 +67,18 @@ class Parts:
             if self.slave is not None:
                 self.slave.world.close()
             raise
+        self.trace.names.update(self._names())
+        self.frame = self.trace.frame(frame_layout(self.tissue))
+        self.teleop_frame = self.trace.frame(TELEOP_FRAME) if config.teleop is not None else None
+        self.channels = {name: self.trace.channel(name, width) for name, width in self._widths().items()}
 
     def _names(self) -> dict[str, list[str]]:
         teleop = self.config.teleop
+        names = series_names(self.tissue)
         if teleop is None or teleop.fixtures is None:
-            return SERIES_NAMES
-        names = list(teleop.fixtures.names)
-        return {**SERIES_NAMES, "fixtures/remaining_cycles": names, "fixtures/enabled": names}
+            return names
+        fixtures = list(teleop.fixtures.names)
+        return {**names, "fixtures/remaining_cycles": fixtures, "fixtures/enabled": fixtures}
 
     def _widths(self) -> dict[str, int]:
         teleop = self.config.teleop
@@ -112,8 +112,7 @@ class Parts:
         self.operator = ScriptedOperator(
             parse_script(config.script, config.file, start), start, config.hand, seed, TICK_S
         )
-        tissue = self.slave.tissue
-        self.membrane = tissue if isinstance(tissue, PeelableMembrane) else None
-        self.contact = tissue if isinstance(tissue, SlabContact | SphereContact) else None
+        self.tissue = self.slave.tissue
+        self.model = kinematics.model  # the commanded q below is a configuration of this model
         self.q = self.robot.measured_jp()
         self.target_tip = np.zeros(6)  # the tip target (twist x controller period), in place

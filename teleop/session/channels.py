@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import math
-
+from sims.tissue import Tissue
 from teleop.controller import SolveStatus
 
 # The channels every tick writes, in the order the pipelines build their row: one buffer, one
@@ -14,7 +13,6 @@ FRAME = (
     ("tip/force_filtered", 3),
     ("tip/force_exact", 3),
     ("tissue/force", 3),
-    ("tissue/state", 4),
     ("tip/position", 3),
     ("tip/rotation_xyzw", 4),
     ("controller/status", 1),
@@ -25,6 +23,17 @@ FRAME = (
     ("controller/active_rows", 1),
     ("operator/target", 3),
 )
+
+
+def frame_layout(tissue: Tissue | None) -> tuple[tuple[str, int], ...]:
+    """FRAME with the tissue's own record (its channel and width) last; no tissue, no record."""
+    return FRAME if tissue is None else (*FRAME, (tissue.channel, len(tissue.labels)))
+
+
+def series_names(tissue: Tissue | None) -> dict[str, list[str]]:
+    return SERIES_NAMES if tissue is None else {**SERIES_NAMES, tissue.channel: list(tissue.labels)}
+
+
 # Teleoperation's every-tick channels, likewise in one buffer (`TeleopPipeline.record_master`).
 TELEOP_FRAME = (
     ("master/position", 3),
@@ -39,6 +48,7 @@ TELEOP_FRAME = (
     ("mapping/tracking_error", 2),
     ("master/rotation_xyzw", 4),
     ("slave/desired_position", 3),
+    ("mapping/slave_in_master", 3),
 )
 SERIES_NAMES = {
     "hand/wrench": ["fx", "fy", "fz", "tx", "ty", "tz"],
@@ -46,11 +56,9 @@ SERIES_NAMES = {
     "tip/force_filtered": ["x", "y", "z"],
     "tip/force_exact": ["x", "y", "z"],
     "tissue/force": ["x", "y", "z"],
-    "tissue/state": ["peeled length [m]", "peeled area [m^2]", "tension [N]", "tears"],
     "mapping/tracking_error": ["position [m]", "orientation [rad]"],
     "mapping/state": ["0 clutched, 1 engaged, 2 held"],
     "master/passivity_energy": ["E [J]"],
     "master/passivity_damping": ["alpha [N s/m]"],
 }
-NO_TISSUE_STATE = (math.nan,) * 4
 STATUS_CODE = {SolveStatus.OPTIMAL: 0.0, SolveStatus.RELAXED: 1.0, SolveStatus.HELD: 2.0}

@@ -20,7 +20,8 @@ from __future__ import annotations
 import math
 
 from teleop.session.build import Parts
-from teleop.session.pipeline import MASTER_LOOP, OPERATOR, Pipeline
+from teleop.session.pipeline import Pipeline
+from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
 from teleop.session_config import TICK_S
 
 
@@ -33,27 +34,37 @@ class CooperativePipeline(Pipeline):
         self.max_misses = parts.config.scaling.filter.max_misses
 
     def tick(self, k: int) -> None:
-        robot, clock = self.robot, self._clock
+        robot, watch = self.robot, self.watch
         # The tip pose this tick's decisions use (and the trace records): before physics.
         tip_xyz, tip_quaternion = robot.tip_xyz(), robot.tip_quaternion()
         self.inject(k)
-        mark = clock()
+        watch.skip()
+        hand = self.hand(tip_xyz)
+        watch.lap(OPERATOR)
+        self.physics(hand)
+        watch.lap(PHYSICS)
+        if not self.schedule.slave_stall:
+            self.sense(k)
+        watch.lap(MASTER_LOOP)
+        self.control(k)
+        watch.lap(CONTROLLER)
+        self.record(k, hand, tip_xyz, tip_quaternion)
+        watch.lap(TRACE)
+
+    def hand(self, tip_xyz: tuple[float, float, float]) -> tuple[float, ...]:
+        """The operator's wrench on the handle, from the handle's (tip's) pose and velocity."""
         (x, y, z), (px, py, pz), rate = tip_xyz, self.previous_tip, self.rate
         self.previous_tip = tip_xyz
-        hand = self.operator.step(tip_xyz, ((x - px) * rate, (y - py) * rate, (z - pz) * rate))
-        self.slave.handle_wrench_command = hand
-        self.split[OPERATOR] += clock() - mark
-        self.physics()
-        if not self.schedule.slave_stall:
-            mark = clock()
-            self.scaler.observe(self.slave.tip_force_sensed)
-            hx, hy, hz = self.slave.handle_force_sensed  # counted at every reading, as the tip's
-            self.handle_misses = 0 if math.isfinite(hx + hy + hz) else self.handle_misses + 1
-            if k % self.master_every == 0:
-                self.scale(k)
-            self.split[MASTER_LOOP] += clock() - mark
-        self.control(k)
-        self.record(k, hand, tip_xyz, tip_quaternion)
+        return self.operator.step(tip_xyz, ((x - px) * rate, (y - py) * rate, (z - pz) * rate))
+
+    def sense(self, k: int) -> None:
+        """The tick's readings into the tip-force filters and the handle's miss count; the
+        scaling on master-loop cycles."""
+        self.scaler.observe(self.slave.tip_force_sensed)
+        hx, hy, hz = self.slave.handle_force_sensed  # counted at every reading, as the tip's
+        self.handle_misses = 0 if math.isfinite(hx + hy + hz) else self.handle_misses + 1
+        if k % self.master_every == 0:
+            self.scale(k)
 
     def scale(self, k: int) -> None:
         """The handle reading and the tip estimate -> the tool twist; what the supervisor watches."""

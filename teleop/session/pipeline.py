@@ -1,22 +1,20 @@
 """What both session modes share: the controller cycle, the physics steps and the trace row.
 
-A mode is a subclass whose `tick(k)` reads top to bottom in its documented order; `split`
-accumulates the wall time of its stages (operator, master loop, controller, physics, trace).
+A mode is a subclass whose `tick(k)` reads top to bottom in its documented order; its
+`watch` (a `Stopwatch`) takes the wall time of each stage at the boundaries between them.
 """
 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
+import pinocchio as pin
 
 from teleop.controller import ControlSolution, SolveStatus
 from teleop.session.build import Parts
-from teleop.session.channels import NO_TISSUE_STATE, STATUS_CODE
-
-OPERATOR, MASTER_LOOP, CONTROLLER, PHYSICS, TRACE = range(5)
-STAGES = ("operator", "master_loop", "controller", "physics", "trace")
+from teleop.session.channels import STATUS_CODE
+from teleop.session.stopwatch import Stopwatch
 
 
 class Pipeline:
@@ -28,7 +26,7 @@ class Pipeline:
         self.master_every, self.control_every = config.master_every, config.control_every
         self.substeps = config.physics_substeps
         self.servo_steps = config.control_every * config.physics_substeps
-        self.split = [0.0] * len(STAGES)
+        self.watch = Stopwatch()
         self.failures = 0  # controller cycles that were not optimal
         # The step's largest tip displacement and rotation, squared: the bounds over one period.
         period = parts.control_dt
@@ -39,10 +37,10 @@ class Pipeline:
         dof = len(parts.q)
         self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
         self.twist_values: list[float] | tuple[float, ...] = [0.0] * 6
-        self.tissue_state = NO_TISSUE_STATE
-        self.tears_seen = 0
+        self.tissue = parts.tissue
+        self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
+        self.faults_seen = 0  # the tissue's failures (tears) already reported
         self._target = {"tip": parts.target_tip}
-        self._clock = time.perf_counter
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -54,11 +52,10 @@ class Pipeline:
         self.slave.tip_sensor.dead = schedule.tip_sensor_dead
         self.slave.handle_sensor.dead = schedule.handle_sensor_dead
 
-    def physics(self) -> None:
-        mark = self._clock()
+    def physics(self, handle_wrench: tuple[float, ...] | None = None) -> None:
+        """The physics steps of one tick, with the hand's wrench on the handle (None: no hand)."""
         for _ in range(self.substeps):
-            self.slave.step()
-        self.split[PHYSICS] += self._clock() - mark
+            self.slave.step(handle_wrench)
 
     def control(self, k: int) -> None:
         """A controller cycle on its ticks (none while the slave stalls): the QP's joint step,
@@ -69,7 +66,6 @@ class Pipeline:
             return
         self.last_cycle = k
         self.supervisor.slave_cycle(k, 0, self.control_every)
-        mark = self._clock()
         parts = self.parts
         if parts.cycle is not None:
             solution = parts.cycle.step(parts.q, self._target)
@@ -85,9 +81,8 @@ class Pipeline:
         self.supervisor.solved(k, solution.status, dq is not None)
         if dq is not None:
             # The joint bounds of the QP keep q within the limits (the robot checks it).
-            parts.q = parts.q + dq
+            parts.q = pin.integrate(parts.model, parts.q, dq)
             self.robot.interpolate_jp(parts.q, self.servo_steps)
-        self.split[CONTROLLER] += self._clock() - mark
 
     def bounded(self, k: int, dq: np.ndarray) -> np.ndarray | None:
         """The joint step within the robot's tip speed bound (None if it is not finite):
@@ -108,27 +103,14 @@ class Pipeline:
         return dq * scale
 
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:
-        """The tick's row of every-tick channels (in the order of `channels.FRAME`)."""
-        mark = self._clock()
+        """The tick's row of every-tick channels (in the order of `channels.frame_layout`)."""
         parts = self.parts
-        membrane, contact = parts.membrane, parts.contact
-        if membrane is not None:
-            self.tissue_state = (
-                membrane.peeled_length,
-                membrane.peeled_area,
-                membrane.tension,
-                membrane.tear_events,
-            )
-            if membrane.tear_events > self.tears_seen:
-                self.tears_seen = membrane.tear_events
-                parts.trace.event(
-                    k,
-                    f"membrane torn at {membrane.tear_tension * 1e3:.3f} mN"
-                    f" (tensile strength {membrane.params.tensile_strength * 1e3:.2f} mN)",
-                    "ERROR",
-                )
-        elif contact is not None:
-            self.tissue_state = (contact.depth, 0.0, contact.force_magnitude, 0.0)
+        tissue = self.tissue
+        if tissue is not None:
+            self.tissue_state = tissue.state()
+            if tissue.faults > self.faults_seen:
+                self.faults_seen = tissue.faults
+                parts.trace.event(k, tissue.fault_text(), "ERROR")
         status, solution, slave = self.scaler.status, self.solution, self.slave
         exact = slave.tip_wrench
         parts.frame[k] = (
@@ -139,7 +121,6 @@ class Pipeline:
             exact[1],
             exact[2],
             *slave.tissue_force,
-            *self.tissue_state,
             *tip_xyz,
             *tip_quaternion,
             self.status_code,
@@ -149,8 +130,8 @@ class Pipeline:
             solution.solve_us,
             len(solution.active_rows),
             *self.operator.target_xyz,
+            *self.tissue_state,
         )
-        self.split[TRACE] += self._clock() - mark
 
     def set_target(self, twist: np.ndarray | tuple[float, ...]) -> None:
         """The controller's tip target: the twist over one controller period."""

@@ -13,7 +13,8 @@ import numpy as np
 from teleop.admission import Admission, admit, force_loop, loop_period
 from teleop.session.build import Parts
 from teleop.session.cooperative import CooperativePipeline
-from teleop.session.pipeline import STAGES, Pipeline
+from teleop.session.pipeline import Pipeline
+from teleop.session.summary import summary
 from teleop.session.teleoperated import TeleopPipeline
 from teleop.session_config import TICK_S, SessionConfig, SessionConfigError
 
@@ -66,7 +67,7 @@ def run_session(
     finally:
         wall = time.perf_counter() - wall_start
         _finish(parts, tick)
-    return _summary(parts, pipeline, tick, wall)
+    return summary(parts, pipeline, tick, wall)
 
 
 def _admission(config: SessionConfig, unchecked: bool) -> Admission:
@@ -98,38 +99,3 @@ def _finish(parts: Parts, tick: int) -> None:
     parts.trace.close(tick)
     parts.physics_steps = parts.world.steps
     parts.world.close()
-
-
-def _summary(parts: Parts, pipeline: Pipeline, tick: int, wall: float) -> dict[str, Any]:
-    config, supervisor, membrane = parts.config, parts.supervisor, parts.membrane
-    forces = parts.trace.channels["tissue/force"][:tick]
-    peak = float(np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()) if tick else 0.0
-    limit, watched, margin = config.scaling.limit, supervisor.f_max, parts.admission.gain_margin
-    log = supervisor.log
-    return {
-        "session": config.name,
-        "mode": config.mode,
-        "simulated_s": round(tick * TICK_S, 6),
-        "wall_s": round(wall, 3),
-        "realtime_factor": round(tick * TICK_S / wall, 2) if wall > 0 else None,
-        "peak_tip_force_n": peak,
-        "tip_force_limit_n": limit.f_max if limit else None,
-        "max_sensed_force_over_limit": supervisor.max_sensed_force / watched if watched else None,
-        "max_tracking_error_m": supervisor.max_tracking_error if config.teleop is not None else None,
-        "spring_speed_m_s": parts.admission.spring_speed,
-        "force_loop_gain_margin": None if margin is None else round(margin, 3),
-        "tears": membrane.tear_events if membrane else 0,
-        "peeled_length_m": membrane.peeled_length if membrane else 0.0,
-        "controller_failures": pipeline.failures,
-        "physics_steps": parts.physics_steps,
-        "master_loop_cycles": -(-tick // config.master_every),
-        "controller_cycles": -(-tick // config.control_every),
-        "faults": log.counts(),
-        "safety_events": sum(event.phase == "onset" for event in log.events),
-        "safety_violations": supervisor.violations(tick),
-        "trace": str(parts.trace.path),
-        "split_us": {
-            stage: round(total / max(tick, 1) * 1e6, 1)
-            for stage, total in zip(STAGES, pipeline.split, strict=True)
-        },
-    }

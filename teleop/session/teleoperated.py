@@ -27,7 +27,8 @@ import pinocchio as pin
 from haptics import Buttons
 from teleop.mapping import MappingState
 from teleop.session.build import Parts
-from teleop.session.pipeline import MASTER_LOOP, OPERATOR, TRACE, Pipeline
+from teleop.session.pipeline import Pipeline
+from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
 from teleop.session_config import TICK_S
 
 _EYE = np.eye(3)
@@ -53,42 +54,48 @@ class TeleopPipeline(Pipeline):
         self.fixture_count = len(self.fixtures) if parts.config.teleop.fixtures is not None else 0
 
     def tick(self, k: int) -> None:
-        robot, device, mapping, clock = self.robot, self.device, self.mapping, self._clock
+        robot, device, watch = self.robot, self.device, self.watch
         tip_xyz, tip_quaternion = robot.tip_xyz(), robot.tip_quaternion()
         tip, tip_rotation = robot.measured_cp()
         self.inject(k)
-        mark = clock()
+        watch.skip()
         master_position, master_rotation = device.measured_cp()
-        master_velocity, _ = device.measured_cv()
-        hand = self.operator.step(master_position, master_velocity)
-        buttons = (self.operator.clutch, self.operator.holding)
-        if buttons != self.pressed:  # the hand's clutch, and its presence on the handle
-            device.set_buttons(Buttons(clutch=buttons[0], operator_present=buttons[1]))
-            self.pressed = buttons
-        now = clock()
-        self.split[OPERATOR] += now - mark
+        hand = self.hand(master_position)
+        watch.lap(OPERATOR)
         self.clutch(k, master_position, master_rotation, tip, tip_rotation)
         device.step(np.asarray(hand))
         master_position, master_rotation = device.measured_cp()
         master_velocity, master_angular = device.measured_cv()
-        desired_position, _ = mapping.desired(master_position, master_rotation)
+        desired_position, _ = self.mapping.desired(master_position, master_rotation)
         if k % self.control_every == 0 and not self.schedule.slave_stall:
             self.intend(
                 k, master_position, master_rotation, master_velocity, master_angular, tip, tip_rotation
             )
-        self.split[MASTER_LOOP] += clock() - now
+        watch.lap(MASTER_LOOP)
         self.control(k)
+        watch.lap(CONTROLLER)
         self.physics()
+        watch.lap(PHYSICS)
         if not self.schedule.slave_stall:
             reading = self.slave.tip_force_sensed
             self.scaler.observe(reading)
             self.fresh = self.fresh or math.isfinite(reading[0] + reading[1] + reading[2])
         if k % self.master_every == 0:
-            mark = clock()
             self.master_cycle(k)
-            self.split[MASTER_LOOP] += clock() - mark
-        self.record_master(k, master_position, master_rotation, desired_position)
+        watch.lap(MASTER_LOOP)
+        self.record_master(k, master_position, master_rotation, desired_position, tip_xyz)
         self.record(k, hand, tip_xyz, tip_quaternion)
+        watch.lap(TRACE)
+
+    def hand(self, master_position: np.ndarray) -> tuple[float, ...]:
+        """The hand's wrench on the master, and its clutch and presence buttons."""
+        master_velocity, _ = self.device.measured_cv()
+        hand = self.operator.step(master_position, master_velocity)
+        buttons = (self.operator.clutch, self.operator.holding)
+        if buttons != self.pressed:  # the hand's clutch, and its presence on the handle
+            self.device.set_buttons(Buttons(clutch=buttons[0], operator_present=buttons[1]))
+            self.pressed = buttons
+        return hand
 
     def clutch(self, k: int, master_position, master_rotation, tip, tip_rotation) -> None:
         """The mapping's transitions on the device's clutch button, as with a real master."""
@@ -133,9 +140,8 @@ class TeleopPipeline(Pipeline):
         alive = stall is None or not (stall[0] <= k * TICK_S < stall[1])
         self.command = self.loop.step(k, feedback, alive, fresh, brake=status.sensor_fault)
 
-    def record_master(self, k: int, master_position, master_rotation, desired_position) -> None:
+    def record_master(self, k: int, master_position, master_rotation, desired_position, tip_xyz) -> None:
         """The tick's row of teleoperation's every-tick channels (`channels.TELEOP_FRAME`)."""
-        mark = self._clock()
         loop, mapping, passivity = self.loop, self.mapping, self.passivity
         self.parts.teleop_frame[k] = (
             *master_position,
@@ -151,6 +157,7 @@ class TeleopPipeline(Pipeline):
             mapping.orientation_error,
             *pin.Quaternion(master_rotation).coeffs(),
             *desired_position,
+            *mapping.slave_in_master(tip_xyz),
         )
         if self.fixture_count:
             fixtures, ch = self.fixtures, self.channels
@@ -158,4 +165,3 @@ class TeleopPipeline(Pipeline):
                 np.nan if f.remaining_cycles is None else f.remaining_cycles for f in fixtures
             ]
             ch["fixtures/enabled"][k] = [fixtures.is_enabled(name) for name in fixtures.names]
-        self.split[TRACE] += self._clock() - mark

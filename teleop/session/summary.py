@@ -1,0 +1,47 @@
+"""The summary of a run: the dict `teleop run --json` prints and studies read."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from teleop.session.build import Parts
+from teleop.session.pipeline import Pipeline
+from teleop.session_config import TICK_S
+
+
+def summary(parts: Parts, pipeline: Pipeline, tick: int, wall: float) -> dict[str, Any]:
+    """The figures of a run of `tick` ticks that took `wall` s: what it simulated, the peak true
+    tissue force, the limit and how close the sensed force came to it, the faults, the safety
+    events and violations, the tissue's own figures, the wall time per stage."""
+    config, supervisor, tissue = parts.config, parts.supervisor, parts.tissue
+    forces = parts.trace.channels["tissue/force"][:tick]
+    peak = float(np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()) if tick else 0.0
+    limit, watched, margin = config.scaling.limit, supervisor.f_max, parts.admission.gain_margin
+    log = supervisor.log
+    return {
+        "session": config.name,
+        "mode": config.mode,
+        "simulated_s": round(tick * TICK_S, 6),
+        "wall_s": round(wall, 3),
+        "realtime_factor": round(tick * TICK_S / wall, 2) if wall > 0 else None,
+        "peak_tip_force_n": peak,
+        "tip_force_limit_n": limit.f_max if limit else None,
+        "max_sensed_force_over_limit": supervisor.max_sensed_force / watched if watched else None,
+        "max_tracking_error_m": supervisor.max_tracking_error if config.teleop is not None else None,
+        "spring_speed_m_s": parts.admission.spring_speed,
+        "force_loop_gain_margin": None if margin is None else round(margin, 3),
+        "tears": 0,
+        "peeled_length_m": 0.0,
+        **(tissue.summary() if tissue is not None else {}),
+        "controller_failures": pipeline.failures,
+        "physics_steps": parts.physics_steps,
+        "master_loop_cycles": -(-tick // config.master_every),
+        "controller_cycles": -(-tick // config.control_every),
+        "faults": log.counts(),
+        "safety_events": sum(event.phase == "onset" for event in log.events),
+        "safety_violations": supervisor.violations(tick),
+        "trace": str(parts.trace.path),
+        "split_us": pipeline.watch.per_tick_us(tick),
+    }
