@@ -7,7 +7,7 @@ Sign convention: the tip force F_t is the force the tool tip exerts ON the tissu
 tool's sensor reports in the seed's uForce law); the tissue pushes back on the tool with -F_t.
 """
 
-from scaling.admittance import AdmittanceParams, cooperative_velocity, uforce_twist, uforce_velocity
+from scaling.admittance import AdmittanceParams, cooperative_velocity, uforce_velocity
 from scaling.config import ScalingConfig, parse_scaling
 from scaling.errors import ScalingConfigError, ScalingError
 from scaling.feedback import FeedbackParams, saturate_norm, teleop_feedback_force
@@ -38,6 +38,5 @@ __all__ = [
     "parse_scaling",
     "saturate_norm",
     "teleop_feedback_force",
-    "uforce_twist",
     "uforce_velocity",
 ]

@@ -3,7 +3,7 @@
 ```yaml
 scaling:
   mode: cooperative                 # cooperative | teleop
-  admittance: {alpha: 0.005, alpha_rotation: 0.2, gamma: 500.0, gamma_rotation: 500.0}
+  admittance: {alpha: 0.005, gamma: 500.0}
   limit: {f_max: 0.0075, f_spring: 0.0015,            # N; null or absent: no limiting
           spring_speed: null,                          # m/s; null: the session's largest stable speed
           intent_floor: null,                          # N (cooperative) or m/s (teleop); null: default

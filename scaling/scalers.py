@@ -156,9 +156,8 @@ class CooperativeScaler:
     v = alpha (F_h - gamma F_t) (slide 91) with the lateral magnification of local force
     minimization when configured (slides 93, 96-97), F_t the smooth estimate (`feedback_filter`:
     what the operator feels), then the shared command stage (speed bound, global limiting of
-    slide 93 on the fast estimate, F_h distributing the limit); omega = alpha_rotation tau_h
-    (the tip sensor measures force only, so tau_t = 0). F_h, tau_h, F_t world frame (N, N m);
-    v in m/s, omega in rad/s.
+    slide 93 on the fast estimate, F_h distributing the limit); omega = 0: the sensors measure
+    force only (`AdmittanceParams`). F_h, F_t world frame (N); v in m/s.
     """
 
     def __init__(
@@ -209,13 +208,12 @@ class CooperativeScaler:
             return np.array(self._stage.command(_HOLD, self.filter.guard_force, _ZERO3))
         if isinstance(handle_wrench, np.ndarray):
             handle_wrench = handle_wrench.tolist()
-        hx, hy, hz, mx, my, mz = handle_wrench
+        hx, hy, hz = handle_wrench[:3]
         a = self.admittance
         vx, vy, vz = lateral_velocity(
             hx, hy, hz, force[0], force[1], force[2], a.alpha, a.gamma, self._gamma_lateral
         )
-        k = a.alpha_rotation
-        twist = (vx, vy, vz, k * mx, k * my, k * mz)
+        twist = (vx, vy, vz, 0.0, 0.0, 0.0)
         return np.array(self._stage.command(twist, self.filter.guard_force, (hx, hy, hz)))
 
 

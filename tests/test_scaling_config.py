@@ -76,3 +76,12 @@ def test_errors_name_the_key(section: object, key: str) -> None:
         parse_scaling(section, "session.yaml")
     assert raised.value.key == key
     assert str(raised.value).startswith(f"session.yaml: {key}: got")
+
+
+def test_rotational_admittance_keys_are_refused() -> None:
+    # alpha_rotation / gamma_rotation did nothing (the session zeroed the handle torques): a
+    # file that sets them is told so, not left to believe they act.
+    for key in ("alpha_rotation", "gamma_rotation"):
+        data = {"mode": "cooperative", "admittance": {"alpha": 0.004, key: 0.2}}
+        with pytest.raises(ScalingConfigError, match=key):
+            parse_scaling(data, "session.yaml")

@@ -9,7 +9,9 @@ from hypothesis import strategies as st
 
 from scaling import (
     AdmittanceParams,
+    CooperativeScaler,
     FeedbackParams,
+    FilterParams,
     LateralParams,
     LimitParams,
     ScalingError,
@@ -18,7 +20,6 @@ from scaling import (
     local_minimization_velocity,
     saturate_norm,
     teleop_feedback_force,
-    uforce_twist,
     uforce_velocity,
 )
 
@@ -30,10 +31,14 @@ def test_cooperative_and_uforce_velocity() -> None:
     np.testing.assert_allclose(velocity, [0.005, 0.0, -0.03], atol=1e-15)
 
 
-def test_six_dof_twist_uses_separate_gains() -> None:
-    params = AdmittanceParams(alpha=0.01, alpha_rotation=0.5, gamma=500.0, gamma_rotation=100.0)
-    twist = uforce_twist([1, 0, 0, 0.02, 0, 0], [0.001, 0, 0, 0.0001, 0, 0], params)
-    np.testing.assert_allclose(twist, [0.005, 0, 0, 0.5 * (0.02 - 0.01), 0, 0], atol=1e-15)
+def test_cooperative_scaling_is_translation_only() -> None:
+    # The handle's torque does not turn the tool (the sensors measure force only), and the
+    # rotational gains that did nothing are refused rather than silently ignored.
+    scaler = CooperativeScaler(AdmittanceParams(alpha=0.01, gamma=500.0), FilterParams())
+    twist = scaler.scale([1.0, 0.0, 0.0, 0.3, -0.2, 0.1])
+    np.testing.assert_allclose(twist[3:], 0.0, atol=0)
+    with pytest.raises(TypeError):
+        AdmittanceParams(alpha=0.01, alpha_rotation=0.5)  # type: ignore[call-arg]
 
 
 def test_norm_saturation_keeps_the_direction() -> None:
