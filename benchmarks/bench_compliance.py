@@ -98,9 +98,9 @@ def main() -> None:
         samples = []
         for point in points:
             if not tracking:
-                surface.forget()
+                surface.query.forget()
             start = time.perf_counter()
-            surface.closest_triangle(point)
+            surface.query.closest_triangle(point)
             samples.append((time.perf_counter() - start) * 1e6)
         return samples
 

@@ -1,6 +1,6 @@
 """Compliance virtual fixtures (seed slides 103-106): what the operator feels on the master.
 
-A leaf package: numpy, pinocchio (log3) and coal (mesh distance) only.
+A leaf package: numpy, pinocchio (log3) and core (rotations, meshes) only.
 """
 
 from compliance.base import Fixture
@@ -10,7 +10,7 @@ from compliance.errors import ActiveGainError, ConfigError, FixtureError
 from compliance.fixture_set import FixtureSet
 from compliance.gains import SignedGains
 from compliance.library import line_guidance, orientation_guidance, plane_forbidden_region, point_attractor
-from compliance.mesh import MeshSurface, TriangleMesh, lumpy_sphere
+from compliance.mesh import MeshSurface, lumpy_sphere
 from compliance.region_fixture import Region, RegionFixture
 from compliance.surface_fixture import SurfaceFixture
 from compliance.surfaces import Plane, Sphere
@@ -29,7 +29,6 @@ __all__ = [
     "SignedGains",
     "Sphere",
     "SurfaceFixture",
-    "TriangleMesh",
     "check",
     "line_guidance",
     "load",

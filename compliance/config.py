@@ -22,10 +22,11 @@ from compliance.errors import ConfigError
 from compliance.fixture_set import FixtureSet
 from compliance.gains import SignedGains
 from compliance.library import line_guidance, orientation_guidance, plane_forbidden_region, point_attractor
-from compliance.mesh import MeshSurface, TriangleMesh
+from compliance.mesh import MeshSurface
 from compliance.region_fixture import Region, RegionFixture
 from compliance.surface_fixture import SurfaceFixture
 from compliance.surfaces import Plane, Sphere
+from core.mesh import TriangleMesh
 
 
 class _Loader(yaml.SafeLoader):

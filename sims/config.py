@@ -37,7 +37,7 @@ import numpy as np
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
-from sims.phantoms import sinus_cavity, skull_phantom
+from sims.phantoms import load_into, sinus_cavity, skull_phantom
 from sims.robots import (
     ARM_HOME,
     STEADY_HAND_HOME,
@@ -140,7 +140,7 @@ class SimConfig:
         tip_sensor = SensorModel(self.tip_sensor, int(tip_seed.generate_state(1)[0]), world.timestep)
         handle_sensor = SensorModel(self.handle_sensor, int(handle_seed.generate_state(1)[0]), world.timestep)
         if self.phantom is not None and self.phantom["collide"]:
-            self.phantom_mesh().load_into(world, tuple(self.phantom["position"]))
+            load_into(world, self.phantom_mesh(), tuple(self.phantom["position"]))
         return SlaveSide(world, robot, self._tissue(robot), tip_sensor, handle_sensor)
 
     def phantom_geometry(self) -> dict[str, np.ndarray] | None:

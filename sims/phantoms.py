@@ -1,8 +1,8 @@
 """Phantoms: a skull with an embedded path wire and fiducials, and a sinus-like cavity mesh.
 
 Meshes are generated procedurally and seeded (icosphere subdivision, then smooth random radial
-lumps), returned as vertex (V, 3) and triangle (T, 3) arrays for fixtures and constraints, and
-loadable into PyBullet as static concave collision meshes.
+lumps), returned as `core.mesh.TriangleMesh` for fixtures and constraints, and loadable into
+PyBullet as static concave collision meshes (`load_into`).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pybullet
 
+from core.mesh import TriangleMesh
 from sims.errors import SimError
 from sims.world import World
 
@@ -67,38 +68,34 @@ def lumps(
     return np.exp((cosine - 1.0) / width**2) @ heights
 
 
-@dataclass(frozen=True)
-class Mesh:
-    vertices: np.ndarray
-    triangles: np.ndarray
-
-    def obj_file(self) -> Path:
-        """The mesh as a Wavefront OBJ in the temp directory, written once per content."""
-        digest = hashlib.sha256(self.vertices.tobytes() + self.triangles.tobytes()).hexdigest()[:16]
-        path = Path(tempfile.gettempdir()) / f"vfteleop_mesh_{digest}.obj"
-        if not path.exists():
-            lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in self.vertices.tolist()]
-            lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in self.triangles.tolist()]
-            partial = path.with_suffix(f".{os.getpid()}.tmp")
-            partial.write_text("\n".join(lines) + "\n")
-            partial.replace(path)
-        return path
-
-    def load_into(self, world: World, position: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> int:
-        """Add as a static concave collision mesh; returns the PyBullet body id.
-
-        Through an OBJ file: PyBullet's in-memory vertex arrays are capped far below 182,000
-        triangles."""
-        client = world.client
-        shape = client.createCollisionShape(
-            pybullet.GEOM_MESH, fileName=str(self.obj_file()), flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH
-        )
-        body = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape, basePosition=position)
-        client.changeDynamics(body, -1, lateralFriction=world.params.friction)
-        return body
+def obj_file(mesh: TriangleMesh) -> Path:
+    """The mesh as a Wavefront OBJ in the temp directory, written once per content."""
+    digest = hashlib.sha256(mesh.vertices.tobytes() + mesh.triangles.tobytes()).hexdigest()[:16]
+    path = Path(tempfile.gettempdir()) / f"vfteleop_mesh_{digest}.obj"
+    if not path.exists():
+        partial = path.with_suffix(f".{os.getpid()}.tmp")
+        mesh.write_obj(partial)
+        partial.replace(path)  # atomic: a concurrent run never reads half a file
+    return path
 
 
-def sinus_cavity(seed: int = 0, size: float = 0.03, subdivisions: int = 7) -> Mesh:
+def load_into(
+    world: World, mesh: TriangleMesh, position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+) -> int:
+    """Add `mesh` as a static concave collision mesh at `position` (m); returns the PyBullet body id.
+
+    Through an OBJ file: PyBullet's in-memory vertex arrays are capped far below 182,000
+    triangles."""
+    client = world.client
+    shape = client.createCollisionShape(
+        pybullet.GEOM_MESH, fileName=str(obj_file(mesh)), flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH
+    )
+    body = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape, basePosition=position)
+    client.changeDynamics(body, -1, lateralFriction=world.params.friction)
+    return body
+
+
+def sinus_cavity(seed: int = 0, size: float = 0.03, subdivisions: int = 7) -> TriangleMesh:
     """A closed, lumpy cavity about `size` m across; the triangles face INTO the cavity (the free
     space where the tool works), so their normals point away from the tissue walls. At the
     default 7 subdivisions: 327,680 triangles, over the seed's 182,000-triangle sinus model."""
@@ -109,7 +106,7 @@ def sinus_cavity(seed: int = 0, size: float = 0.03, subdivisions: int = 7) -> Me
     stretch = np.array([1.0, 0.7, 1.4])  # an elongated passage, not a ball
     radius = 1.0 + lumps(directions, rng, count=40, amplitude=0.25, width=0.35)
     vertices = 0.5 * size * directions * stretch * radius[:, None]
-    return Mesh(vertices, faces[:, ::-1].copy())
+    return TriangleMesh(vertices, faces[:, ::-1].copy())
 
 
 @dataclass(frozen=True)
@@ -117,7 +114,7 @@ class SkullPhantom:
     """Outer skull surface (outward triangles), a path wire embedded `wire_depth` under it
     (the 3-D curve the tool must trace, (N, 3)), and fiducials on the surface ((K, 3))."""
 
-    mesh: Mesh
+    mesh: TriangleMesh
     wire: np.ndarray
     fiducials: np.ndarray
 
@@ -132,7 +129,7 @@ def skull_phantom(
     rng = np.random.default_rng(seed)
     axes = np.asarray(semi_axes, dtype=float)
     bumps = 1.0 + lumps(directions, rng, count=12, amplitude=0.03, width=0.5)
-    mesh = Mesh(directions * axes * bumps[:, None], faces)
+    mesh = TriangleMesh(directions * axes * bumps[:, None], faces)
 
     def surface(direction: np.ndarray) -> np.ndarray:
         unit = direction / np.linalg.norm(direction, axis=-1, keepdims=True)

@@ -110,9 +110,9 @@ def test_shaft_stays_off_the_sinus_wall() -> None:
     )
     ctl = ConstrainedController(model, frame)
     q = home.copy()
-    from compliance import MeshSurface, TriangleMesh
+    from core.mesh import MeshQuery, TriangleMesh
 
-    surface = MeshSurface(TriangleMesh(vertices, cavity.triangles))
+    surface = MeshQuery(TriangleMesh(vertices, cavity.triangles))
     closest = np.inf
     for tick in range(800):
         # Push down and sideways into the floor at 20 mm/s.
@@ -120,8 +120,6 @@ def test_shaft_stays_off_the_sinus_wall() -> None:
         solution = ctl.step(q, OBJECTIVES, {"tip": desired}, [wall])
         q = q + solution.dq
         tip, _ = tip_position(model, data, frame, q)
-        nearest, triangle = surface.closest_triangle(tip)
-        signed = float(surface.mesh.face_normals[triangle] @ (tip - nearest))
-        closest = min(closest, signed)
+        closest = min(closest, surface.signed_distance(tip))
     assert closest > 0.0005 - 2e-5  # the margin, up to linearization on a curved, faceted wall
     assert closest < 0.0006  # and it did press against it

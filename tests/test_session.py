@@ -251,17 +251,14 @@ def test_skull_path_tracing_follows_the_wire(tmp_path: Path) -> None:
 
 
 def test_sinus_walls_hold_the_shaft_off(tmp_path: Path) -> None:
-    from compliance import MeshSurface, TriangleMesh
+    from core.mesh import MeshQuery, TriangleMesh
 
     config = load_session(ROOT / "configs" / "sessions" / "sinus_forbidden_region.yaml")
     record: dict = {}
     run_session(config, tmp_path / "sinus.rrd", record=record)
     geometry = config.sim.phantom_geometry()
-    surface = MeshSurface(TriangleMesh(geometry["vertices"], geometry["triangles"]))
-    signed = []
-    for tip in record["tip/position"][::10]:
-        nearest, triangle = surface.closest_triangle(tip)
-        signed.append(float(surface.mesh.face_normals[triangle] @ (tip - nearest)))
+    surface = MeshQuery(TriangleMesh(geometry["vertices"], geometry["triangles"]))
+    signed = [surface.signed_distance(tip) for tip in record["tip/position"][::10]]
     assert min(signed) > 0.0005 - 3e-5  # the 0.5 mm margin, up to linearization on the facets
     assert min(signed) < 0.0006  # the operator did push the tool against the wall
 

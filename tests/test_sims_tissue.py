@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from compliance import MeshSurface, TriangleMesh
+from core.mesh import MeshQuery
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
-from sims.phantoms import icosphere, sinus_cavity, skull_phantom
+from sims.phantoms import icosphere, load_into, sinus_cavity, skull_phantom
 
 DT = 1e-3
 PARAMS = MembraneParams(adhesion_hard=0.006, adhesion_soft=0.006, tensile_strength=0.0095)
@@ -134,7 +134,7 @@ def test_skull_wire_is_embedded_under_the_surface() -> None:
     assert skull.wire.shape[1] == 3 and len(skull.fiducials) >= 4
     # Every wire point lies 1 mm inside the surface along its radius, so its distance to the
     # surface is 1 mm times the cosine between radius and normal (over 0.9 on this skull).
-    surface = MeshSurface(TriangleMesh(skull.mesh.vertices, skull.mesh.triangles))
+    surface = MeshQuery(skull.mesh)
     for point in skull.wire[::10]:
         nearest, _ = surface.closest_triangle(point)
         outward = nearest - point
@@ -154,7 +154,7 @@ def test_phantoms_load_into_pybullet_as_the_same_geometry() -> None:
 
     cavity = sinus_cavity(seed=2, subdivisions=5)
     with World() as world:
-        body = cavity.load_into(world, position=(0.1, 0.0, 0.0))
+        body = load_into(world, cavity, position=(0.1, 0.0, 0.0))
         # Rays from inside the cavity hit the walls where the arrays put them.
         directions = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0], [-0.6, 0.8, 0]])
         origin = np.array([0.1, 0.0, 0.0])

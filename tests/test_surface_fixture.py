@@ -1,4 +1,5 @@
-"""Surface following (slide 105) on a plane, a sphere and triangle meshes."""
+"""Surface following (slide 105) on a plane, a sphere and triangle meshes (the mesh itself and its
+queries: tests/test_mesh.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from conftest import vector3
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from compliance import FixtureError, MeshSurface, Plane, Sphere, SurfaceFixture, TriangleMesh, lumpy_sphere
+from compliance import FixtureError, MeshSurface, Plane, Sphere, SurfaceFixture, lumpy_sphere
 
 STIFFNESS, BIAS, DAMPING = 400.0, 0.05, 1.5
 REST = (np.eye(3), np.zeros(3), np.zeros(3))
@@ -53,70 +54,6 @@ def test_sphere_restores_along_the_radius(direction, depth) -> None:
 def test_sphere_centre_is_defined() -> None:
     wrench = fixture_on(Sphere([0, 0, 0], 0.01)).evaluate(np.zeros(3), *REST)
     np.testing.assert_allclose(wrench[:3], [0, 0, STIFFNESS * 0.01], atol=1e-12)
-
-
-def closest_on_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Ericson, Real-Time Collision Detection, 5.1.5: the reference for coal's answer."""
-    ab, ac, ap = b - a, c - a, p - a
-    d1, d2 = ab @ ap, ac @ ap
-    if d1 <= 0 and d2 <= 0:
-        return a
-    bp = p - b
-    d3, d4 = ab @ bp, ac @ bp
-    if d3 >= 0 and d4 <= d3:
-        return b
-    vc = d1 * d4 - d3 * d2
-    if vc <= 0 and d1 >= 0 and d3 <= 0:
-        return a + d1 / (d1 - d3) * ab
-    cp = p - c
-    d5, d6 = ab @ cp, ac @ cp
-    if d6 >= 0 and d5 <= d6:
-        return c
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0 and d2 >= 0 and d6 <= 0:
-        return a + d2 / (d2 - d6) * ac
-    va = d3 * d6 - d5 * d4
-    if va <= 0 and (d4 - d3) >= 0 and (d5 - d6) >= 0:
-        return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b)
-    denominator = 1.0 / (va + vb + vc)
-    return a + ab * vb * denominator + ac * vc * denominator
-
-
-def brute_force_closest(mesh: TriangleMesh, p: np.ndarray) -> np.ndarray:
-    candidates = [closest_on_triangle(p, *mesh.vertices[t]) for t in mesh.triangles]
-    return min(candidates, key=lambda q: float(np.linalg.norm(p - q)))
-
-
-@settings(max_examples=60, deadline=None)
-@given(point=vector3)
-def test_mesh_closest_point_matches_brute_force(point) -> None:
-    mesh = SMALL_MESH
-    p = point * 0.02
-    nearest, triangle = SMALL_SURFACE.closest_triangle(p)
-    expected = brute_force_closest(mesh, p)
-    np.testing.assert_allclose(np.linalg.norm(p - nearest), np.linalg.norm(p - expected), atol=1e-9)
-    # The triangle reported holds the closest point.
-    on_triangle = closest_on_triangle(p, *mesh.vertices[mesh.triangles[triangle]])
-    np.testing.assert_allclose(on_triangle, nearest, atol=1e-9)
-
-
-@settings(max_examples=30, deadline=None)
-@given(
-    start=vector3, steps=st.lists(vector3, min_size=1, max_size=30), scale=st.sampled_from([1e-5, 1e-3, 2e-2])
-)
-def test_tracking_queries_equal_cold_queries(start, steps, scale) -> None:
-    # Consecutive queries seed coal with the previous answer as a bound; any walk, small steps
-    # or jumps, must give the unbounded answer.
-    tracking, cold = MeshSurface(SMALL_MESH), MeshSurface(SMALL_MESH)
-    point = start * 0.015
-    for step in steps:
-        point = point + step * scale
-        nearest, _ = tracking.closest_triangle(point)
-        cold.forget()
-        expected, _ = cold.closest_triangle(point)
-        np.testing.assert_allclose(
-            np.linalg.norm(point - nearest), np.linalg.norm(point - expected), atol=1e-12
-        )
 
 
 SMALL_MESH = lumpy_sphere(0.01, 8, 12, amplitude=0.2, lobes=3)
@@ -177,7 +114,5 @@ def test_surface_parameters_are_validated() -> None:
         Plane([0, 0, 0], [0, 0, 0])
     with pytest.raises(FixtureError, match="radius"):
         Sphere([0, 0, 0], 0.0)
-    with pytest.raises(FixtureError, match="degenerate"):
-        TriangleMesh(np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0.0]]), np.array([[0, 1, 2]]))
-    with pytest.raises(FixtureError, match="indices"):
-        TriangleMesh(np.eye(3), np.array([[0, 1, 3]]))
+    with pytest.raises(FixtureError, match="latitudes"):
+        lumpy_sphere(0.01, 2, 8)

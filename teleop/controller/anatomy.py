@@ -1,10 +1,10 @@
 """Anatomy boundary constraints (seed slides 49-54): the tool shaft against a triangle mesh.
 
 Each cycle, for sample points along the shaft (tip first), coal's BVH gives the nearest triangle
-(a distance query seeded with the last answer, never a loop over triangles). Where it is closer
-than `threshold`, that triangle and its one-ring neighbours (triangles sharing a vertex, found
-through a precomputed vertex-to-triangle index) are candidate features: those whose plane lies
-within the threshold of the point. Near-duplicate planes are pruned (normals within
+(`core.mesh.MeshQuery`: a distance query seeded with the last answer, never a loop over
+triangles). Where it is closer than `threshold`, that triangle and its one-ring neighbours
+(triangles sharing a vertex, `TriangleMesh.one_ring`) are candidate features: those whose plane
+lies within the threshold of the point. Near-duplicate planes are pruned (normals within
 `merge_angle`, offsets within `merge_distance`: the most restrictive survives), and each feature
 becomes a boundary row n^T (P_k + dP_k - c) >= margin for its shaft point P_k, n the triangle's
 normal (the mesh's triangles face the free space the tool moves in).
@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from compliance import MeshSurface, TriangleMesh
+from core.mesh import MeshQuery, TriangleMesh
 from core.so3 import skew
 from teleop.controller.constraints import Constraint, Softness
 from teleop.controller.state import CycleState
@@ -51,28 +51,15 @@ class MeshBoundary(Constraint):
         self.threshold, self.margin = threshold, margin
         self.soft = soft
         self.samples = np.arange(0.0, shaft_length + 1e-12, sample_spacing)
-        self._surfaces = [MeshSurface(self.mesh) for _ in self.samples]  # one tracking query each
+        # One tracking query per sample (each warm-starts from its own last answer), one BVH.
+        self._queries = [MeshQuery(self.mesh) for _ in self.samples]
         self._cos_merge = math.cos(merge_angle)
         self._merge_distance = merge_distance
-        tris = self.mesh.triangles
-        self._anchor = self.mesh.vertices[tris[:, 0]]
-        self._offsets = np.einsum("ij,ij->i", self.mesh.face_normals, self._anchor)
-        # vertex -> triangles (CSR), for the one-ring of a triangle
-        order = np.argsort(tris.reshape(-1), kind="stable")
-        self._ring_triangles = order // 3
-        self._ring_start = np.searchsorted(tris.reshape(-1)[order], np.arange(len(self.mesh.vertices) + 1))
+        self._offsets = self.mesh.face_offsets
         self.last_features = 0
         self._labels: tuple[str, ...] = ()
         self._last_points = np.zeros((len(self.samples), 3))
         self._last_distances = np.full(len(self.samples), -np.inf)  # unknown: query first
-
-    def _one_ring(self, triangle: int) -> np.ndarray:
-        corners = self.mesh.triangles[triangle]
-        return np.unique(
-            np.concatenate(
-                [self._ring_triangles[self._ring_start[v] : self._ring_start[v + 1]] for v in corners]
-            )
-        )
 
     def features(self, state: CycleState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The features that become rows, most restrictive first: triangle indices (m,), the
@@ -88,13 +75,13 @@ class MeshBoundary(Constraint):
         )
         for k in np.flatnonzero(self._last_distances - moved < self.threshold):
             point = sample_points[k]
-            nearest, triangle = self._surfaces[k].closest_triangle(point)
+            nearest, triangle = self._queries[k].closest_triangle(point)
             offset = point - nearest
             distance = float(offset @ offset) ** 0.5
             self._last_points[k], self._last_distances[k] = point, distance
             if distance >= self.threshold:
                 continue
-            ring = self._one_ring(triangle)
+            ring = self.mesh.one_ring(triangle)
             clearance = normals[ring] @ point - self._offsets[ring]
             near = ring[np.abs(clearance) < self.threshold]
             triangles.append(near)
