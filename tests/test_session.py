@@ -66,7 +66,8 @@ def test_a_session_that_raises_leaves_a_readable_trace(tmp_path: Path) -> None:
         run_session(config, trace, duration=3.0, progress=interrupt)
     summary = summarize(trace)
     assert summary["ticks"] == 1000
-    assert len(write_report(trace, tmp_path / "interrupted")) == 3
+    files = write_report(trace, tmp_path / "interrupted")
+    assert [file.name for file in files] == ["interrupted_tissue_force.png", "interrupted_peel.png"]
     assert main(["report", str(trace)]) == 0
 
 
