@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet
 
 from sims.errors import SimError
 from sims.world import World
@@ -89,6 +88,8 @@ class Mesh:
 
         Through an OBJ file: PyBullet's in-memory vertex arrays are capped far below 182,000
         triangles."""
+        import pybullet  # here, not at the top: reading configs needs no physics (nor its banner)
+
         client = world.client
         shape = client.createCollisionShape(
             pybullet.GEOM_MESH, fileName=str(self.obj_file()), flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH

@@ -12,10 +12,10 @@ import hashlib
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pinocchio as pin
-import pybullet
 
 from core.so3 import rotation_rows
 from sims.errors import SimError
@@ -30,6 +30,7 @@ from sims.urdf import (
 from sims.world import GRAVITY, World
 
 Vector = tuple[float, float, float]
+pybullet: ModuleType  # imported by the first robot: reading configs needs no physics (nor its banner)
 
 
 def _within(low: float, value: float, high: float) -> bool:
@@ -61,6 +62,9 @@ class SlaveRobot:
     """
 
     def __init__(self, world: World, urdf: str, initial_q: np.ndarray, tool: ToolParams) -> None:
+        global pybullet
+        import pybullet
+
         self.world = world
         self.urdf = urdf
         self.tool = tool

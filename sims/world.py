@@ -1,7 +1,8 @@
 """The PyBullet world: DIRECT by default, 1 ms steps, contact settings for sub-millimetre work.
 
 Determinism: the world is built after `resetSimulation` with deterministic overlapping pairs,
-so the same construction and the same calls give bit-identical states (REFERENCE.md §6).
+so the same construction and the same calls give bit-identical states (docs/references.md,
+"PyBullet").
 """
 
 from __future__ import annotations
@@ -11,11 +12,11 @@ import os
 import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
-
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
+from types import ModuleType
 
 from sims.errors import SimError
+
+pybullet: ModuleType  # imported by the first World: reading configs needs no physics (nor its banner)
 
 GRAVITY = (0.0, 0.0, -9.81)
 
@@ -24,8 +25,8 @@ GRAVITY = (0.0, 0.0, -9.81)
 class WorldParams:
     """timestep (s, 1 ms by default: PyBullet's own default is 1/240 s); solver_iterations;
     contact_slop (m): the penetration PyBullet tolerates before pushing bodies apart (default
-    1e-5 leaves 10 um, 1e-6 leaves 1 um, REFERENCE.md §6); friction: lateral coefficient given to
-    phantoms (coefficients multiply between bodies, so the tool's is 1)."""
+    1e-5 leaves 10 um, 1e-6 leaves 1 um: docs/references.md, "PyBullet"); friction: lateral
+    coefficient given to phantoms (coefficients multiply between bodies, so the tool's is 1)."""
 
     timestep: float = 0.001
     solver_iterations: int = 100
@@ -65,6 +66,10 @@ class World:
     """A PyBullet client configured for the slave side. Use as a context manager or `close()`."""
 
     def __init__(self, params: WorldParams | None = None) -> None:
+        global pybullet
+        import pybullet
+        from pybullet_utils.bullet_client import BulletClient
+
         params = params or WorldParams()
         self.params = params
         mode = pybullet.GUI if params.gui else pybullet.DIRECT

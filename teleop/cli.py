@@ -14,11 +14,9 @@ import numpy as np
 import compliance
 from compliance.config import read_yaml
 from compliance.errors import ConfigError
-from teleop.report import summarize, write_report
+from teleop import shipped
 from teleop.session import SessionConfigError, SessionErrors, load_session, run_session
 from teleop.trace import TraceWriteError
-
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 EXIT_OK = 0
 EXIT_INVALID = 1  # a bad file or argument, a refused configuration, a failed run
@@ -50,7 +48,10 @@ def _check_file(path: Path) -> list[Exception]:
 def command_check(arguments: argparse.Namespace) -> int:
     status = EXIT_OK
     for name in arguments.files:
-        errors = _check_file(Path(name))
+        try:
+            errors = _check_file(shipped.resolve(name))
+        except shipped.UnknownConfigError as exc:
+            errors = [exc]
         if errors:
             status = EXIT_INVALID
             for error in errors:
@@ -115,8 +116,8 @@ def _table(summary: dict) -> str:
 
 def command_run(arguments: argparse.Namespace) -> int:
     try:
-        config = load_session(arguments.session)
-    except (*SessionErrors, SessionConfigError, ConfigError) as exc:
+        config = load_session(shipped.resolve(arguments.session))
+    except (*SessionErrors, SessionConfigError, ConfigError, shipped.UnknownConfigError) as exc:
         print(f"ERROR {exc}", file=sys.stderr)
         return EXIT_INVALID
     if arguments.gui:
@@ -175,11 +176,20 @@ def command_report(arguments: argparse.Namespace) -> int:
     if not trace.is_file():
         print(f"ERROR {trace}: no such trace file", file=sys.stderr)
         return EXIT_INVALID
+    from teleop import report  # matplotlib: only this command draws
+
     try:
-        summary = summarize(trace)
-        files = write_report(trace, Path(arguments.out) if arguments.out else trace.with_suffix(""))
-    except (KeyError, OSError, ValueError) as exc:
+        loaded = report.load(trace)
+    except (OSError, ValueError) as exc:
         print(f"ERROR {trace}: not a readable vfteleop trace ({exc})", file=sys.stderr)
+        return EXIT_INVALID
+    summary = report.summary_of(loaded)
+    try:
+        files = report.plot(loaded, Path(arguments.out) if arguments.out else trace.with_suffix(""))
+    except OSError as exc:
+        print(
+            f"ERROR {exc.filename or arguments.out}: cannot write the plots ({exc.strerror})", file=sys.stderr
+        )
         return EXIT_INVALID
     summary["plots"] = [str(f) for f in files]
     print(json.dumps(summary) if arguments.json else _table(summary))
@@ -187,10 +197,10 @@ def command_report(arguments: argparse.Namespace) -> int:
 
 
 def command_list(arguments: argparse.Namespace) -> int:
-    for folder in ("sessions", "fixtures"):
-        for path in sorted((CONFIGS / folder).glob("*.yaml")):
-            first = next((line[2:] for line in path.read_text().splitlines() if line.startswith("# ")), "")
-            print(f"{folder}/{path.name:28} {first}")
+    """The shipped configs by the name `run` and `check` accept, their kind and first comment line."""
+    for name, path in shipped.shipped().items():
+        first = next((line[2:] for line in path.read_text().splitlines() if line.startswith("# ")), "")
+        print(f"{name:24} {path.parent.name.removesuffix('s'):8} {first}")
     return EXIT_OK
 
 
@@ -198,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="teleop", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
     check = commands.add_parser("check", help="validate config files")
-    check.add_argument("files", nargs="+", metavar="FILE")
+    check.add_argument("files", nargs="+", metavar="FILE", help="config files, or names `teleop list` prints")
     check.set_defaults(run=command_check)
     grid = commands.add_parser("grid", help="tabulate a fixture file's wrench along a line")
     grid.add_argument("file", metavar="FILE")
@@ -209,7 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
     grid.add_argument("--steps", type=int, default=11)
     grid.set_defaults(run=command_grid)
     run = commands.add_parser("run", help="run a session and write its trace")
-    run.add_argument("session", metavar="SESSION.yaml")
+    run.add_argument("session", metavar="SESSION", help="a session file, or a name `teleop list` prints")
     run.add_argument("--trace", help="trace path (default out/<session>.rrd)")
     run.add_argument("--seed", type=int)
     run.add_argument("--duration", type=float, help="simulated seconds")
