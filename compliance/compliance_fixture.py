@@ -75,8 +75,9 @@ class ComplianceFixture(Fixture):
     gains where q_i <= 0 and the (+) gains otherwise; f = R_c h (N).
     theta = log3(R_o^T R) (Rodrigues vector, rad), omega_o = R_o^T omega; per axis
     psi_i = tau_i + k_o,i theta_i + b_o,i omega_o,i; tau = R_o psi (N m).
-    Orientation damping b_o and the deadbands are dVRK's additions (REFERENCE.md §1) and default
-    to zero. omega_o is d(theta)/dt to first order in theta, which is what a damper needs.
+    Orientation damping b_o and the deadbands are dVRK's additions (docs/references.md, "dVRK
+    compliance fixtures") and default to zero. omega_o is d(theta)/dt to first order in theta,
+    which is what a damper needs.
     Gains are signed: negative stiffness and damping are passive; positive ones raise
     `ActiveGainError` unless `allow_active`.
     """

@@ -1,4 +1,5 @@
-"""The device interface, with CRTK names (REFERENCE.md §3), and device specifications (§4).
+"""The device interface, with CRTK names, and device specifications (docs/references.md, "CRTK
+names" and "Haptic devices").
 
 A real driver implements `HapticDevice` the same way the simulated master does: poses and
 twists in the device's world frame (m, rad, m/s, rad/s), wrenches in N and N m.
@@ -37,7 +38,7 @@ class DeviceSpec:
     workspace_radius: float
 
 
-# CHAI3D device tables and SDK documentation (REFERENCE.md §4).
+# CHAI3D device tables and SDK documentation (docs/references.md, "Haptic devices").
 DEVICE_SPECS: dict[str, DeviceSpec] = {
     spec.name: spec
     for spec in (

@@ -1,7 +1,8 @@
 """Tip-force filtering: a Kalman filter per axis on [F, dF/dt], run in its converged form.
 
-filterpy designs and validates the filter (REFERENCE.md §7: 17-31 us per predict+update); the
-loop runs the steady-state form x = F x; x += K_ss (z - H x), a few float operations per axis.
+filterpy designs and validates the filter (17-31 us per predict+update: docs/references.md,
+"Libraries"); the loop runs the steady-state form x = F x; x += K_ss (z - H x), a few float
+operations per axis.
 """
 
 from __future__ import annotations

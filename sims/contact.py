@@ -1,5 +1,5 @@
-"""Compliant surface contact with the Hunt-Crossley law, computed in Python (REFERENCE.md §6:
-PyBullet soft bodies fail at mm/mN scale).
+"""Compliant surface contact with the Hunt-Crossley law, computed in Python (PyBullet soft bodies
+fail at mm/mN scale: docs/references.md, "PyBullet").
 
 F = k d^n + lambda d^n d_dot for penetration d >= 0 (m) and its rate d_dot (m/s): no force jump
 at touch-down, and damping that vanishes with the depth. A surface only pushes: when a fast

@@ -3,7 +3,7 @@
 The hand pulls the handle it holds toward its target with a spring and damper, so forces the
 device or robot renders push the hand off its intent as a real hand would be. Targets come
 from a script of segments chained state to state with ruckig (intermediate waypoints need the
-cloud API, REFERENCE.md §7). Physiological tremor is band-limited to 8-12 Hz (a sum of seeded
+cloud API: docs/references.md, "Libraries"). Physiological tremor is band-limited to 8-12 Hz (a sum of seeded
 sinusoids in the band); the reaction delay shifts the target by a fixed number of ticks.
 """
 

@@ -17,7 +17,8 @@ HANDLE_RANGE = 12.0  # N: an ATI Nano17's Fx/Fy range (docs/safety.md)
 
 @dataclass(frozen=True)
 class SensorParams:
-    """noise: white noise, 1 sigma (N; tools in the field 0.15-0.5 mN, REFERENCE.md §2);
+    """noise: white noise, 1 sigma (N; tools in the field 0.15-0.5 mN, docs/references.md,
+    "Tip force figures");
     bias_drift: random-walk bias, N per sqrt(s); quantization: resolution (N, 0 = none);
     dropout_probability: chance per reading of a missing sample (NaN);
     spike_probability, spike_magnitude: chance per reading of a spike of that size (N) on one

@@ -1,6 +1,6 @@
 """What every tissue surrogate is to the slave side: a force on the tool tip, per physics step.
 
-Tissues are computed in Python (REFERENCE.md §6: PyBullet soft bodies fail at mm/mN scale) and
+Tissues are computed in Python (PyBullet soft bodies fail at mm/mN scale: docs/references.md, "PyBullet") and
 applied with `applyExternalForce`. Each implements `force_at` in floats, the slave side's
 per-step call; `force_on_tool` is the same for numpy arrays (tests, scripts).
 """

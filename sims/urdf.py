@@ -213,7 +213,7 @@ def iiwa_tool_urdf(tool: ToolParams = DEFAULT_TOOL) -> str:
 
 
 # Steady-hand eye robot: XYZ stages, then roll (about x) and tilt (about y) with the tool hanging
-# down; a revolute joint sits between the prismatic chain and the tool (REFERENCE.md §6).
+# down; a revolute joint sits between the prismatic chain and the tool (docs/references.md, "PyBullet").
 STAGE_TRAVEL = 0.05  # m, each way
 STAGE_SPEED = 0.05  # m/s
 ROTARY_RANGE = 0.5  # rad, each way

@@ -1,5 +1,6 @@
 """Session traces: channels buffered in numpy during the run, written to a rerun .rrd with
-`send_columns` (never `rr.log` per tick; REFERENCE.md §7: 46-62 us a row against 0.2-0.3 us),
+`send_columns` (never `rr.log` per tick: 46-62 us a row against 0.2-0.3 us, docs/references.md,
+"Libraries"),
 with a force-analysis blueprint embedded. `close()` always writes what was recorded, so a
 session that raises still leaves a complete, readable trace.
 

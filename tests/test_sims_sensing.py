@@ -63,7 +63,7 @@ def test_handle_sensor_reads_the_operator_wrench() -> None:
 
 
 def test_tip_after_the_prismatic_stages_gets_rigid_contact_force() -> None:
-    # REFERENCE.md §6: a tip welded straight after a prismatic-only chain got no contact force;
+    # docs/references.md, "PyBullet": a tip welded straight after a prismatic-only chain got no contact force;
     # our rotary joints sit between the stages and the tool.
     with World() as world:
         robot = make_steady_hand(world)

@@ -2,8 +2,8 @@
 
 Decision variables x = [q_dot; s / dt]: joint VELOCITIES (rad/s or m/s; the increment is
 dq = q_dot dt) and one slack per soft row. Velocity units keep the solution far above the
-tolerances of first-order solvers (REFERENCE.md §5: in increment units, ~6e-4 rad, OSQP's
-error is as large as the solution).
+tolerances of first-order solvers (in increment units, ~6e-4 rad, OSQP's error is as large as
+the solution: docs/references.md, "QP solvers").
 
     minimize   sum_i ||W_i (A_i dq - b_i)||^2 + sum_j eta_j s_j^2   (scaled by 1/dt^2)
     subject to H J dq >= h              (hard rows)
