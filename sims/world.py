@@ -67,14 +67,13 @@ class World:
 
     def __init__(self, params: WorldParams | None = None) -> None:
         global pybullet
-        import pybullet
-        from pybullet_utils.bullet_client import BulletClient
-
         params = params or WorldParams()
         self.params = params
-        mode = pybullet.GUI if params.gui else pybullet.DIRECT
-        with _silenced_stdout():
-            self.client = BulletClient(connection_mode=mode)
+        with _silenced_stdout():  # the import prints PyBullet's build banner, the connection argv[0]
+            import pybullet
+            from pybullet_utils.bullet_client import BulletClient
+
+            self.client = BulletClient(connection_mode=pybullet.GUI if params.gui else pybullet.DIRECT)
         self.client.resetSimulation()
         self.client.setPhysicsEngineParameter(
             fixedTimeStep=params.timestep,

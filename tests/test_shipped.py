@@ -4,6 +4,7 @@ configs and traces without loading the physics (no PyBullet build banner)."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import tomllib
@@ -88,3 +89,10 @@ def test_commands_without_physics_do_not_load_pybullet(tmp_path: Path) -> None:
     assert reported.returncode == 0
     for result in (listing, check, reported):
         assert BANNER not in result.stdout + result.stderr
+
+
+def test_run_json_prints_the_summary_alone(tmp_path: Path) -> None:
+    """The physics is loaded with stdout silenced: its banner does not precede the JSON line."""
+    run = _cli("run", "membrane_peel", "--duration", "0.05", "--json", "--trace", str(tmp_path / "t.rrd"))
+    assert run.returncode == 0
+    assert json.loads(run.stdout)["session"] == "membrane_peel"  # the whole of stdout is one JSON
