@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet
 
 from core.mesh import TriangleMesh
 from sims.errors import SimError
@@ -86,6 +85,8 @@ def load_into(
 
     Through an OBJ file: PyBullet's in-memory vertex arrays are capped far below 182,000
     triangles."""
+    import pybullet  # here, not at the top: reading configs needs no physics (nor its banner)
+
     client = world.client
     shape = client.createCollisionShape(
         pybullet.GEOM_MESH, fileName=str(obj_file(mesh)), flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH
