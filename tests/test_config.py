@@ -9,6 +9,7 @@ import pytest
 
 import compliance
 from compliance import ConfigError
+from core.config import Rates
 from teleop.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,9 +49,9 @@ def test_floor_config_has_the_documented_values() -> None:
 
 def test_timeout_follows_the_rate(tmp_path: Path) -> None:
     path = write(tmp_path, VALID_FLOOR)
-    assert compliance.load(path, rate_hz=500.0)["floor"].remaining_cycles == 50
+    assert compliance.load(path, Rates(master_loop_hz=500.0))["floor"].remaining_cycles == 50
     with pytest.raises(ConfigError, match=r"fixtures\[0\]\.timeout.*whole number of cycles"):
-        compliance.load(path, rate_hz=333.0)
+        compliance.load(path, Rates(master_loop_hz=333.0))
 
 
 def test_exponent_without_a_dot_reads_as_a_number(tmp_path: Path) -> None:
