@@ -145,6 +145,9 @@ class _Problem(str):
         return str(self)
 
 
+TICK_S = 0.001  # s: one session tick, 1 ms of simulated time (the 1 kHz tick of `Rates`)
+
+
 @dataclass(frozen=True)
 class Rates:
     """The loop rates of a session (Hz): the tick (the session's step, 1 kHz), the physics
@@ -485,6 +488,7 @@ __all__ = [
     "DEFAULT_RATES",
     "MAX_FILE_BYTES",
     "MAX_NUMBER_CHARS",
+    "TICK_S",
     "ConfigError",
     "Kind",
     "Kinds",

@@ -19,13 +19,10 @@ scaling:
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from dataclasses import dataclass
-from typing import Any
 
+from core.config import DEFAULT_RATES, Rates, Reader
 from scaling.admittance import AdmittanceParams
-from scaling.errors import ScalingConfigError, ScalingError
 from scaling.feedback import FeedbackParams
 from scaling.force_filter import FEEDBACK_FILTER, FilterParams
 from scaling.limiting import LimitParams
@@ -67,70 +64,33 @@ class ScalingConfig:
         )
 
 
-def _params(cls: type, data: object, file: str, key: str, overrides: dict[str, Any] | None = None) -> Any:
-    """Read a parameter dataclass field by field (numbers typed by their defaults)."""
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ScalingConfigError(file, key, data, "a mapping")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    for name in data:
-        if name not in fields:
-            raise ScalingConfigError(file, f"{key}.{name}", name, f"one of the keys: {', '.join(fields)}")
-    values: dict[str, Any] = dict(overrides or {})
-    for name, value in data.items():
-        default = fields[name].default
-        where = f"{key}.{name}"
-        if isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise ScalingConfigError(file, where, value, "true or false")
-        elif default is None and value is None:
-            pass  # an optional value left to its default
-        elif isinstance(default, int) and not isinstance(default, bool):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ScalingConfigError(file, where, value, "an integer")
-        elif isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise ScalingConfigError(file, where, value, "a finite number")
-        values[name] = value
-    try:
-        return cls(**values)
-    except ScalingError as exc:
-        field, _, rest = str(exc).partition(": ")
-        expected = rest.removeprefix("expected ").rsplit(", got ", 1)[0]
-        raise ScalingConfigError(file, f"{key}.{field}", values.get(field), expected) from exc
-
-
-def parse_scaling(data: object, file: str, key: str = "scaling", rate_hz: float = 1000.0) -> ScalingConfig:
-    """Validate a parsed `scaling:` mapping; errors name the file and the key path."""
+def parse_scaling(
+    data: object, file: str, key: str = "scaling", rates: Rates = DEFAULT_RATES
+) -> ScalingConfig:
+    """Validate a parsed `scaling:` mapping; errors name the file and the key path. The
+    tip-force filters run at `rates.tick_hz`: they take every reading the slave delivers."""
+    reader = Reader(file)
     sections = ("mode", "admittance", "limit", "local_minimization", "feedback", "filter", "feedback_filter")
-    if not isinstance(data, dict):
-        raise ScalingConfigError(file, key, data, "a mapping")
-    for name in data:
-        if name not in sections:
-            raise ScalingConfigError(file, f"{key}.{name}", name, f"one of the keys: {', '.join(sections)}")
-    mode = data.get("mode", "cooperative")
-    if mode not in MODES:
-        raise ScalingConfigError(file, f"{key}.mode", mode, f"one of {', '.join(MODES)}")
-    lateral = data.get("local_minimization")
+    table = reader.mapping(data, key, (), sections)
+    mode = reader.enum(table.get("mode", "cooperative"), f"{key}.mode", MODES)
+    lateral = table.get("local_minimization")
     if lateral is not None and mode != "cooperative":
-        raise ScalingConfigError(
-            file, f"{key}.local_minimization", lateral, "no local_minimization in teleop mode"
-        )
-    limit = data.get("limit")
+        raise reader.fail(f"{key}.local_minimization", lateral, "no local_minimization in teleop mode")
+    limit = table.get("limit")
+    rate = {"rate_hz": rates.tick_hz}
     return ScalingConfig(
         mode=mode,
-        admittance=_params(AdmittanceParams, data.get("admittance"), file, f"{key}.admittance"),
-        filter=_params(FilterParams, data.get("filter"), file, f"{key}.filter", {"rate_hz": rate_hz}),
-        feedback_filter=_params(
+        admittance=reader.params(AdmittanceParams, table.get("admittance"), f"{key}.admittance"),
+        filter=reader.params(FilterParams, table.get("filter"), f"{key}.filter", rate),
+        feedback_filter=reader.params(
             FilterParams,
-            data.get("feedback_filter"),
-            file,
+            table.get("feedback_filter"),
             f"{key}.feedback_filter",
-            {"rate_hz": rate_hz, "process_noise": FEEDBACK_FILTER.process_noise},
+            {**rate, "process_noise": FEEDBACK_FILTER.process_noise},
         ),
-        feedback=_params(FeedbackParams, data.get("feedback"), file, f"{key}.feedback"),
-        limit=None if limit is None else _params(LimitParams, limit, file, f"{key}.limit"),
+        feedback=reader.params(FeedbackParams, table.get("feedback"), f"{key}.feedback"),
+        limit=None if limit is None else reader.params(LimitParams, limit, f"{key}.limit"),
         lateral=None
         if lateral is None
-        else _params(LateralParams, lateral, file, f"{key}.local_minimization"),
+        else reader.params(LateralParams, lateral, f"{key}.local_minimization"),
     )

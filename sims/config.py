@@ -28,12 +28,11 @@ adhesion_hard, adhesion_soft, soft_direction, tensile_strength, peel_viscosity, 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from core.config import Kinds, Reader
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
@@ -55,66 +54,117 @@ from sims.world import World, WorldParams
 ROBOTS = {"arm": make_arm, "steady_hand": make_steady_hand}
 _URDFS = {"arm": iiwa_tool_urdf, "steady_hand": steady_hand_urdf}
 _HOMES = {"arm": ARM_HOME, "steady_hand": STEADY_HAND_HOME}
+_CONTACT = ("stiffness", "exponent", "damping")  # Hunt-Crossley keys of a slab or a sphere
 
 
-def _number(value: object) -> bool:
-    return not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
+def read_params(cls: type, data: object, file: str, key: str) -> object:
+    """A frozen parameter dataclass from a mapping (`core.config.Reader.params`)."""
+    return Reader(file).params(cls, data, key)
 
 
-def read_params(cls: type, data: object, file: str, key: str) -> Any:
-    """A frozen parameter dataclass from a mapping: keys checked, values typed by the defaults."""
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise SimConfigError(file, key, data, "a mapping")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    values: dict[str, Any] = {}
-    for name, value in data.items():
-        if name not in fields:
-            raise SimConfigError(file, f"{key}.{name}", name, f"one of the keys: {', '.join(fields)}")
-        default = fields[name].default
-        where = f"{key}.{name}"
-        if isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise SimConfigError(file, where, value, "true or false")
-        elif isinstance(default, int) and not isinstance(default, bool):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise SimConfigError(file, where, value, "an integer")
-        elif isinstance(default, tuple):
-            if not isinstance(value, list) or len(value) != len(default) or not all(map(_number, value)):
-                raise SimConfigError(file, where, value, f"a list of {len(default)} numbers")
-            value = tuple(float(v) for v in value)
-        elif not _number(value):
-            raise SimConfigError(file, where, value, "a finite number")
-        values[name] = value
+@dataclass(frozen=True)
+class SlabSpec:
+    """A compliant half-space: a point on its surface and its outward normal (m, world)."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    params: HuntCrossleyParams
+
+    def build(self, robot: SlaveRobot) -> SlabContact:
+        return SlabContact(self.point, self.normal, self.params)
+
+
+@dataclass(frozen=True)
+class SphereSpec:
+    """A compliant sphere: centre (m, world) and radius (m)."""
+
+    center: np.ndarray
+    radius: float
+    params: HuntCrossleyParams
+
+    def build(self, robot: SlaveRobot) -> SphereContact:
+        return SphereContact(self.center, self.radius, self.params)
+
+
+@dataclass(frozen=True)
+class MembraneSpec:
+    """A peelable membrane: its front's path and the grasp point (m, world; None: the tip at
+    start)."""
+
+    path: FrontPath
+    grasp: np.ndarray | None
+    params: MembraneParams
+
+    def build(self, robot: SlaveRobot) -> PeelableMembrane:
+        grasp = self.grasp if self.grasp is not None else robot.tip_point()
+        return PeelableMembrane(self.params, self.path, grasp)
+
+
+TissueSpec = SlabSpec | SphereSpec | MembraneSpec
+
+
+@dataclass(frozen=True)
+class PhantomSpec:
+    """A rigid phantom (sinus or skull) of a seed, offset by `position` (m, world); `collide`:
+    loaded into the physics."""
+
+    kind: str
+    seed: int
+    position: np.ndarray
+    collide: bool
+
+
+def _contact(reader: Reader, table: dict, key: str) -> HuntCrossleyParams:
+    return reader.params(HuntCrossleyParams, {k: table[k] for k in _CONTACT if k in table}, key)
+
+
+def _slab(reader: Reader, table: dict, key: str) -> SlabSpec:
+    normal = reader.direction(table["normal"], f"{key}.normal")
+    return SlabSpec(
+        reader.vector(table["point"], f"{key}.point", unit="m"), normal, _contact(reader, table, key)
+    )
+
+
+def _sphere(reader: Reader, table: dict, key: str) -> SphereSpec:
+    radius = reader.number(table["radius"], f"{key}.radius", positive=True, unit="m")
+    center = reader.vector(table["center"], f"{key}.center", unit="m")
+    return SphereSpec(center, radius, _contact(reader, table, key))
+
+
+_MEMBRANE = tuple(f.name for f in dataclasses.fields(MembraneParams))
+
+
+def _membrane(reader: Reader, table: dict, key: str) -> MembraneSpec:
+    front = reader.vector(table["front"], f"{key}.front", unit="m")
+    shape, value = reader.one_of(table["path"], f"{key}.path", ("line", "circle"))
+    target = reader.vector(value, f"{key}.path.{shape}", unit="m")
     try:
-        return cls(**values)
+        path = FrontPath(front, direction=target) if shape == "line" else FrontPath(front, center=target)
     except SimError as exc:
-        head, _, rest = str(exc).partition(": ")
-        field = head.rsplit(".", 1)[-1]
-        expected = rest.removeprefix("expected ").rsplit(", got ", 1)[0]
-        raise SimConfigError(file, f"{key}.{field}", values.get(field), expected) from exc
+        raise reader.fail(f"{key}.path.{shape}", value, str(exc).split(": ", 1)[-1]) from exc
+    grasp = reader.vector(table["grasp"], f"{key}.grasp", unit="m") if "grasp" in table else None
+    params = reader.params(MembraneParams, {k: table[k] for k in _MEMBRANE if k in table}, key)
+    return MembraneSpec(path, grasp, params)
 
 
-def _vector(data: dict, name: str, file: str, key: str, default: object = None) -> np.ndarray:
-    value = data.get(name, default)
-    if not isinstance(value, list) or len(value) != 3 or not all(map(_number, value)):
-        raise SimConfigError(file, f"{key}.{name}", value, "a list of 3 numbers (m)")
-    return np.array(value, dtype=float)
+TISSUES = Kinds("tissue")
+TISSUES.add("slab", _slab, ("point", "normal"), _CONTACT)
+TISSUES.add("sphere", _sphere, ("center", "radius"), _CONTACT)
+TISSUES.add("membrane", _membrane, ("front", "path"), ("grasp", *_MEMBRANE))
 
 
-def _keys(
-    data: object, file: str, key: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()
-) -> dict:
-    if not isinstance(data, dict):
-        raise SimConfigError(file, key, data, "a mapping")
-    for name in data:
-        if name not in allowed:
-            raise SimConfigError(file, f"{key}.{name}", name, f"one of the keys: {', '.join(allowed)}")
-    for name in required:
-        if name not in data:
-            raise SimConfigError(file, f"{key}.{name}", None, "a value (this key is required)")
-    return data
+def _phantom(reader: Reader, table: dict, key: str) -> PhantomSpec:
+    return PhantomSpec(
+        table["kind"],
+        reader.integer(table.get("seed", 0), f"{key}.seed", minimum=0),
+        reader.vector(table.get("position", [0.0, 0.0, 0.0]), f"{key}.position", unit="m"),
+        reader.boolean(table.get("collide", True), f"{key}.collide"),
+    )
+
+
+PHANTOMS = Kinds("phantom")
+PHANTOMS.add("sinus", _phantom, (), ("seed", "position", "collide"))
+PHANTOMS.add("skull", _phantom, (), ("seed", "position", "collide"))
 
 
 @dataclass(frozen=True)
@@ -126,8 +176,8 @@ class SimConfig:
     tool: ToolParams
     tip_sensor: SensorParams
     handle_sensor: SensorParams
-    tissue: dict[str, Any] | None
-    phantom: dict[str, Any] | None
+    tissue: TissueSpec | None
+    phantom: PhantomSpec | None
     file: str = "<config>"
     max_tip_speed: float = TIP_SPEEDS["steady_hand"].max_speed  # m/s
     max_tip_angular_speed: float = TIP_SPEEDS["steady_hand"].max_angular_speed  # rad/s
@@ -139,19 +189,19 @@ class SimConfig:
         tip_seed, handle_seed = np.random.SeedSequence(self.seed).spawn(2)
         tip_sensor = SensorModel(self.tip_sensor, int(tip_seed.generate_state(1)[0]), world.timestep)
         handle_sensor = SensorModel(self.handle_sensor, int(handle_seed.generate_state(1)[0]), world.timestep)
-        if self.phantom is not None and self.phantom["collide"]:
-            self.phantom_mesh().load_into(world, tuple(self.phantom["position"]))
+        if self.phantom is not None and self.phantom.collide:
+            self.phantom_mesh().load_into(world, tuple(self.phantom.position))
         return SlaveSide(world, robot, self._tissue(robot), tip_sensor, handle_sensor)
 
     def phantom_geometry(self) -> dict[str, np.ndarray] | None:
         """The phantom in world coordinates: vertices, triangles and (skull) wire, fiducials."""
         if self.phantom is None:
             return None
-        offset = np.asarray(self.phantom["position"], dtype=float)
-        if self.phantom["kind"] == "sinus":
-            mesh = sinus_cavity(self.phantom["seed"])
+        offset = np.asarray(self.phantom.position, dtype=float)
+        if self.phantom.kind == "sinus":
+            mesh = sinus_cavity(self.phantom.seed)
             return {"vertices": mesh.vertices + offset, "triangles": mesh.triangles}
-        skull = skull_phantom(self.phantom["seed"])
+        skull = skull_phantom(self.phantom.seed)
         return {
             "vertices": skull.mesh.vertices + offset,
             "triangles": skull.mesh.triangles,
@@ -162,162 +212,89 @@ class SimConfig:
     def phantom_mesh(self):
         if self.phantom is None:
             return None
-        if self.phantom["kind"] == "sinus":
-            return sinus_cavity(self.phantom["seed"])
-        return skull_phantom(self.phantom["seed"]).mesh
+        if self.phantom.kind == "sinus":
+            return sinus_cavity(self.phantom.seed)
+        return skull_phantom(self.phantom.seed).mesh
 
     def _tissue(self, robot: SlaveRobot):
-        spec = self.tissue
-        if spec is None:
-            return None
-        if spec["kind"] == "slab":
-            return SlabContact(spec["point"], spec["normal"], spec["params"])
-        if spec["kind"] == "sphere":
-            return SphereContact(spec["center"], spec["radius"], spec["params"])
-        grasp = spec["grasp"] if spec["grasp"] is not None else robot.tip_point()
-        return PeelableMembrane(spec["params"], spec["path"], grasp)
-
-
-def _tissue(data: object, file: str, key: str) -> dict[str, Any] | None:
-    if data is None:
-        return None
-    if not isinstance(data, dict) or data.get("kind") not in ("slab", "sphere", "membrane"):
-        raise SimConfigError(
-            file,
-            f"{key}.kind",
-            data.get("kind") if isinstance(data, dict) else data,
-            "one of slab, sphere, membrane",
-        )
-    kind = data["kind"]
-    contact = ("stiffness", "exponent", "damping")
-    if kind == "slab":
-        _keys(data, file, key, ("kind", "point", "normal", *contact), ("point", "normal"))
-        normal = _vector(data, "normal", file, key)
-        if np.linalg.norm(normal) < 1e-12:
-            raise SimConfigError(file, f"{key}.normal", data["normal"], "a non-zero direction")
-        params = read_params(HuntCrossleyParams, {k: data[k] for k in contact if k in data}, file, key)
-        return {"kind": kind, "point": _vector(data, "point", file, key), "normal": normal, "params": params}
-    if kind == "sphere":
-        _keys(data, file, key, ("kind", "center", "radius", *contact), ("center", "radius"))
-        radius = data["radius"]
-        if not _number(radius) or radius <= 0:
-            raise SimConfigError(file, f"{key}.radius", radius, "a radius > 0 (m)")
-        params = read_params(HuntCrossleyParams, {k: data[k] for k in contact if k in data}, file, key)
-        return {
-            "kind": kind,
-            "center": _vector(data, "center", file, key),
-            "radius": float(radius),
-            "params": params,
-        }
-    membrane = tuple(f.name for f in dataclasses.fields(MembraneParams))
-    _keys(data, file, key, ("kind", "front", "path", "grasp", *membrane), ("front", "path"))
-    front = _vector(data, "front", file, key)
-    path = _keys(data["path"], file, f"{key}.path", ("line", "circle"))
-    if len(path) != 1:
-        raise SimConfigError(file, f"{key}.path", data["path"], "exactly one of line, circle")
-    ((shape, value),) = path.items()
-    target = _vector(path, shape, file, f"{key}.path")
-    try:
-        front_path = (
-            FrontPath(front, direction=target) if shape == "line" else FrontPath(front, center=target)
-        )
-    except SimError as exc:
-        raise SimConfigError(file, f"{key}.path.{shape}", value, str(exc).split(": ", 1)[-1]) from exc
-    grasp = _vector(data, "grasp", file, key) if "grasp" in data else None
-    params = read_params(MembraneParams, {k: data[k] for k in membrane if k in data}, file, key)
-    return {"kind": kind, "path": front_path, "grasp": grasp, "params": params}
+        return None if self.tissue is None else self.tissue.build(robot)
 
 
 def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
     """Validate a parsed `sim:` mapping; errors name the file and the key path."""
-    top = _keys(
-        data, file, key, ("seed", "world", "robot", "tip_sensor", "handle_sensor", "tissue", "phantom")
+    reader = Reader(file)
+    top = reader.mapping(
+        data, key, (), ("seed", "world", "robot", "tip_sensor", "handle_sensor", "tissue", "phantom")
     )
-    seed = top.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise SimConfigError(file, f"{key}.seed", seed, "an integer >= 0")
-    robot = _keys(
-        top.get("robot", {}),
-        file,
-        f"{key}.robot",
-        ("kind", "q", "tool", "max_tip_speed", "max_tip_angular_speed"),
+    seed = reader.integer(top.get("seed", 0), f"{key}.seed", minimum=0)
+    where = f"{key}.robot"
+    robot = reader.mapping(
+        top.get("robot", {}), where, (), ("kind", "q", "tool", "max_tip_speed", "max_tip_angular_speed")
     )
-    kind = robot.get("kind", "steady_hand")
-    if kind not in ROBOTS:
-        raise SimConfigError(file, f"{key}.robot.kind", kind, f"one of {', '.join(ROBOTS)}")
+    kind = reader.enum(robot.get("kind", "steady_hand"), f"{where}.kind", tuple(ROBOTS))
+    home = _HOMES[kind]
     q = robot.get("q")
     if q is not None:
-        if not isinstance(q, list) or not all(map(_number, q)):
-            raise SimConfigError(file, f"{key}.robot.q", q, "a list of joint positions (m, rad)")
-        q = np.array(q, dtype=float)
-    tool = read_params(ToolParams, robot.get("tool"), file, f"{key}.robot.tool")
-    speeds = _tip_speeds(robot, kind, tool, q, file, f"{key}.robot")
-    phantom = top.get("phantom")
-    if phantom is not None:
-        phantom = dict(
-            _keys(phantom, file, f"{key}.phantom", ("kind", "seed", "position", "collide"), ("kind",))
-        )
-        if not isinstance(phantom.get("collide", True), bool):
-            raise SimConfigError(file, f"{key}.phantom.collide", phantom["collide"], "true or false")
-        phantom.setdefault("collide", True)
-        if phantom["kind"] not in ("sinus", "skull"):
-            raise SimConfigError(file, f"{key}.phantom.kind", phantom["kind"], "one of sinus, skull")
-        phantom.setdefault("seed", 0)
-        phantom_seed = phantom["seed"]
-        if isinstance(phantom_seed, bool) or not isinstance(phantom_seed, int) or phantom_seed < 0:
-            raise SimConfigError(file, f"{key}.phantom.seed", phantom_seed, "an integer >= 0")
-        phantom["position"] = _vector(phantom, "position", file, f"{key}.phantom", [0.0, 0.0, 0.0])
+        q = reader.vector(q, f"{where}.q", len(home), unit=f"joint positions of the {kind}, m and rad")
+    tool = reader.params(ToolParams, robot.get("tool"), f"{where}.tool")
+    speeds = _tip_speeds(reader, robot, kind, tool, home if q is None else q, where)
+    tissue, phantom = top.get("tissue"), top.get("phantom")
     return SimConfig(
         seed=seed,
-        world=read_params(WorldParams, top.get("world"), file, f"{key}.world"),
+        world=reader.params(WorldParams, top.get("world"), f"{key}.world"),
         robot_kind=kind,
         q=q,
         tool=tool,
-        tip_sensor=read_params(SensorParams, top.get("tip_sensor"), file, f"{key}.tip_sensor"),
-        handle_sensor=_handle_sensor(top.get("handle_sensor"), file, f"{key}.handle_sensor"),
-        tissue=_tissue(top.get("tissue"), file, f"{key}.tissue"),
-        phantom=phantom,
+        tip_sensor=reader.params(SensorParams, top.get("tip_sensor"), f"{key}.tip_sensor"),
+        handle_sensor=_handle_sensor(reader, top.get("handle_sensor"), f"{key}.handle_sensor"),
+        tissue=None if tissue is None else TISSUES.read(reader, tissue, f"{key}.tissue"),
+        phantom=None if phantom is None else PHANTOMS.read(reader, phantom, f"{key}.phantom"),
         file=file,
         max_tip_speed=speeds[0],
         max_tip_angular_speed=speeds[1],
     )
 
 
-def _handle_sensor(data: object, file: str, key: str) -> SensorParams:
+def _handle_sensor(reader: Reader, data: object, key: str) -> SensorParams:
     """The handle's sensor: a Nano17's range unless the file gives one."""
-    params = read_params(SensorParams, data, file, key)
+    params = reader.params(SensorParams, data, key)
     if not (isinstance(data, dict) and "range" in data):
         params = dataclasses.replace(params, range=HANDLE_RANGE)
     return params
 
 
 def _tip_speeds(
-    robot: dict, kind: str, tool: ToolParams, q: np.ndarray | None, file: str, key: str
+    reader: Reader, robot: dict, kind: str, tool: ToolParams, start: np.ndarray, key: str
 ) -> tuple[float, float]:
     """The robot's tip speed bounds: its kind's defaults, or the file's, refused beyond what
     its joint speed limits reach at the start configuration (`reachable_tip_speed`)."""
     spec = TIP_SPEEDS[kind]
-    start = _HOMES[kind] if q is None else q
-    if len(start) != len(_HOMES[kind]):
-        raise SimConfigError(
-            file, f"{key}.q", start.tolist(), f"{len(_HOMES[kind])} joint positions ({kind})"
-        )
     reach = reachable_tip_speed(_URDFS[kind](tool), start)
     bounds = []
     for name, default, reachable, unit in (
         ("max_tip_speed", spec.max_speed, reach[0], "m/s"),
         ("max_tip_angular_speed", spec.max_angular_speed, reach[1], "rad/s"),
     ):
-        value = robot.get(name, default)
-        if not _number(value) or value <= 0:
-            raise SimConfigError(file, f"{key}.{name}", value, f"a speed > 0 ({unit})")
+        value = reader.number(robot.get(name, default), f"{key}.{name}", positive=True, unit=unit)
         if value > reachable * (1 + 1e-9):
-            raise SimConfigError(
-                file,
+            raise reader.fail(
                 f"{key}.{name}",
                 value,
                 f"at most {reachable:.4g} {unit}, the speed the {kind}'s joint speed limits reach"
                 " in every direction at its start configuration",
             )
-        bounds.append(float(value))
+        bounds.append(value)
     return bounds[0], bounds[1]
+
+
+__all__ = [
+    "PHANTOMS",
+    "TISSUES",
+    "MembraneSpec",
+    "PhantomSpec",
+    "SimConfig",
+    "SimConfigError",
+    "SlabSpec",
+    "SphereSpec",
+    "parse_sim",
+]

@@ -2,15 +2,15 @@
 
 import math
 
+from core.config import ConfigError
+
 
 class SimError(ValueError):
     """Simulation parameters that break a model's definition."""
 
 
-class SimConfigError(ValueError):
-    def __init__(self, file: str, key: str, value: object, expected: str) -> None:
-        self.file, self.key, self.value, self.expected = file, key, value, expected
-        super().__init__(f"{file}: {key}: got {value!r}, expected {expected}")
+# A malformed `sim:` section: the project's one config error, under this package's name.
+SimConfigError = ConfigError
 
 
 def check_fields(

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from ruckig import InputParameter, OutputParameter, Result, Ruckig
 
+from core.config import Kinds, Reader
 from sims.errors import SimError, check_fields
 
 Vec3 = tuple[float, float, float]
@@ -175,92 +176,104 @@ class ScriptedOperator:
         return (fx, fy, fz, 0.0, 0.0, 0.0)
 
 
-def parse_script(data: object, file: str, start: np.ndarray, key: str = "operator.script") -> list[Segment]:
+@dataclass(frozen=True)
+class ScriptStep:
+    """One entry of the script as written (start-independent): `kind` is its key (hold,
+    move_by, move_to, follow, peel, push, release, clutch); `duration` (s), `force` (N, push),
+    `speed` (m/s, a move's; None: the hand's), `vector` (m: move_by's displacement, move_to's
+    target, peel's direction), `points` (m, follow's path), `distance` (m, peel's)."""
+
+    kind: str
+    duration: float = 0.0
+    force: np.ndarray | None = None
+    speed: float | None = None
+    vector: np.ndarray | None = None
+    points: tuple[np.ndarray, ...] = ()
+    distance: float | None = None
+
+    @property
+    def moves(self) -> bool:
+        return self.kind in MOVES
+
+
+MOVES = ("move_by", "move_to", "follow", "peel")
+
+
+@dataclass(frozen=True)
+class Script:
+    """An operator script, parsed once; `place(start)` chains its moves from a start point."""
+
+    steps: tuple[ScriptStep, ...]
+
+    def place(self, start: np.ndarray) -> list[Segment]:
+        """The segments the operator runs, relative moves resolved from `start` (m, world)."""
+        segments, position = [], np.asarray(start, dtype=float).copy()
+        for step in self.steps:
+            if step.kind in ("hold", "release", "clutch"):
+                segments.append(Segment(step.kind, duration=step.duration))
+                continue
+            if step.kind == "push":
+                segments.append(Segment("push", force=step.force, duration=step.duration))
+                continue
+            if step.kind == "follow":
+                targets = list(step.points)
+            elif step.kind == "peel":
+                direction = step.vector
+                targets = [position + direction / float(np.linalg.norm(direction)) * step.distance]
+            else:
+                targets = [position + step.vector if step.kind == "move_by" else step.vector]
+            for target in targets:
+                position = target
+                segments.append(Segment("move", target=position.copy(), speed=step.speed))
+        return segments
+
+
+def _timed(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    return ScriptStep(kind, duration=reader.number(entry[kind], f"{key}.{kind}", minimum=0.0))
+
+
+def _push(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    duration = reader.number(entry.get("duration", 1.0), f"{key}.duration", minimum=0.0)
+    return ScriptStep("push", duration=duration, force=reader.vector(entry["push"], f"{key}.push"))
+
+
+def _move(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    speed = entry.get("speed")
+    if speed is not None:
+        speed = reader.number(speed, f"{key}.speed", positive=True, unit="m/s")
+    value = entry[kind]
+    if kind == "follow":
+        points = reader.sequence(value, f"{key}.follow", "[x, y, z] points", empty=False)
+        targets = tuple(reader.vector(p, f"{key}.follow[{j}]") for j, p in enumerate(points))
+        return ScriptStep(kind, speed=speed, points=targets)
+    if kind != "peel":
+        return ScriptStep(kind, speed=speed, vector=reader.vector(value, f"{key}.{kind}", unit="m"))
+    direction = reader.direction(value, f"{key}.peel")
+    if "distance" not in entry:
+        raise reader.fail(f"{key}.distance", None, "a distance (m): how far to peel")
+    distance = reader.number(entry["distance"], f"{key}.distance", minimum=0.0, unit="m")
+    return ScriptStep(kind, speed=speed, vector=direction, distance=distance)
+
+
+SEGMENTS = Kinds("segment")
+for _name in ("hold", "release", "clutch"):
+    SEGMENTS.add(_name, _timed)
+SEGMENTS.add("move_by", _move, (), ("speed",))
+SEGMENTS.add("move_to", _move, (), ("speed",))
+SEGMENTS.add("follow", _move, (), ("speed",))
+SEGMENTS.add("peel", _move, (), ("distance", "speed"))
+SEGMENTS.add("push", _push, (), ("duration",))
+
+
+def read_script(reader: Reader, data: object, key: str = "operator.script") -> Script:
     """Segments from YAML: {hold: s} | {move_by: [dx, dy, dz], speed: m/s} |
     {move_to: [x, y, z], speed} | {follow: [[x, y, z], ...], speed} (a path, chained state to
     state) | {peel: [dx, dy, dz], distance: m, speed} (pull along a direction) |
     {push: [fx, fy, fz], duration: s} | {release: s} | {clutch: s}."""
-    from sims.errors import SimConfigError
+    entries = reader.sequence(data, key, "segments", empty=False)
+    return Script(tuple(SEGMENTS.read_keyed(reader, entry, f"{key}[{i}]") for i, entry in enumerate(entries)))
 
-    if not isinstance(data, list) or not data:
-        raise SimConfigError(file, key, data, "a non-empty list of segments")
-    segments, position = [], np.asarray(start, dtype=float).copy()
-    for i, entry in enumerate(data):
-        where = f"{key}[{i}]"
-        if not isinstance(entry, dict):
-            raise SimConfigError(file, where, entry, "a mapping like {hold: 1.0}")
-        allowed = {
-            "hold": (),
-            "move_by": ("speed",),
-            "move_to": ("speed",),
-            "follow": ("speed",),
-            "peel": ("distance", "speed"),
-            "push": ("duration",),
-            "release": (),
-            "clutch": (),
-        }
-        kinds = [k for k in allowed if k in entry]
-        if len(kinds) != 1:
-            raise SimConfigError(file, where, entry, f"exactly one of {', '.join(allowed)}")
-        kind = kinds[0]
-        for name in entry:
-            if name != kind and name not in allowed[kind]:
-                raise SimConfigError(
-                    file, f"{where}.{name}", name, f"one of: {kind}, {', '.join(allowed[kind]) or '-'}"
-                )
-        value = entry[kind]
 
-        def number(v: object, name: str, where: str = where) -> float:
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
-                raise SimConfigError(file, f"{where}.{name}", v, "a number >= 0")
-            return float(v)
-
-        def vector(v: object, name: str, where: str = where) -> np.ndarray:
-            numeric = isinstance(v, list) and len(v) == 3
-            if not numeric or not all(
-                isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in v
-            ):
-                raise SimConfigError(file, f"{where}.{name}", v, "a list of 3 finite numbers")
-            return np.array(v, dtype=float)
-
-        if kind in ("hold", "release", "clutch"):
-            segments.append(
-                Segment(
-                    {"hold": "hold", "release": "release", "clutch": "clutch"}[kind],
-                    duration=number(value, kind),
-                )
-            )
-        elif kind == "push":
-            segments.append(
-                Segment(
-                    "push", force=vector(value, kind), duration=number(entry.get("duration", 1.0), "duration")
-                )
-            )
-        else:
-            speed = entry.get("speed")
-            if speed is not None and (
-                isinstance(speed, bool) or not isinstance(speed, int | float) or not 0 < speed < math.inf
-            ):
-                raise SimConfigError(file, f"{where}.speed", speed, "a speed > 0 (m/s)")
-            speed = None if speed is None else float(speed)
-            if kind == "follow":
-                if not isinstance(value, list) or not value:
-                    raise SimConfigError(
-                        file, f"{where}.follow", value, "a non-empty list of [x, y, z] points"
-                    )
-                targets = [vector(point, f"follow[{j}]") for j, point in enumerate(value)]
-            elif kind == "peel":
-                direction = vector(value, kind)
-                length = float(np.linalg.norm(direction))
-                if length == 0.0:
-                    raise SimConfigError(file, f"{where}.peel", value, "a non-zero direction")
-                distance = number(entry.get("distance"), "distance") if "distance" in entry else None
-                if distance is None:
-                    raise SimConfigError(file, f"{where}.distance", None, "a distance (m): how far to peel")
-                targets = [position + direction / length * distance]
-            else:
-                targets = [position + vector(value, kind) if kind == "move_by" else vector(value, kind)]
-            for target in targets:
-                position = target
-                segments.append(Segment("move", target=position.copy(), speed=speed))
-    return segments
+def parse_script(data: object, file: str, start: np.ndarray, key: str = "operator.script") -> list[Segment]:
+    """`read_script` of `file`, placed at `start` (m, world)."""
+    return read_script(Reader(file), data, key).place(start)

@@ -20,17 +20,22 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+from core.config import TICK_S
+from core.config import ConfigError as SessionConfigError
 from scaling.force_filter import design_force_filter
 from scaling.limiting import LIMIT_MARGIN, guard_for
 from scaling.local_minimization import effective_lateral_gain
 from scaling.stability import FilterGains, Impedance, TipPath, admitted, gain_margin, largest_gain
-from teleop.session_config import TICK_S, SessionConfig, SessionConfigError
+
+if TYPE_CHECKING:  # the session's config module imports admission when it loads a session
+    from sims.operator import ScriptStep
+    from teleop.session.config import SessionConfig
 
 NOISE_SIGMAS = 4.0  # the smallest limit, in tip-sensor noise SDs
 SAFETY_MARGIN = LIMIT_MARGIN  # of the limit: a sensed force above (1 + margin) f_max is over it
 VIOLATION_TIME = 0.05  # s: over the limit this long is a violation (exit code 3)
-_MOVES = ("move_by", "move_to", "follow", "peel")
 
 
 @dataclass(frozen=True)
@@ -110,7 +115,7 @@ def _tissue_compliance(config: SessionConfig) -> Impedance:
         return tip
     limit = config.scaling.limit
     force = limit.f_max * (1 + SAFETY_MARGIN) if limit is not None else config.sim.tip_sensor.range
-    params = spec["params"]
+    params = spec.params
     return tip + Impedance(params.stiffness_at(force), params.damping_at(force))
 
 
@@ -223,7 +228,7 @@ def _check_phantom(config: SessionConfig) -> None:
     """A limit against a phantom the tool collides with cannot be admitted: its stiffness is
     PyBullet's rigid contact's, which no file declares."""
     phantom = config.sim.phantom
-    if config.scaling.limit is not None and phantom is not None and phantom["collide"]:
+    if config.scaling.limit is not None and phantom is not None and phantom.collide:
         raise SessionConfigError(
             config.file,
             "sim.phantom.collide",
@@ -254,13 +259,13 @@ def _check_feedback_noise(config: SessionConfig) -> None:
         )
 
 
-def _path_speed(entry: dict, axis_speed: float) -> float:
+def _path_speed(step: ScriptStep, axis_speed: float) -> float:
     """The hand's largest speed along a scripted move: ruckig limits each axis to the segment's
     speed and synchronizes them, so a diagonal move runs |d| / max|d_i| times faster (up to
     sqrt 3); a move_to or a path, whose direction depends on where it starts, counts as the
     worst diagonal."""
-    direction = entry.get("move_by", entry.get("peel"))
-    if isinstance(direction, list) and len(direction) == 3 and max(map(abs, direction)) > 0:
+    direction = step.vector if step.kind in ("move_by", "peel") else None
+    if direction is not None and max(map(abs, direction)) > 0:
         return axis_speed * math.hypot(*direction) / max(map(abs, direction))
     return axis_speed * math.sqrt(3.0)
 
@@ -269,14 +274,14 @@ def _check_speeds(config: SessionConfig) -> None:
     teleop, file, hand = config.teleop, config.file, config.hand
     bound = config.sim.max_tip_speed
     scale = teleop.mapping.scale if teleop is not None else 1.0
-    for index, entry in enumerate(config.script):
-        if not isinstance(entry, dict) or not any(kind in entry for kind in _MOVES):
+    for index, step in enumerate(config.script.steps):
+        if not step.moves:
             continue
-        given = "speed" in entry
-        axis = min(entry["speed"], hand.max_velocity) if given else hand.max_velocity
-        speed = _path_speed(entry, axis)
+        given = step.speed is not None
+        axis = min(step.speed, hand.max_velocity) if given else hand.max_velocity
+        speed = _path_speed(step, axis)
         key = f"operator.script[{index}].speed" if given else "operator.hand.max_velocity"
-        value = entry["speed"] if given else hand.max_velocity
+        value = step.speed if given else hand.max_velocity
         along = f" (the move's path speed is {speed / axis:.3g} x the per-axis speed)" if speed > axis else ""
         if speed * scale > bound * (1 + 1e-9):
             what = "the tool" if teleop is None else f"the master, times the mapping's scale {scale:g},"

@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from core.config import Reader
+
 KINDS = ("tip_sensor_dead", "handle_sensor_dead", "slave_stall", "non_finite_feedback", "non_finite_intent")
 
 
@@ -34,34 +36,26 @@ MODE_KINDS = {
 
 
 def parse_faults(
-    data: object, file: str, error: type, mode: str = "teleop", duration: float = math.inf
+    reader: Reader, data: object, mode: str = "teleop", duration: float = math.inf
 ) -> tuple[FaultWindow, ...]:
-    """The schedule from its YAML list; `error(file, key, value, expected)` on a bad entry,
-    a kind the session's `mode` has no use for, or a window starting after its `duration`."""
+    """The schedule from its YAML list; a ConfigError on a bad entry, a kind the session's
+    `mode` has no use for, or a window starting after its `duration` (s)."""
     if data is None:
         return ()
-    if not isinstance(data, list):
-        raise error(file, "faults", data, "a list of {kind, start, end}")
     windows = []
-    for index, entry in enumerate(data):
+    for index, entry in enumerate(reader.sequence(data, "faults", "{kind, start, end}")):
         where = f"faults[{index}]"
-        if not isinstance(entry, dict) or set(entry) != {"kind", "start", "end"}:
-            raise error(file, where, entry, "a mapping with exactly: kind, start, end")
-        if entry["kind"] not in KINDS:
-            raise error(file, f"{where}.kind", entry["kind"], f"one of {', '.join(KINDS)}")
-        if entry["kind"] not in MODE_KINDS[mode]:
-            raise error(
-                file, f"{where}.kind", entry["kind"], f"in {mode} mode one of {', '.join(MODE_KINDS[mode])}"
-            )
-        for name in ("start", "end"):
-            value = entry[name]
-            if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < math.inf:
-                raise error(file, f"{where}.{name}", value, "finite seconds >= 0")
-        if entry["end"] <= entry["start"]:
-            raise error(file, f"{where}.end", entry["end"], f"after start ({entry['start']} s)")
-        if entry["start"] >= duration:
-            raise error(file, f"{where}.start", entry["start"], f"before the session's end ({duration:g} s)")
-        windows.append(FaultWindow(entry["kind"], float(entry["start"]), float(entry["end"])))
+        table = reader.mapping(entry, where, ("kind", "start", "end"))
+        kind = reader.enum(table["kind"], f"{where}.kind", KINDS)
+        if kind not in MODE_KINDS[mode]:
+            raise reader.fail(f"{where}.kind", kind, f"in {mode} mode one of {', '.join(MODE_KINDS[mode])}")
+        start = reader.seconds(table["start"], f"{where}.start")
+        end = reader.seconds(table["end"], f"{where}.end")
+        if end <= start:
+            raise reader.fail(f"{where}.end", table["end"], f"after start ({table['start']} s)")
+        if start >= duration:
+            raise reader.fail(f"{where}.start", table["start"], f"before the session's end ({duration:g} s)")
+        windows.append(FaultWindow(kind, start, end))
     return tuple(windows)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from core.config import Rates
 from scaling import CooperativeScaler, ScalingConfigError, ScalingError, TeleopScaler, parse_scaling
 
 
@@ -18,7 +19,7 @@ def test_cooperative_section_builds_the_configured_pipeline() -> None:
             "filter": {"measurement_noise": 0.0003, "max_misses": 20},
         },
         "session.yaml",
-        rate_hz=500.0,
+        rates=Rates(tick_hz=500.0),
     )
     scaler = config.build()
     assert isinstance(scaler, CooperativeScaler)

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 import qpsolvers
 
+from core.config import ConfigError, Kinds, Reader
 from teleop.controller.constraints import (
     BoundaryPlanes,
     Constraint,
@@ -55,101 +56,8 @@ from teleop.controller.objectives import (
     TipTracking,
 )
 
-
-class ControllerConfigError(ValueError):
-    def __init__(self, file: str, key: str, value: object, expected: str) -> None:
-        self.file, self.key, self.value, self.expected = file, key, value, expected
-        super().__init__(f"{file}: {key}: got {value!r}, expected {expected}")
-
-
-class _Reader:
-    def __init__(self, file: str) -> None:
-        self.file = file
-
-    def fail(self, key: str, value: object, expected: str) -> ControllerConfigError:
-        return ControllerConfigError(self.file, key, value, expected)
-
-    def table(
-        self, value: object, key: str, allowed: tuple[str, ...], required: tuple[str, ...] = ()
-    ) -> dict:
-        if value is None:
-            value = {}
-        if not isinstance(value, dict):
-            raise self.fail(key, value, "a mapping")
-        for name in value:
-            if name not in allowed:
-                raise self.fail(f"{key}.{name}", name, f"one of the keys: {', '.join(allowed)}")
-        for name in required:
-            if name not in value:
-                raise self.fail(f"{key}.{name}", None, "a value (this key is required)")
-        return value
-
-    def number(
-        self,
-        table: dict,
-        name: str,
-        key: str,
-        default: float,
-        *,
-        positive: bool = False,
-        minimum: float | None = None,
-    ) -> float:
-        value = table.get(name, default)
-        where = f"{key}.{name}"
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise self.fail(where, value, "a finite number")
-        if positive and value <= 0:
-            raise self.fail(where, value, "a number > 0")
-        if minimum is not None and value < minimum:
-            raise self.fail(where, value, f"a number >= {minimum:g}")
-        return float(value)
-
-    def vectors(self, table: dict, name: str, key: str, count: int | None = None) -> np.ndarray:
-        value = table.get(name)
-        where = f"{key}.{name}"
-        ok = (
-            isinstance(value, list)
-            and value
-            and all(
-                isinstance(row, list)
-                and len(row) == 3
-                and all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)
-                for row in value
-            )
-        )
-        if not ok or (count is not None and len(value) != count):
-            expected = "a list of [x, y, z] points" if count is None else f"{count} [x, y, z] rows"
-            raise self.fail(where, value, expected)
-        return np.array(value, dtype=float)
-
-    def vector(self, table: dict, name: str, key: str, *, direction: bool = False) -> np.ndarray:
-        value = table.get(name)
-        if (
-            not isinstance(value, list)
-            or len(value) != 3
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        ):
-            raise self.fail(f"{key}.{name}", value, "a list of 3 numbers")
-        vector = np.array(value, dtype=float)
-        if direction and np.linalg.norm(vector) < 1e-12:
-            raise self.fail(f"{key}.{name}", value, "a non-zero direction")
-        return vector
-
-
-_COMMON = ("kind", "name", "soft")
-CONSTRAINT_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "boundary_planes": (("points", "normals"), ("margin", "shaft_points")),
-    "sphere": (("center", "radius"), ("latitudes", "longitudes")),
-    "point": (("point",), ("tolerance",)),
-    "line": (("point", "direction"), ("tolerance",)),
-    "curve": (("points",), ("tolerance",)),
-    "plane": (("point", "normal"), ("tolerance",)),
-    "rotation_axis": (("axis",), ("tolerance",)),
-    "rcm": (("port", "tolerance", "shaft_length"), ()),
-    # Geometry from the session's phantom (resolved when the session builds the controller):
-    "phantom_wire": ((), ("tolerance", "offset")),
-    "phantom_boundary": (("shaft_length",), ("threshold", "margin", "max_rows")),
-}
+# A malformed `controller:` section: the project's one config error, under this package's name.
+ControllerConfigError = ConfigError
 
 
 @dataclass(frozen=True)
@@ -177,98 +85,117 @@ class PhantomConstraint:
         )
 
 
-def _constraint(reader: _Reader, entry: object, key: str) -> Constraint:
-    if not isinstance(entry, dict) or entry.get("kind") not in CONSTRAINT_KEYS:
-        kind = entry.get("kind") if isinstance(entry, dict) else entry
-        raise reader.fail(f"{key}.kind", kind, f"one of {', '.join(CONSTRAINT_KEYS)}")
-    kind = entry["kind"]
-    required, optional = CONSTRAINT_KEYS[kind]
-    table = reader.table(entry, key, (*_COMMON, *required, *optional), ("name", *required))
-    name = table["name"]
-    if not isinstance(name, str) or not name:
-        raise reader.fail(f"{key}.name", name, "a non-empty string")
+def _tolerance(reader: Reader, table: dict, key: str) -> float:
+    return reader.number(table.get("tolerance", 1e-6), f"{key}.tolerance", minimum=0.0)
+
+
+def _phantom_wire(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    offset = reader.number(table.get("offset", 0.003), f"{key}.offset")
+    return PhantomConstraint(
+        "phantom_wire", name, {"tolerance": _tolerance(reader, table, key), "offset": offset}, soft
+    )
+
+
+def _phantom_boundary(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    params = {
+        "shaft_length": reader.number(table["shaft_length"], f"{key}.shaft_length", positive=True),
+        "threshold": reader.number(table.get("threshold", 0.002), f"{key}.threshold", positive=True),
+        "margin": reader.number(table.get("margin", 0.0005), f"{key}.margin", minimum=0.0),
+        "max_rows": reader.integer(table.get("max_rows", 32), f"{key}.max_rows", minimum=1),
+    }
+    return PhantomConstraint("phantom_boundary", name, params, soft)
+
+
+def _boundary_planes(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    points = reader.points(table["points"], f"{key}.points")
+    normals = reader.points(table["normals"], f"{key}.normals", len(points))
+    if np.any(np.linalg.norm(normals, axis=1) < 1e-12):
+        raise reader.fail(f"{key}.normals", table["normals"], "non-zero directions")
+    shaft = table.get("shaft_points", [0.0])
+    if not isinstance(shaft, list) or not shaft:
+        raise reader.fail(f"{key}.shaft_points", shaft, "a list of distances >= 0 behind the tip (m)")
+    shaft = tuple(reader.number(v, f"{key}.shaft_points[{i}]", minimum=0.0) for i, v in enumerate(shaft))
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    margin = reader.number(table.get("margin", 0.0), f"{key}.margin")
+    return BoundaryPlanes(name, points, normals, margin, shaft, soft)
+
+
+def _sphere(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    resolution = [
+        reader.integer(table.get(f, 4), f"{key}.{f}", minimum=2) for f in ("latitudes", "longitudes")
+    ]
+    radius = reader.number(table["radius"], f"{key}.radius", positive=True)
+    return StayWithinSphere(name, reader.vector(table["center"], f"{key}.center"), radius, *resolution, soft)
+
+
+def _point(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    return StayOnPoint(
+        name, reader.vector(table["point"], f"{key}.point"), _tolerance(reader, table, key), soft
+    )
+
+
+def _line(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    point = reader.vector(table["point"], f"{key}.point")
+    direction = reader.direction(table["direction"], f"{key}.direction")
+    return MoveAlongLine(name, point, direction, _tolerance(reader, table, key), soft)
+
+
+def _curve(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    points = reader.points(table["points"], f"{key}.points")
+    if len(points) < 2:
+        raise reader.fail(f"{key}.points", table["points"], "at least 2 points")
+    return MoveAlongCurve(name, points, _tolerance(reader, table, key), soft)
+
+
+def _plane(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    point = reader.vector(table["point"], f"{key}.point")
+    normal = reader.direction(table["normal"], f"{key}.normal")
+    return StayOnPlane(name, point, normal, _tolerance(reader, table, key), soft)
+
+
+def _rotation_axis(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    axis = reader.direction(table["axis"], f"{key}.axis")
+    return RotateAboutLine(name, axis, _tolerance(reader, table, key), soft)
+
+
+def _rcm(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
+    return RemoteCenterOfMotion(
+        name,
+        reader.vector(table["port"], f"{key}.port"),
+        reader.number(table["tolerance"], f"{key}.tolerance", positive=True),
+        reader.number(table["shaft_length"], f"{key}.shaft_length", positive=True),
+        soft,
+    )
+
+
+# kind -> builder(reader, table, key, name, soft), required and optional keys beyond the common.
+CONSTRAINTS = Kinds("constraint", ("kind", "name"), ("soft",))
+CONSTRAINTS.add("boundary_planes", _boundary_planes, ("points", "normals"), ("margin", "shaft_points"))
+CONSTRAINTS.add("sphere", _sphere, ("center", "radius"), ("latitudes", "longitudes"))
+CONSTRAINTS.add("point", _point, ("point",), ("tolerance",))
+CONSTRAINTS.add("line", _line, ("point", "direction"), ("tolerance",))
+CONSTRAINTS.add("curve", _curve, ("points",), ("tolerance",))
+CONSTRAINTS.add("plane", _plane, ("point", "normal"), ("tolerance",))
+CONSTRAINTS.add("rotation_axis", _rotation_axis, ("axis",), ("tolerance",))
+CONSTRAINTS.add("rcm", _rcm, ("port", "tolerance", "shaft_length"), ())
+# Geometry from the session's phantom (resolved when the session builds the controller):
+CONSTRAINTS.add("phantom_wire", _phantom_wire, (), ("tolerance", "offset"))
+CONSTRAINTS.add("phantom_boundary", _phantom_boundary, ("shaft_length",), ("threshold", "margin", "max_rows"))
+
+
+def _constraint(reader: Reader, entry: object, key: str) -> Constraint | PhantomConstraint:
+    kind, table = CONSTRAINTS.table(reader, entry, key)
+    name = reader.string(table["name"], f"{key}.name")
     soft = None
     if table.get("soft") is not None:
-        soft_table = reader.table(table["soft"], f"{key}.soft", ("cost", "slack_limit"), ("cost",))
+        soft_table = reader.mapping(table["soft"], f"{key}.soft", ("cost",), ("slack_limit",))
         soft = Softness(
-            reader.number(soft_table, "cost", f"{key}.soft", 1.0, positive=True),
-            reader.number(soft_table, "slack_limit", f"{key}.soft", math.inf, positive=True)
+            reader.number(soft_table["cost"], f"{key}.soft.cost", positive=True),
+            reader.number(soft_table["slack_limit"], f"{key}.soft.slack_limit", positive=True)
             if "slack_limit" in soft_table
             else math.inf,
         )
-    tolerance = reader.number(table, "tolerance", key, 1e-6, minimum=0.0)
-    if kind == "phantom_wire":
-        return PhantomConstraint(
-            kind, name, {"tolerance": tolerance, "offset": reader.number(table, "offset", key, 0.003)}, soft
-        )
-    if kind == "phantom_boundary":
-        rows = table.get("max_rows", 32)
-        if isinstance(rows, bool) or not isinstance(rows, int) or rows < 1:
-            raise reader.fail(f"{key}.max_rows", rows, "an integer >= 1")
-        params = {
-            "shaft_length": reader.number(table, "shaft_length", key, 0.0, positive=True),
-            "threshold": reader.number(table, "threshold", key, 0.002, positive=True),
-            "margin": reader.number(table, "margin", key, 0.0005, minimum=0.0),
-            "max_rows": rows,
-        }
-        return PhantomConstraint(kind, name, params, soft)
-    if kind == "boundary_planes":
-        points = reader.vectors(table, "points", key)
-        normals = reader.vectors(table, "normals", key, len(points))
-        if np.any(np.linalg.norm(normals, axis=1) < 1e-12):
-            raise reader.fail(f"{key}.normals", table["normals"], "non-zero directions")
-        shaft = table.get("shaft_points", [0.0])
-        if (
-            not isinstance(shaft, list)
-            or not shaft
-            or not all(isinstance(v, int | float) and v >= 0 for v in shaft)
-        ):
-            raise reader.fail(f"{key}.shaft_points", shaft, "a list of distances >= 0 behind the tip (m)")
-        normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-        return BoundaryPlanes(
-            name, points, normals, reader.number(table, "margin", key, 0.0), tuple(map(float, shaft)), soft
-        )
-    if kind == "sphere":
-        resolution = []
-        for field in ("latitudes", "longitudes"):
-            value = table.get(field, 4)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-                raise reader.fail(f"{key}.{field}", value, "an integer >= 2")
-            resolution.append(value)
-        radius = reader.number(table, "radius", key, 0.0, positive=True)
-        return StayWithinSphere(name, reader.vector(table, "center", key), radius, *resolution, soft)
-    if kind == "point":
-        return StayOnPoint(name, reader.vector(table, "point", key), tolerance, soft)
-    if kind == "line":
-        return MoveAlongLine(
-            name,
-            reader.vector(table, "point", key),
-            reader.vector(table, "direction", key, direction=True),
-            tolerance,
-            soft,
-        )
-    if kind == "curve":
-        points = reader.vectors(table, "points", key)
-        if len(points) < 2:
-            raise reader.fail(f"{key}.points", table["points"], "at least 2 points")
-        return MoveAlongCurve(name, points, tolerance, soft)
-    if kind == "plane":
-        return StayOnPlane(
-            name,
-            reader.vector(table, "point", key),
-            reader.vector(table, "normal", key, direction=True),
-            tolerance,
-            soft,
-        )
-    if kind == "rotation_axis":
-        return RotateAboutLine(name, reader.vector(table, "axis", key, direction=True), tolerance, soft)
-    return RemoteCenterOfMotion(
-        name,
-        reader.vector(table, "port", key),
-        reader.number(table, "tolerance", key, 0.0, positive=True),
-        reader.number(table, "shaft_length", key, 0.0, positive=True),
-        soft,
-    )
+    return kind.build(reader, table, key, name, soft)
 
 
 @dataclass(frozen=True)
@@ -322,8 +249,14 @@ OBJECTIVE_KEYS = {
 
 def parse_controller(data: object, file: str, key: str = "controller") -> ControllerConfig:
     """Validate a parsed `controller:` mapping; errors name the file and the key path."""
-    reader = _Reader(file)
-    top = reader.table(data, key, ("solver", "solver_settings", "limit_gain", "objectives", "constraints"))
+    reader = Reader(file)
+    top = reader.mapping(
+        data,
+        key,
+        (),
+        ("solver", "solver_settings", "limit_gain", "objectives", "constraints"),
+        none_is_empty=True,
+    )
     solver = top.get("solver", "daqp")
     if solver not in qpsolvers.available_solvers:
         raise reader.fail(
@@ -332,33 +265,11 @@ def parse_controller(data: object, file: str, key: str = "controller") -> Contro
     settings = top.get("solver_settings") or {}
     if not isinstance(settings, dict):
         raise reader.fail(f"{key}.solver_settings", settings, "a mapping of solver settings")
-    limit_gain = reader.number(top, "limit_gain", key, 1.0, positive=True)
+    limit_gain = reader.number(top.get("limit_gain", 1.0), f"{key}.limit_gain", positive=True)
     if limit_gain > 1.0:
         raise reader.fail(f"{key}.limit_gain", limit_gain, "a number in (0, 1]")
-    default_objectives = {"tip_tracking": {}, "joint_motion": {}}
-    objectives_table = reader.table(
-        top.get("objectives", default_objectives), f"{key}.objectives", tuple(OBJECTIVE_KEYS)
-    )
-    objectives: dict[str, dict[str, Any]] = {}
-    for name, params in objectives_table.items():
-        where = f"{key}.objectives.{name}"
-        table = reader.table(
-            params,
-            where,
-            tuple(OBJECTIVE_KEYS[name]),
-            ("direction",) if name == "keep_tool_direction" else (),
-        )
-        values: dict[str, Any] = {}
-        for field, default in OBJECTIVE_KEYS[name].items():
-            if field == "direction":
-                direction = reader.vector(table, "direction", where, direction=True)
-                values["direction"] = direction / np.linalg.norm(direction)
-            elif field in table:
-                values[field] = reader.number(table, field, where, default, minimum=0.0)
-        objectives[name] = values
-    entries = top.get("constraints", [])
-    if not isinstance(entries, list):
-        raise reader.fail(f"{key}.constraints", entries, "a list of constraints")
+    objectives = _objectives(reader, top.get("objectives", {"tip_tracking": {}, "joint_motion": {}}), key)
+    entries = reader.sequence(top.get("constraints", []), f"{key}.constraints", "constraints")
     constraints = tuple(
         _constraint(reader, entry, f"{key}.constraints[{i}]") for i, entry in enumerate(entries)
     )
@@ -367,3 +278,21 @@ def parse_controller(data: object, file: str, key: str = "controller") -> Contro
         if name in names[:i]:
             raise reader.fail(f"{key}.constraints[{i}].name", name, "a name not used by another constraint")
     return ControllerConfig(solver, settings, limit_gain, objectives, constraints)
+
+
+def _objectives(reader: Reader, data: object, key: str) -> dict[str, dict[str, Any]]:
+    table = reader.mapping(data, f"{key}.objectives", (), tuple(OBJECTIVE_KEYS), none_is_empty=True)
+    objectives: dict[str, dict[str, Any]] = {}
+    for name, params in table.items():
+        where = f"{key}.objectives.{name}"
+        required = ("direction",) if name == "keep_tool_direction" else ()
+        fields = reader.mapping(params, where, required, tuple(OBJECTIVE_KEYS[name]), none_is_empty=True)
+        values: dict[str, Any] = {}
+        for field in OBJECTIVE_KEYS[name]:
+            if field == "direction":
+                direction = reader.direction(fields["direction"], f"{where}.direction")
+                values["direction"] = direction / np.linalg.norm(direction)
+            elif field in fields:
+                values[field] = reader.number(fields[field], f"{where}.{field}", minimum=0.0)
+        objectives[name] = values
+    return objectives

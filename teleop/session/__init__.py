@@ -9,12 +9,12 @@ operator script and the master device's dynamics run every tick. Each mode is a 
 `tick` reads in its documented order: `cooperative.CooperativePipeline` (steady hand) and
 `teleoperated.TeleopPipeline` (master/slave); `runner.run_session` runs either. Deterministic for
 a seed; runs as fast as it can unless `realtime`. The file is read and validated by
-`teleop.session_config.load_session` (re-exported here) and admitted by `teleop.admission`.
+`teleop.session.config.load_session` (re-exported here) and admitted by `teleop.admission`.
 """
 
 from sims.errors import SimError
+from teleop.session.config import TICK_S, SessionConfig, SessionConfigError, SessionErrors, load_session
 from teleop.session.runner import run_session
-from teleop.session_config import TICK_S, SessionConfig, SessionConfigError, SessionErrors, load_session
 
 __all__ = [
     "TICK_S",

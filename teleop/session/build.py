@@ -12,13 +12,13 @@ from haptics import MasterLoop, PassivityController, SafetyLayer, SimulatedMaste
 from scaling.speed_bound import SpeedBound
 from sims.contact import SlabContact, SphereContact
 from sims.membrane import PeelableMembrane
-from sims.operator import ScriptedOperator, parse_script
+from sims.operator import ScriptedOperator
 from teleop.admission import Admission
 from teleop.controller import CompiledCycle
 from teleop.fault_schedule import FaultSchedule
 from teleop.mapping import TeleopMapping
 from teleop.session.channels import FRAME, SERIES_NAMES, TELEOP_FRAME
-from teleop.session_config import TICK_S, SessionConfig
+from teleop.session.config import TICK_S, SessionConfig
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
 
@@ -109,9 +109,7 @@ class Parts:
         self.scaler = config.scaling.build(speed, admission.spring_speed, scale)
         self.master = Master(config, self.supervisor) if config.teleop is not None else None
         start = self.master.device.measured_cp()[0] if self.master is not None else self.robot.tip_point()
-        self.operator = ScriptedOperator(
-            parse_script(config.script, config.file, start), start, config.hand, seed, TICK_S
-        )
+        self.operator = ScriptedOperator(config.script.place(start), start, config.hand, seed, TICK_S)
         tissue = self.slave.tissue
         self.membrane = tissue if isinstance(tissue, PeelableMembrane) else None
         self.contact = tissue if isinstance(tissue, SlabContact | SphereContact) else None

@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 
 from teleop.session.build import Parts
+from teleop.session.config import TICK_S
 from teleop.session.pipeline import MASTER_LOOP, OPERATOR, Pipeline
-from teleop.session_config import TICK_S
 
 
 class CooperativePipeline(Pipeline):

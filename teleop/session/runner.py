@@ -12,10 +12,10 @@ import numpy as np
 
 from teleop.admission import Admission, admit, force_loop, loop_period
 from teleop.session.build import Parts
+from teleop.session.config import TICK_S, SessionConfig, SessionConfigError
 from teleop.session.cooperative import CooperativePipeline
 from teleop.session.pipeline import STAGES, Pipeline
 from teleop.session.teleoperated import TeleopPipeline
-from teleop.session_config import TICK_S, SessionConfig, SessionConfigError
 
 
 def run_session(

@@ -27,8 +27,8 @@ import pinocchio as pin
 from haptics import Buttons
 from teleop.mapping import MappingState
 from teleop.session.build import Parts
+from teleop.session.config import TICK_S
 from teleop.session.pipeline import MASTER_LOOP, OPERATOR, TRACE, Pipeline
-from teleop.session_config import TICK_S
 
 _EYE = np.eye(3)
 _NAN3 = np.full(3, math.nan)

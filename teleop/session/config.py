@@ -1,0 +1,260 @@
+"""A session file, read and validated: the `session` section (mode, duration, seed, the loop
+rates), and the `sim`, `scaling`, `controller`, `operator`, `master`, `mapping`, `fixtures` and
+`faults` sections through their packages' parsers. Every error names the file and the key path.
+
+One tick is 1 ms of simulated time (`TICK_S`); the rates are whole multiples (physics) or
+whole divisors (master loop, controller) of the tick rate. They are read first and passed, as
+`core.config.Rates`, to every parser that turns seconds into cycles.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import compliance
+from compliance import FixtureSet
+from core.config import DEFAULT_RATES, TICK_S, ConfigError, Rates, Reader, read_yaml
+from haptics import DEVICE_SPECS, DeviceSpec, MasterDynamics, PassivityParams, SafetyParams, device_spec
+from scaling import ScalingConfig, parse_scaling
+from sims.config import SimConfig, parse_sim
+from sims.operator import HandParams, Script, read_script
+from sims.world import WorldParams
+from teleop.controller.config import ControllerConfig, parse_controller
+from teleop.fault_schedule import FaultWindow, parse_faults
+from teleop.mapping import MappingParams
+
+# The names the session's errors have had: all the project's one config error.
+SessionConfigError = ConfigError
+SessionErrors = (ConfigError,)
+
+_SESSION_KEYS = (
+    "name",
+    "mode",
+    "duration",
+    "seed",
+    "physics_rate_hz",
+    "master_loop_rate_hz",
+    "controller_rate_hz",
+)
+_SECTIONS = ("session", "sim", "scaling", "controller", "operator", "master", "mapping", "fixtures", "faults")
+
+
+@dataclass(frozen=True)
+class TeleopSections:
+    device: DeviceSpec
+    dynamics: MasterDynamics
+    safety: SafetyParams
+    mapping: MappingParams
+    passivity: PassivityParams
+    fixtures: FixtureSet | None
+    kept_updated: tuple[str, ...]
+    updater_stall: tuple[float, float] | None  # s: [start, end) the fixtures' updater stalls
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    name: str
+    mode: str
+    duration: float
+    seed: int
+    file: str
+    sim: SimConfig
+    scaling: ScalingConfig
+    controller: ControllerConfig
+    hand: HandParams
+    script: Script  # parsed once; placed at the start point when the session is built
+    teleop: TeleopSections | None = None
+    control_every: int = 1  # ticks per controller cycle
+    master_every: int = 1  # ticks per master-loop (and scaling) cycle
+    physics_substeps: int = 1  # physics steps per tick
+    faults: tuple[FaultWindow, ...] = ()  # injected on a schedule
+    rates: Rates = DEFAULT_RATES
+
+
+def _rate(reader: Reader, head: dict, name: str) -> float | None:
+    value = head.get(name)
+    return None if value is None else reader.number(value, f"session.{name}", positive=True, unit="Hz")
+
+
+def _whole(ratio: float) -> int | None:
+    """`ratio` as a whole number >= 1, or None when it is not one."""
+    count = round(ratio)
+    return count if count >= 1 and abs(ratio - count) <= 1e-9 else None
+
+
+def _ticks_per_cycle(reader: Reader, head: dict, name: str) -> int:
+    """A loop slower than (or as fast as) the 1 kHz tick: 1000 Hz divided by a whole number."""
+    rate = _rate(reader, head, name)
+    if rate is None:
+        return 1
+    every = _whole(1.0 / (rate * TICK_S))
+    if every is None:
+        raise reader.fail(
+            f"session.{name}", rate, "1000 Hz (the tick rate) divided by a whole number: 1000, 500..."
+        )
+    return every
+
+
+def _physics_substeps(reader: Reader, head: dict, sim: SimConfig) -> int:
+    """Physics at the tick rate or faster: a whole number of physics steps per 1 ms tick, from
+    `session.physics_rate_hz` or else from `sim.world.timestep`."""
+    rate = _rate(reader, head, "physics_rate_hz")
+    timestep = sim.world.timestep
+    if rate is None:
+        steps = _whole(TICK_S / timestep)
+        if steps is None:
+            raise reader.fail(
+                "sim.world.timestep",
+                timestep,
+                "1 ms (the tick) divided by a whole number, or set session.physics_rate_hz",
+            )
+        return steps
+    steps = _whole(rate * TICK_S)
+    if steps is None:
+        raise reader.fail(
+            "session.physics_rate_hz", rate, "a whole multiple of 1000 Hz (the tick rate): 2000..."
+        )
+    # The rate decides; a timestep given beside it (not the default) must agree with it.
+    if abs(timestep - TICK_S / steps) > 1e-12 and abs(timestep - WorldParams().timestep) > 1e-12:
+        raise reader.fail(
+            "sim.world.timestep", timestep, f"{TICK_S / steps:g} s (1 / session.physics_rate_hz)"
+        )
+    return steps
+
+
+def _fixtures(
+    reader: Reader, section: object, rates: Rates
+) -> tuple[FixtureSet | None, tuple[str, ...], tuple[float, float] | None]:
+    """The `fixtures:` section: the fixture file (timeouts in master-loop cycles), the names
+    an updater keeps armed, and the window (s) in which that updater stalls."""
+    if section is None:
+        return None, (), None
+    table = reader.mapping(section, "fixtures", ("file",), ("kept_updated", "updater_stall"))
+    path = reader.path(table["file"], "fixtures.file")
+    # A file outside the session's folder is named in errors, its contents never shown.
+    fixtures = compliance.load(path, rates, reveal=reader.inside(path))
+    kept = reader.strings(table.get("kept_updated", []), "fixtures.kept_updated")
+    for index, name in enumerate(kept):
+        if name not in fixtures.names:
+            raise reader.fail(
+                f"fixtures.kept_updated[{index}]", name, f"one of the fixtures {list(fixtures.names)}"
+            )
+    stall = table.get("updater_stall")
+    return fixtures, kept, None if stall is None else reader.interval(stall, "fixtures.updater_stall")
+
+
+def _teleop_sections(reader: Reader, document: dict, rates: Rates) -> TeleopSections:
+    master = reader.mapping(
+        document.get("master"),
+        "master",
+        (),
+        ("device", "dynamics", "safety", "passivity"),
+        none_is_empty=True,
+    )
+    device = reader.enum(master.get("device", "Touch"), "master.device", tuple(DEVICE_SPECS))
+    fixtures, kept, stall = _fixtures(reader, document.get("fixtures"), rates)
+    return TeleopSections(
+        device_spec(device),
+        reader.params(MasterDynamics, master.get("dynamics"), "master.dynamics"),
+        reader.params(SafetyParams, master.get("safety"), "master.safety"),
+        reader.params(MappingParams, document.get("mapping"), "mapping"),
+        reader.params(PassivityParams, master.get("passivity"), "master.passivity"),
+        fixtures,
+        kept,
+        stall,
+    )
+
+
+def load_session(path: str | Path, *, admit: bool = True) -> SessionConfig:
+    """Read and validate a session file; every error names the file and the key path. With
+    `admit` (the default) a configuration the run could not honour is refused too
+    (`teleop.admission`)."""
+    config = _read_session(path)
+    if admit:
+        from teleop.admission import admit as check  # admission reads SessionConfig
+
+        check(config)
+    return config
+
+
+def _head(reader: Reader, document: dict) -> tuple[dict, str, float, int]:
+    """The `session` section: (the mapping, mode, duration s, seed)."""
+    head = reader.mapping(document.get("session"), "session", (), _SESSION_KEYS, none_is_empty=True)
+    mode = reader.enum(head.get("mode", "cooperative"), "session.mode", ("cooperative", "teleop"))
+    duration = reader.seconds(head.get("duration", 10.0), "session.duration", positive=True)
+    seed = reader.integer(head.get("seed", 0), "session.seed", minimum=0)
+    return head, mode, duration, seed
+
+
+def _check_phantom_needs(reader: Reader, controller: ControllerConfig, sim: SimConfig) -> None:
+    needs = controller.needs_phantom()
+    phantom_kind = sim.phantom.kind if sim.phantom else None
+    if "phantom_wire" in needs and phantom_kind != "skull":
+        raise reader.fail(
+            "sim.phantom.kind", phantom_kind, "skull: a phantom_wire constraint follows its wire"
+        )
+    if "phantom_boundary" in needs and phantom_kind is None:
+        raise reader.fail("sim.phantom", None, "a phantom: a phantom_boundary constraint needs its mesh")
+
+
+def _rates(reader: Reader, head: dict, sim: SimConfig) -> tuple[Rates, int, int, int]:
+    """The session's rates, and the ticks per master-loop and controller cycle, physics steps
+    per tick."""
+    substeps = _physics_substeps(reader, head, sim)
+    master_every = _ticks_per_cycle(reader, head, "master_loop_rate_hz")
+    control_every = _ticks_per_cycle(reader, head, "controller_rate_hz")
+    tick_hz = 1.0 / TICK_S
+    rates = Rates(tick_hz, tick_hz * substeps, tick_hz / master_every, tick_hz / control_every)
+    return rates, master_every, control_every, substeps
+
+
+def _read_session(path: str | Path) -> SessionConfig:
+    file = str(path)
+    reader = Reader(file)
+    document = read_yaml(path)
+    if not isinstance(document, dict):
+        raise reader.fail("<top level>", document, f"a mapping with {', '.join(_SECTIONS)}")
+    reader.mapping(document, "", (), _SECTIONS)
+    head, mode, duration, seed = _head(reader, document)
+    sim = parse_sim(document.get("sim") or {}, file)
+    rates, master_every, control_every, substeps = _rates(reader, head, sim)
+    if sim.world.timestep != TICK_S / substeps:
+        sim = dataclasses.replace(sim, world=dataclasses.replace(sim.world, timestep=TICK_S / substeps))
+    scaling = parse_scaling(document.get("scaling") or {}, file, rates=rates)
+    if scaling.mode != mode:
+        raise reader.fail("scaling.mode", scaling.mode, f"the session's mode, {mode}")
+    controller = parse_controller(document.get("controller") or {}, file)
+    _check_phantom_needs(reader, controller, sim)
+    operator = reader.mapping(
+        document.get("operator"), "operator", ("script",), ("hand",), none_is_empty=True
+    )
+    return SessionConfig(
+        teleop=_teleop_sections(reader, document, rates) if mode == "teleop" else None,
+        name=head.get("name", Path(file).stem),
+        mode=mode,
+        duration=duration,
+        seed=seed,
+        control_every=control_every,
+        master_every=master_every,
+        physics_substeps=substeps,
+        file=file,
+        sim=sim,
+        scaling=scaling,
+        controller=controller,
+        hand=reader.params(HandParams, operator.get("hand"), "operator.hand"),
+        script=read_script(reader, operator["script"]),
+        faults=parse_faults(reader, document.get("faults"), mode, duration),
+        rates=rates,
+    )
+
+
+__all__ = [
+    "TICK_S",
+    "SessionConfig",
+    "SessionConfigError",
+    "SessionErrors",
+    "TeleopSections",
+    "load_session",
+]
