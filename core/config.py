@@ -52,6 +52,7 @@ class ConfigError(ValueError):
 
     def __init__(self, file: str, key: str, value: object, expected: str, *, reveal: bool = True) -> None:
         self.file, self.value, self.expected = str(file), value, expected
+        key = key or "<top level>"
         self.key = key if len(key) <= _KEY_SHOWN else key[: _KEY_SHOWN - 3] + "..."
         got = shown(value) if reveal else "a value not shown (the file is outside the config's folder)"
         super().__init__(f"{self.file}: {self.key}: got {got}, expected {expected}")
@@ -110,7 +111,7 @@ _Loader.add_constructor("tag:yaml.org,2002:float", _bounded(yaml.SafeLoader.cons
 
 def read_yaml(path: str | Path, *, reveal: bool = True) -> Any:
     """Parse a YAML file; an unreadable, oversized, non-UTF-8 or malformed file raises
-    ConfigError naming the file and the line."""
+    ConfigError naming the file and the line (`reveal=False`: and none of its contents)."""
     path = Path(path)
     file = str(path)
     try:
@@ -131,7 +132,7 @@ def read_yaml(path: str | Path, *, reveal: bool = True) -> Any:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "<document>"
         if isinstance(exc, _Refused):
-            raise ConfigError(file, where, exc.value, exc.expected) from None
+            raise ConfigError(file, where, exc.value, exc.expected, reveal=reveal) from None
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise ConfigError(file, where, _Problem(problem), "valid YAML") from None
     except (ValueError, RecursionError, MemoryError) as exc:
@@ -205,7 +206,8 @@ class Reader:
         allowed = (*required, *optional)
         for name in value:
             if name not in allowed:
-                raise self.fail(_join(key, name), name, f"one of the keys: {', '.join(allowed)}")
+                where = _join(key, name if self.reveal else "<a key not shown>")
+                raise self.fail(where, name, f"one of the keys: {', '.join(allowed)}")
         for name in required:
             if name not in value:
                 raise self.fail(_join(key, name), None, "a value (this key is required)")

@@ -133,8 +133,11 @@ def _fixtures(
         return None, (), None
     table = reader.mapping(section, "fixtures", ("file",), ("kept_updated", "updater_stall"))
     path = reader.path(table["file"], "fixtures.file")
-    # A file outside the session's folder is named in errors, its contents never shown.
-    fixtures = compliance.load(path, rates, reveal=reader.inside(path))
+    try:
+        # A file outside the session's folder is named in errors, its contents never shown.
+        fixtures = compliance.load(path, rates, reveal=reader.inside(path))
+    except ConfigError as exc:
+        raise reader.fail("fixtures.file", table["file"], f"a valid fixture file ({exc})") from exc
     kept = reader.strings(table.get("kept_updated", []), "fixtures.kept_updated")
     for index, name in enumerate(kept):
         if name not in fixtures.names:
