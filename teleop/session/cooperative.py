@@ -20,9 +20,9 @@ from __future__ import annotations
 import math
 
 from teleop.session.build import Parts
+from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
-from teleop.session_config import TICK_S
 
 
 class CooperativePipeline(Pipeline):

@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 
 from teleop.session.build import Parts
+from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
-from teleop.session_config import TICK_S
 
 
 def summary(parts: Parts, pipeline: Pipeline, tick: int, wall: float) -> dict[str, Any]:

@@ -27,9 +27,9 @@ import pinocchio as pin
 from haptics import Buttons
 from teleop.mapping import MappingState
 from teleop.session.build import Parts
+from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
-from teleop.session_config import TICK_S
 
 _EYE = np.eye(3)
 _NAN3 = np.full(3, math.nan)
