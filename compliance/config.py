@@ -256,8 +256,14 @@ def check(path: str | Path, rates: Rates = DEFAULT_RATES) -> list[ConfigError]:
 
 def load(path: str | Path, rates: Rates = DEFAULT_RATES, *, reveal: bool = True) -> FixtureSet:
     """The FixtureSet of a fixture file, timeouts in master-loop cycles at `rates`; raises the
-    first error."""
-    fixtures, errors = parse(path, read_yaml(path, reveal=reveal), rates, reveal=reveal)
+    first error. `reveal=False` (a file the user may not have meant: outside the referencing
+    config's folder) shows no value until the file has proved to be a fixture file, a mapping
+    with a `fixtures` list: another file's contents are never echoed, a fixture file's errors
+    still show what was wrong."""
+    document = read_yaml(path, reveal=reveal)
+    if not reveal:
+        reveal = isinstance(document, dict) and isinstance(document.get("fixtures"), list)
+    fixtures, errors = parse(path, document, rates, reveal=reveal)
     if errors:
         raise errors[0]
     return fixtures

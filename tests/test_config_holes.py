@@ -177,6 +177,21 @@ def test_values_inside_the_session_folder_are_shown(tmp_path) -> None:
         load_session(path)
 
 
+def test_a_fixture_file_outside_the_folder_shows_its_values_once_it_is_one(tmp_path) -> None:
+    # The shipped sessions use ../fixtures/: a file that proves to be a fixture file (a mapping
+    # with a fixtures list) is the user's config, and its errors say what the value was.
+    (tmp_path / "fixtures").mkdir()
+    (tmp_path / "fixtures" / "fixture.yaml").write_text(
+        "fixtures:\n  - {name: a, kind: point, point: [0, 0], stiffness: 1}\n"
+    )
+    (tmp_path / "sessions").mkdir()
+    path = session_variant(
+        tmp_path / "sessions", "surface_following", {"fixtures.file": "../fixtures/fixture.yaml"}
+    )
+    with pytest.raises(ConfigError, match=r"fixtures\[0\]\.point: got \[0, 0\], expected a list of 3"):
+        load_session(path)
+
+
 @pytest.mark.parametrize("rate", [1000.0, 500.0, 250.0, 200.0])
 def test_a_fixture_timeout_lasts_its_seconds_at_every_master_loop_rate(tmp_path, rate) -> None:
     # Bug 1: at 500 Hz the 0.04 s timeout was 40 cycles of the master loop, 0.08 s.
