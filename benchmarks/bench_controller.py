@@ -1,5 +1,5 @@
-"""The controller (its compiled cycle, and the general build-and-solve path) on the standard
-problem (7-DOF arm; 6 boundary planes, a 3 mm sphere as a
+"""The controller (its one assembler, solved with daqp and, from the same buffers, with quadprog
+through qpsolvers) on the standard problem (7-DOF arm; 6 boundary planes, a 3 mm sphere as a
 4x4 polyhedron, 4 RCM rows, 4 collision rows, joint and velocity limits), along a moving tip
 command; and anatomy-boundary generation on the sinus mesh. One JSON line."""
 
@@ -16,20 +16,21 @@ from sims.robots import ARM_HOME
 from sims.urdf import iiwa_tool_urdf
 from teleop.controller import (
     BoundaryPlanes,
-    CompiledCycle,
     ConstrainedController,
     JointMotion,
+    MeshBoundary,
     RemoteCenterOfMotion,
     SlaveCollision,
     StayWithinSphere,
+    Targets,
     TipTracking,
 )
-from teleop.controller.anatomy import MeshBoundary
 
 
-def standard_problem(controller: ConstrainedController) -> list:
-    controller.state.update(ARM_HOME)
-    tip, axis = controller.state.tip_position.copy(), controller.state.tool_axis.copy()
+def standard_problem(model: pin.Model, tip_frame: int) -> list:
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, ARM_HOME)
+    tip, axis = data.oMf[tip_frame].translation.copy(), data.oMf[tip_frame].rotation[:, 2].copy()
     normals = np.array([[0, 0, 1.0], [1, 0, 0.2], [-1, 0, 0.2], [0, 1, 0.2], [0, -1, 0.2], [0.5, 0.5, 1.0]])
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     planes = BoundaryPlanes("planes", tip - 0.004 * normals, normals)
@@ -42,25 +43,27 @@ def standard_problem(controller: ConstrainedController) -> list:
 
 def main() -> None:
     model = pin.buildModelFromXML(iiwa_tool_urdf())
-    controller = ConstrainedController(model, model.getFrameId("tool_tip"))
-    constraints = standard_problem(controller)
+    tip_frame = model.getFrameId("tool_tip")
+    constraints = standard_problem(model, tip_frame)
     objectives = [TipTracking(1.0, 0.1), JointMotion(0.01)]
-    rows = len(controller.build(ARM_HOME, [], constraints).h)
-    compiled = CompiledCycle(controller, objectives, constraints)
-    cycle, solve, general = [], [], []
-    for run in ("compiled", "general"):
+    controller = ConstrainedController(model, tip_frame, objectives, constraints)
+    controller.step(ARM_HOME, Targets())
+    rows = len(controller.problem().h)
+    timings: dict[str, list[float]] = {"daqp": [], "quadprog": []}
+    solve = []
+    for solver, times in timings.items():
+        ctl = ConstrainedController(model, tip_frame, objectives, constraints, solver=solver)
+        targets = Targets()  # updated in place, as the session does
         q = ARM_HOME.copy()
         for tick in range(3000):
-            desired = np.r_[0.01e-3 * np.array([np.cos(tick / 300), np.sin(tick / 300), -0.5]), 0, 0, 0]
+            targets.tip[:3] = 0.01e-3 * np.array([np.cos(tick / 300), np.sin(tick / 300), -0.5])
             start = time.perf_counter()
-            if run == "compiled":
-                solution = compiled.step(q, {"tip": desired})
-                cycle.append((time.perf_counter() - start) * 1e6)
+            solution = ctl.step(q, targets)
+            times.append((time.perf_counter() - start) * 1e6)
+            if solver == "daqp":
                 solve.append(solution.solve_us)
-            else:
-                solution = controller.step(q, objectives, {"tip": desired}, constraints)
-                general.append((time.perf_counter() - start) * 1e6)
             q = q + solution.dq
+    cycle = timings["daqp"]
 
     # Boundary generation: the tool moving over the cavity floor, 20,480- and 327,680-triangle
     # meshes (the seed's model: 182,000).
@@ -84,7 +87,7 @@ def main() -> None:
                 "cycle_p50_us": round(float(np.median(cycle)), 1),
                 "cycle_p99_us": round(float(np.percentile(cycle, 99)), 1),
                 "solve_p50_us": round(float(np.median(solve)), 1),
-                "general_cycle_p50_us": round(float(np.median(general)), 1),
+                "quadprog_cycle_p50_us": round(float(np.median(timings["quadprog"])), 1),
                 "rows": rows,
                 "boundary_p50_us": round(float(np.median(boundary_us)), 1),
                 "boundary_p99_us": round(float(np.percentile(boundary_us, 99)), 1),

@@ -15,7 +15,7 @@ from pink.tasks import FrameTask, PostureTask
 
 from sims.robots import ARM_HOME
 from sims.urdf import iiwa_tool_urdf
-from teleop.controller import CompiledCycle, ConstrainedController, PoseTracking, PostureTarget
+from teleop.controller import ConstrainedController, PoseTracking, PostureTarget, Targets
 
 DT = 0.001
 
@@ -31,9 +31,9 @@ def main() -> None:
     posture_task = PostureTask(cost=1e-3)
     posture_task.set_target(ARM_HOME)
     limits = [ConfigurationLimit(model, config_limit_gain=0.5), VelocityLimit(model)]
-    ours = ConstrainedController(model, tip, dt=DT, limit_gain=0.5)
     pose = PoseTracking(start, position_cost=1.0, orientation_cost=0.5)
-    cycle = CompiledCycle(ours, [pose, PostureTarget(ARM_HOME, cost=1e-3)], [])
+    objectives = [pose, PostureTarget(ARM_HOME, cost=1e-3)]
+    ours = ConstrainedController(model, tip, objectives, dt=DT, limit_gain=0.5)
 
     q_pink, q_ours = ARM_HOME.copy(), ARM_HOME.copy()
     pink_us, ours_us, differences = [], [], []
@@ -52,8 +52,7 @@ def main() -> None:
         pink_us.append((time.perf_counter() - begin) * 1e6)
 
         begin = time.perf_counter()
-        pose.set_target(target)
-        solution = cycle.step(q_ours, {})
+        solution = ours.step(q_ours, Targets(pose=target))
         ours_us.append((time.perf_counter() - begin) * 1e6)
 
         # Same state for both, so the solutions are comparable step by step.

@@ -23,6 +23,7 @@ from teleop.controller import (
     StayOnPlane,
     StayOnPoint,
     StayWithinSphere,
+    Targets,
     TipDirection,
     TipTracking,
 )
@@ -32,15 +33,29 @@ TIP = ARM.getFrameId("tool_tip")
 OBJECTIVES = [TipTracking(position_weight=1.0, orientation_weight=0.1), JointMotion(0.01)]
 
 
-def controller(model=ARM, solver: str = "daqp", **settings) -> ConstrainedController:
+def controller(
+    constraints=(), model=ARM, solver: str = "daqp", objectives=OBJECTIVES, **settings
+) -> ConstrainedController:
     return ConstrainedController(
-        model, model.getFrameId("tool_tip"), dt=0.001, solver=solver, solver_settings=settings
+        model,
+        model.getFrameId("tool_tip"),
+        objectives,
+        constraints,
+        dt=0.001,
+        solver=solver,
+        solver_settings=settings,
     )
+
+
+def tip(motion) -> Targets:
+    """Targets of a desired tip displacement: 3 (translation, m) or 6 values."""
+    motion = np.asarray(motion, dtype=float)
+    return Targets(tip=motion if motion.shape == (6,) else np.r_[motion, 0.0, 0.0, 0.0])
 
 
 def weighted_least_squares(ctl: ConstrainedController, q: np.ndarray, desired: np.ndarray) -> np.ndarray:
     ctl.state.update(q)
-    terms = [OBJECTIVES[0].term(ctl.state, desired), OBJECTIVES[1].term(ctl.state)]
+    terms = [objective.term(ctl.state, Targets(tip=desired)) for objective in OBJECTIVES]
     normal = sum((t.matrix * t.weights[:, None] ** 2).T @ t.matrix for t in terms)
     rhs = sum((t.matrix * t.weights[:, None] ** 2).T @ t.target for t in terms)
     return np.linalg.solve(normal, rhs)
@@ -90,10 +105,10 @@ IDS = [case[0].name for case in CASES]
 
 @pytest.mark.parametrize(("constraint", "violating", "respecting"), CASES, ids=IDS)
 def test_violating_motion_stops_at_the_boundary(constraint, violating, respecting) -> None:
-    ctl = controller()
+    ctl = controller([constraint])
     q = ARM_HOME.copy()
     desired = np.r_[violating, 0.0, 0.0, 0.0]
-    solution = ctl.step(q, OBJECTIVES, {"tip": desired}, [constraint])
+    solution = ctl.step(q, tip(desired))
     assert solution.status is SolveStatus.OPTIMAL
     rows = constraint.rows(ctl.state)
     residual = rows.matrix @ solution.dq - rows.bound
@@ -106,10 +121,10 @@ def test_violating_motion_stops_at_the_boundary(constraint, violating, respectin
 
 @pytest.mark.parametrize(("constraint", "violating", "respecting"), CASES, ids=IDS)
 def test_respecting_motion_is_unchanged(constraint, violating, respecting) -> None:
-    ctl = controller()
+    ctl = controller([constraint])
     q = ARM_HOME.copy()
     desired = np.r_[respecting, 0.0, 0.0, 0.0]
-    solution = ctl.step(q, OBJECTIVES, {"tip": desired}, [constraint])
+    solution = ctl.step(q, tip(desired))
     free = weighted_least_squares(ctl, q, desired)
     rows = constraint.rows(ctl.state)
     # The unconstrained solution respects the rows (equality fixtures to rounding)...
@@ -166,28 +181,27 @@ def test_tip_direction_row_is_the_tip_jacobian_along_the_desired_motion() -> Non
 
 
 def test_rotate_about_line_allows_only_that_rotation() -> None:
-    ctl = controller()
     constraint = RotateAboutLine("spin", HOME_AXIS)
+    ctl = controller([constraint])
     desired = np.r_[0, 0, 0, 0.01, 0.0, 0.005]
-    solution = ctl.step(ARM_HOME, OBJECTIVES, {"tip": desired}, [constraint])
+    solution = ctl.step(ARM_HOME, tip(desired))
     rotation = ctl.state.jacobian[3:] @ solution.dq
     assert np.linalg.norm(rotation) > 1e-5  # it does spin about the axis
     np.testing.assert_allclose(np.cross(rotation, HOME_AXIS), 0.0, atol=1e-6 * np.sqrt(2) + 1e-12)
 
 
 def test_soft_constraint_slack_is_zero_when_not_needed_and_bounded() -> None:
-    ctl = controller()
     floor = np.array([HOME_TIP - [0, 0, 1e-4]])
     soft = BoundaryPlanes("floor", floor, np.array([[0.0, 0, 1]]), soft=Softness(cost=1.0, slack_limit=5e-5))
-    free = ctl.step(ARM_HOME, OBJECTIVES, {"tip": np.r_[0, 0, 5e-5, 0, 0, 0]}, [soft])
+    ctl = controller([soft])
+    free = ctl.step(ARM_HOME, tip([0, 0, 5e-5]))
     assert max(free.slack.values()) == pytest.approx(0.0, abs=1e-12)
-    pushed = ctl.step(ARM_HOME, OBJECTIVES, {"tip": np.r_[0, 0, -5e-4, 0, 0, 0]}, [soft])
+    pushed = ctl.step(ARM_HOME, tip([0, 0, -5e-4]))
     assert 0 < max(pushed.slack.values()) <= 5e-5 + 1e-12
 
 
 def test_layered_soft_constraints_cost_more_deeper() -> None:
     # Preferred, safety and forbidden layers of the same floor: each steeper than the last.
-    ctl = controller()
     normal = np.array([[0.0, 0, 1]])
 
     def layer(name, depth, cost, limit):
@@ -200,7 +214,8 @@ def test_layered_soft_constraints_cost_more_deeper() -> None:
     ]
     penetrations = []
     for count in (1, 2, 3):
-        solution = ctl.step(ARM_HOME, OBJECTIVES, {"tip": np.r_[0, 0, -1e-3, 0, 0, 0]}, layers[:count])
+        ctl = controller(layers[:count])
+        solution = ctl.step(ARM_HOME, tip([0, 0, -1e-3]))
         penetrations.append(-(ctl.state.jacobian[2] @ solution.dq))
     assert penetrations[0] > penetrations[1] > penetrations[2]
     assert penetrations[2] <= 2e-4 + 1e-5 + 1e-9  # no deeper than the forbidden layer's slack
@@ -212,11 +227,11 @@ def test_polyhedron_error_shrinks_with_resolution() -> None:
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     worst = []
     for n in (3, 4, 8):
-        ctl = controller()
         sphere = StayWithinSphere("sphere", HOME_TIP, 1e-4, latitudes=n, longitudes=n)
+        ctl = controller([sphere])
         excess = 0.0
         for direction in directions:
-            solution = ctl.step(ARM_HOME, OBJECTIVES, {"tip": np.r_[1e-3 * direction, 0, 0, 0]}, [sphere])
+            solution = ctl.step(ARM_HOME, tip(1e-3 * direction))
             reached = ctl.state.jacobian[:3] @ solution.dq
             excess = max(excess, float(np.linalg.norm(reached)) - 1e-4)
         worst.append(excess)
@@ -224,11 +239,10 @@ def test_polyhedron_error_shrinks_with_resolution() -> None:
 
 
 def test_infeasible_hard_constraints_fall_back_without_raising() -> None:
-    ctl = controller()
     a = StayOnPoint("here", HOME_TIP)
     b = StayOnPoint("there", HOME_TIP + [0.01, 0, 0])  # 10 mm away in one 1 ms cycle
-    solution = ctl.step(ARM_HOME, OBJECTIVES, {"tip": np.zeros(6)}, [a, b])
-    assert solution.status in (SolveStatus.RELAXED, SolveStatus.HELD)
+    solution = controller([a, b]).step(ARM_HOME, tip(np.zeros(6)))
+    assert solution.status is SolveStatus.RELAXED  # tests/test_controller_assembler.py: the rest
     assert np.all(np.isfinite(solution.dq))
 
 
@@ -236,7 +250,7 @@ def test_start_outside_a_joint_limit_recovers() -> None:
     ctl = controller()
     q = ARM_HOME.copy()
     q[3] = ARM.upperPositionLimit[3] + 0.01  # past the limit
-    solution = ctl.step(q, OBJECTIVES, {"tip": np.zeros(6)}, [])
+    solution = ctl.step(q, tip(np.zeros(6)))
     assert solution.status is SolveStatus.OPTIMAL
     assert solution.dq[3] < 0  # back toward the range
     assert abs(solution.q_dot[3]) <= ARM.velocityLimit[3] + 1e-12
@@ -249,27 +263,27 @@ def test_solvers_agree_on_recorded_problems(solver: str) -> None:
         if solver == "osqp"
         else {}
     )
-    reference, other = controller(), controller(solver=solver, **settings)
     cases = [(c, v) for c, v, _ in CASES] + [(c, r) for c, _, r in CASES]
     for constraint, motion in cases:
-        desired = np.r_[motion, 0, 0, 0]
-        expected = reference.step(ARM_HOME, OBJECTIVES, {"tip": desired}, [constraint])
-        found = other.step(ARM_HOME, OBJECTIVES, {"tip": desired}, [constraint])
+        expected = controller([constraint]).step(ARM_HOME, tip(motion))
+        found = controller([constraint], solver=solver, **settings).step(ARM_HOME, tip(motion))
         # Stated tolerance: 1e-8 rad per cycle (1e-5 rad/s), four orders under the motions here.
         np.testing.assert_allclose(found.dq, expected.dq, atol=1e-8)
 
 
 def test_steady_hand_model_works_too() -> None:
     model = pin.buildModelFromXML(steady_hand_urdf())
-    ctl = controller(model)
+    objectives = [TipTracking(), JointMotion(0.01)]
     q = np.zeros(model.nq)
-    ctl.state.update(q)
-    tip = ctl.state.tip_position.copy()
+    free_controller = controller(model=model, objectives=objectives)
+    free_controller.state.update(q)
+    start = free_controller.state.tip_position.copy()
     # The z stage moves at most 0.05 m/s, 50 um per cycle: put the floor within reach.
-    floor = BoundaryPlanes("floor", np.array([tip - [0, 0, 3e-5]]), np.array([[0.0, 0, 1]]))
-    solution = ctl.step(q, [TipTracking(), JointMotion(0.01)], {"tip": np.r_[0, 0, -1e-3, 0, 0, 0]}, [floor])
+    floor = BoundaryPlanes("floor", np.array([start - [0, 0, 3e-5]]), np.array([[0.0, 0, 1]]))
+    ctl = controller([floor], model=model, objectives=objectives)
+    solution = ctl.step(q, tip([0, 0, -1e-3]))
     assert ctl.state.jacobian[2] @ solution.dq == pytest.approx(-3e-5, abs=1e-9)
-    free = ctl.step(q, [TipTracking(), JointMotion(0.01)], {"tip": np.r_[0, 0, -1e-3, 0, 0, 0]}, [])
+    free = free_controller.step(q, tip([0, 0, -1e-3]))
     assert abs(free.q_dot[2]) == pytest.approx(model.velocityLimit[2], rel=1e-9)  # the speed limit binds
 
 

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from sims.urdf import steady_hand_urdf
-from teleop.controller import BoundaryPlanes, JointMotion, SolveStatus, StayWithinSphere, TipTracking
+from teleop.controller import BoundaryPlanes, JointMotion, SolveStatus, StayWithinSphere, Targets, TipTracking
 from teleop.controller.config import ControllerConfigError, parse_controller
 
 MODEL = pin.buildModelFromXML(steady_hand_urdf())
@@ -36,14 +36,13 @@ def test_declared_controller_is_built_and_enforces_its_constraints() -> None:
         },
         "session.yaml",
     )
-    controller, objectives, constraints = config.build(MODEL, MODEL.getFrameId("tool_tip"), 0.001)
+    controller = config.build(MODEL, MODEL.getFrameId("tool_tip"), 0.001)
+    objectives, constraints = controller.objectives, controller.constraints
     assert isinstance(objectives[0], TipTracking) and objectives[0].position_weight == 2.0
     assert isinstance(objectives[1], JointMotion) and objectives[1].weight == 0.02
     assert isinstance(constraints[0], BoundaryPlanes) and isinstance(constraints[1], StayWithinSphere)
     assert constraints[1].soft.cost == 10.0
-    solution = controller.step(
-        np.zeros(MODEL.nq), objectives, {"tip": np.r_[0, 0, -1e-3, 0, 0, 0]}, constraints
-    )
+    solution = controller.step(np.zeros(MODEL.nq), Targets(tip=np.r_[0, 0, -1e-3, 0, 0, 0]))
     assert solution.status is SolveStatus.OPTIMAL
     assert controller.state.jacobian[2] @ solution.dq == pytest.approx(-3e-5, abs=1e-9)
 

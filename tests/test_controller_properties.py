@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import qp_reference as reference
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -13,14 +14,14 @@ from sims.robots import ARM_HOME, STEADY_HAND_HOME
 from sims.urdf import iiwa_tool_urdf, steady_hand_urdf
 from teleop.controller import (
     BoundaryPlanes,
-    CompiledCycle,
     ConstrainedController,
     JointMotion,
+    MeshBoundary,
     RemoteCenterOfMotion,
     SolveStatus,
+    Targets,
     TipTracking,
 )
-from teleop.controller.anatomy import MeshBoundary
 
 MODELS = {
     "arm": (pin.buildModelFromXML(iiwa_tool_urdf()), ARM_HOME),
@@ -43,13 +44,11 @@ def tip_position(model, data, frame, q):
 def test_random_motion_never_crosses_limits_and_keeps_the_floor(robot, seed, speed) -> None:
     model, home = MODELS[robot]
     data, frame = model.createData(), model.getFrameId("tool_tip")
-    ctl = ConstrainedController(model, frame)
     start_tip, _ = tip_position(model, data, frame, home)
     floor = BoundaryPlanes(
         "floor", np.array([start_tip - [0, 0, 0.002]]), np.array([[0.0, 0, 1]]), shaft_points=(0.0,)
     )
-    # The compiled cycle, with its own bounds code near the limits, must give the same steps.
-    compiled = CompiledCycle(ConstrainedController(model, frame), OBJECTIVES, [floor])
+    ctl = ConstrainedController(model, frame, OBJECTIVES, [floor])
     rng = np.random.default_rng(seed)
     q = home.copy()
     direction = rng.normal(size=6)
@@ -58,9 +57,12 @@ def test_random_motion_never_crosses_limits_and_keeps_the_floor(robot, seed, spe
         desired = np.r_[
             speed * 1e-3 * direction[:3] / np.linalg.norm(direction[:3]), 0.02 * 1e-3 * direction[3:]
         ]
-        solution = ctl.step(q, OBJECTIVES, {"tip": desired}, [floor])
+        # The reference's joint bounds are clipped arrays; the assembler's have their own code
+        # near the limits and far from them: both must give the same steps.
+        expected = reference.step(ctl, q, Targets(tip=desired))
+        solution = ctl.step(q, Targets(tip=desired))
         assert solution.status is SolveStatus.OPTIMAL
-        np.testing.assert_allclose(compiled.step(q, {"tip": desired}).dq, solution.dq, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(solution.dq, expected.dq, rtol=0, atol=1e-12)
         assert np.all(np.abs(solution.q_dot) <= model.velocityLimit + 1e-9)
         q = q + solution.dq
         assert np.all(q >= model.lowerPositionLimit - 1e-12) and np.all(q <= model.upperPositionLimit + 1e-12)
@@ -77,14 +79,14 @@ def test_remote_center_of_motion_over_a_long_random_tip_motion() -> None:
     port = tip - 0.015 * rotation[:, 2]
     tolerance = 2e-4
     rcm = RemoteCenterOfMotion("trocar", port, tolerance, shaft_length=0.03)
-    ctl = ConstrainedController(model, frame)
+    ctl = ConstrainedController(model, frame, OBJECTIVES, [rcm])
     rng = np.random.default_rng(5)
     q = home.copy()
     velocity = np.zeros(3)
     worst = 0.0
     for _ in range(3000):
         velocity = 0.98 * velocity + 0.02 * rng.normal(size=3) * 0.02  # about 10 mm/s, wandering
-        solution = ctl.step(q, OBJECTIVES, {"tip": np.r_[velocity * 1e-3, 0, 0, 0]}, [rcm])
+        solution = ctl.step(q, Targets(tip=np.r_[velocity * 1e-3, 0, 0, 0]))
         assert solution.status is SolveStatus.OPTIMAL
         q = q + solution.dq
         tip, rotation = tip_position(model, data, frame, q)
@@ -108,7 +110,7 @@ def test_shaft_stays_off_the_sinus_wall() -> None:
     wall = MeshBoundary(
         "sinus", vertices, cavity.triangles, shaft_length=0.03, threshold=0.002, margin=0.0005
     )
-    ctl = ConstrainedController(model, frame)
+    ctl = ConstrainedController(model, frame, OBJECTIVES, [wall])
     q = home.copy()
     from core.mesh import MeshQuery, TriangleMesh
 
@@ -117,7 +119,7 @@ def test_shaft_stays_off_the_sinus_wall() -> None:
     for tick in range(800):
         # Push down and sideways into the floor at 20 mm/s.
         desired = np.r_[0.02e-3 * np.array([np.cos(tick / 200), np.sin(tick / 200), -1.0]), 0, 0, 0]
-        solution = ctl.step(q, OBJECTIVES, {"tip": desired}, [wall])
+        solution = ctl.step(q, Targets(tip=desired))
         q = q + solution.dq
         tip, _ = tip_position(model, data, frame, q)
         closest = min(closest, surface.signed_distance(tip))

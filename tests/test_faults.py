@@ -268,19 +268,18 @@ def test_passivity_survives_a_non_finite_feedback(tmp_path: Path) -> None:
 
 
 def test_a_non_finite_joint_step_is_never_sent(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from teleop.controller import CompiledCycle
+    from teleop.controller import ConstrainedController
 
-    class Broken(CompiledCycle):  # the solver answers NaN for cycles 500-504
-        calls = 0
+    step, calls = ConstrainedController.step, [0]
 
-        def step(self, q, targets):
-            solution = super().step(q, targets)
-            Broken.calls += 1
-            if 500 <= Broken.calls - 1 < 505:
-                return solution._replace(dq=np.full_like(solution.dq, np.nan))
-            return solution
+    def broken(self, q, targets):  # the solver answers NaN for cycles 500-504
+        solution = step(self, q, targets)
+        calls[0] += 1
+        if 500 <= calls[0] - 1 < 505:
+            return solution._replace(dq=np.full_like(solution.dq, np.nan))
+        return solution
 
-    monkeypatch.setattr("teleop.session.build.CompiledCycle", Broken)
+    monkeypatch.setattr(ConstrainedController, "step", broken)
     path = session_variant(tmp_path, "membrane_peel", {})
     summary, record, events = run(path, tmp_path, 0.8)
     assert episode(events, "non_finite_joint_step") == (500, 505)

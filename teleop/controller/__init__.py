@@ -1,6 +1,6 @@
 """The constrained slave controller and its virtual-fixture constraint library."""
 
-from teleop.controller.compiled import CompiledCycle
+from teleop.controller.anatomy import MeshBoundary
 from teleop.controller.constraints import (
     BoundaryPlanes,
     Constraint,
@@ -19,20 +19,24 @@ from teleop.controller.constraints import (
 )
 from teleop.controller.controller import ConstrainedController, ControlProblem, ControlSolution, SolveStatus
 from teleop.controller.objectives import (
+    ConstantHessian,
     JointMotion,
     KeepToolDirection,
+    Objective,
     PoseTracking,
     PostureTarget,
     SingularityRegularization,
     StayFromJointLimits,
+    Targets,
     Term,
+    TipRows,
     TipTracking,
 )
 from teleop.controller.state import CycleState
 
 __all__ = [
     "BoundaryPlanes",
-    "CompiledCycle",
+    "ConstantHessian",
     "ConstrainedController",
     "Constraint",
     "ControlProblem",
@@ -40,8 +44,10 @@ __all__ = [
     "CycleState",
     "JointMotion",
     "KeepToolDirection",
+    "MeshBoundary",
     "MoveAlongCurve",
     "MoveAlongLine",
+    "Objective",
     "PoseTracking",
     "PostureTarget",
     "RemoteCenterOfMotion",
@@ -55,8 +61,10 @@ __all__ = [
     "StayOnPlane",
     "StayOnPoint",
     "StayWithinSphere",
+    "Targets",
     "Term",
     "TipDirection",
+    "TipRows",
     "TipTracking",
     "polyhedron_directions",
 ]

@@ -211,10 +211,8 @@ class ControllerConfig:
 
     def build(
         self, model: pin.Model, tip_frame: int, dt: float, phantom: dict[str, np.ndarray] | None = None
-    ) -> tuple[ConstrainedController, list, list[Constraint]]:
-        controller = ConstrainedController(
-            model, tip_frame, dt, self.solver, self.solver_settings, self.limit_gain
-        )
+    ) -> ConstrainedController:
+        """The controller, owning the declared objectives and constraints; `dt` (s) its period."""
         spec = self.objectives
         objectives: list = []
         if "tip_tracking" in spec:
@@ -235,7 +233,16 @@ class ControllerConfig:
                     raise ValueError(f"constraint {constraint.name!r} needs a phantom in the sim section")
                 constraint = constraint.resolve(phantom)
             constraints.append(constraint)
-        return controller, objectives, constraints
+        return ConstrainedController(
+            model,
+            tip_frame,
+            objectives,
+            constraints,
+            dt=dt,
+            solver=self.solver,
+            solver_settings=self.solver_settings,
+            limit_gain=self.limit_gain,
+        )
 
 
 OBJECTIVE_KEYS = {

@@ -1,5 +1,10 @@
 """The constrained slave controller: one QP per cycle (seed slides 36-39, 55-57, 69-80, 86-89).
 
+The controller owns its objectives and constraints; a caller runs `step(q, targets)` each
+cycle. The QP is assembled by the one `Assembler` into preallocated buffers and solved with
+daqp directly or, for every other solver, through qpsolvers from the same buffers;
+`problem()` gives the stacked `ControlProblem` of the last cycle, for inspection.
+
 Decision variables x = [q_dot; s / dt]: joint VELOCITIES (rad/s or m/s; the increment is
 dq = q_dot dt) and one slack per soft row. Velocity units keep the solution far above the
 tolerances of first-order solvers (in increment units, ~6e-4 rad, OSQP's error is as large as
@@ -25,6 +30,7 @@ that fails too, zero velocity (status HELD); the caller counts those.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -36,12 +42,13 @@ import numpy as np
 import pinocchio as pin
 import qpsolvers
 
-from teleop.controller.constraints import Constraint, Softness
-from teleop.controller.objectives import Term
+from teleop.controller.assembler import RELAXED_COST, Assembler, QpBuffers
+from teleop.controller.constraints import Constraint
+from teleop.controller.objectives import Objective, Targets
 from teleop.controller.state import CycleState
 
-RELAXED_COST = 1e9  # per (row unit)^2: steeper than any configured soft layer
-_RELAXED = Softness(RELAXED_COST, np.inf)
+__all__ = ["RELAXED_COST", "ConstrainedController", "ControlProblem", "ControlSolution", "SolveStatus"]
+
 ACTIVE_TOLERANCE = 1e-9
 
 
@@ -105,37 +112,48 @@ class ControlSolution(NamedTuple):
 
 
 class ConstrainedController:
-    """Objectives and constraints over a pinocchio model with a tip frame."""
+    """Objectives and constraints over a pinocchio model with a tip frame, solved each cycle.
+    `constraints` keeps the order of the stacked rows (the fixed ones first)."""
 
     def __init__(
         self,
         model: pin.Model,
         tip_frame: int,
+        objectives: Sequence[Objective] = (),
+        constraints: Sequence[Constraint] = (),
+        *,
         dt: float = 0.001,
         solver: str = "daqp",
         solver_settings: dict | None = None,
         limit_gain: float = 1.0,
     ) -> None:
-        """`limit_gain` in (0, 1]: the share of the distance to a joint position limit that one
-        cycle may cover (1: right up to it; Pink's default is 0.5)."""
+        """`dt` (s): the cycle period. `limit_gain` in (0, 1]: the share of the distance to a
+        joint position limit that one cycle may cover (1: right up to it; Pink's default is 0.5)."""
         if not 0.0 < limit_gain <= 1.0:
             raise ValueError(f"limit_gain: expected a number in (0, 1], got {limit_gain!r}")
-        self.limit_gain = limit_gain
         if solver not in qpsolvers.available_solvers:
             raise ValueError(f"solver: {solver!r} is not installed; available: {qpsolvers.available_solvers}")
-        self.model = model
+        if not dt > 0.0:
+            raise ValueError(f"dt: expected a period > 0 s, got {dt!r}")
+        self.model, self.dt, self.solver, self.limit_gain = model, dt, solver, limit_gain
         self.state = CycleState(model, tip_frame)
-        self.dt = dt
-        self.solver = solver
         # daqp's default primal tolerance (1e-6 in q_dot, 1e-9 rad per cycle) is tightened so
         # that constraint rows hold to 1e-9 in their own units after a step.
         defaults = {"daqp": {"primal_tol": 1e-12}}.get(solver, {})
         self.solver_settings = {**defaults, **(solver_settings or {})}
+        # The relaxed problem violates rows by design; at slack costs of 1e9, a 1e-12 tolerance
+        # makes daqp cycle to its iteration limit, so it is solved at the solver's own defaults.
+        self.relaxed_settings = dict(solver_settings or {})
         self.multiplier_tolerance = 0.0 if solver == "daqp" else ACTIVE_TOLERANCE
         self.lower = model.lowerPositionLimit.copy()
         self.upper = model.upperPositionLimit.copy()
         self.velocity_limit = model.velocityLimit.copy()
         self._minus_velocity_limit = -self.velocity_limit
+        limits = (self.lower, self.upper, self.velocity_limit)
+        self._assembler = Assembler(self.state, objectives, constraints, dt, limits, limit_gain)
+        self.objectives, self.constraints = self._assembler.objectives, self._assembler.constraints
+        self._solve = self._solve_daqp if solver == "daqp" else self._solve_qpsolvers
+        self._last: QpBuffers | None = None
 
     def joint_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on q_dot: the position limits over one cycle (times `limit_gain`), both
@@ -147,151 +165,92 @@ class ConstrainedController:
         upper = np.clip((self.upper - q) * scale, self._minus_velocity_limit, v)
         return lower, upper
 
-    def build(
-        self,
-        q: np.ndarray,
-        terms: list[Term],
-        constraints: list[Constraint],
-        relax_hard: bool = False,
-    ) -> ControlProblem:
-        """Stack objectives and constraints at q. `terms` come from objectives' `term(state)`
-        after `self.state.update(q)`; `build` updates the state itself when it is stale."""
-        start = time.perf_counter()
-        state = self.state
-        if state.q is not q:
-            state.update(q)
-        n, dt = self.model.nv, self.dt
-        blocks = [constraint.rows(state) for constraint in constraints]
-        counts = [len(rows.bound) for rows in blocks]
-        soft_blocks = [
-            (i, constraint.soft or _RELAXED)
-            for i, constraint in enumerate(constraints)
-            if (constraint.soft is not None or relax_hard) and counts[i]
-        ]
-        offsets = [0]
-        for count in counts:
-            offsets.append(offsets[-1] + count)
-        slack_rows = tuple(r for i, _ in soft_blocks for r in range(offsets[i], offsets[i + 1]))
-        size = n + len(slack_rows)
-
-        # The objective in increments, ||W (A dq - b)||^2 = dt^2 ||W (A q_dot - b / dt)||^2, is
-        # divided by dt^2 so that the Hessian is O(1) (a 1e-6 Hessian defeats solver tolerances).
-        if len(terms) == 1:
-            matrix, target, weights = terms[0].matrix, terms[0].target, terms[0].weights
-        elif not terms:
-            matrix, target, weights = np.zeros((0, n)), np.zeros(0), np.zeros(0)
-        else:
-            matrix = np.concatenate([term.matrix for term in terms])
-            target = np.concatenate([term.target for term in terms])
-            weights = np.concatenate([term.weights for term in terms])
-        weighted_t = matrix.T * (weights * weights)  # A^T W^2
-        if size == n:
-            P = 2.0 * (weighted_t @ matrix)
-            c = (-2.0 / dt) * (weighted_t @ target)
-        else:
-            P = np.zeros((size, size))
-            c = np.zeros(size)
-            P[:n, :n] = 2.0 * (weighted_t @ matrix)
-            c[:n] = (-2.0 / dt) * (weighted_t @ target)
-
-        rows = int(offsets[-1])
-        G = np.zeros((rows, size))
-        if rows:
-            H_J = np.concatenate([b.matrix for b in blocks]) if len(blocks) > 1 else blocks[0].matrix
-            bound = np.concatenate([b.bound for b in blocks]) if len(blocks) > 1 else blocks[0].bound
-            np.negative(H_J, out=G[:, :n])
-            h = bound * (-1.0 / dt)
-        else:
-            h = np.zeros(0)
-        lower, upper = self.joint_bounds(q)
-        if size == n:
-            lb, ub = lower, upper
-        else:
-            lb, ub = np.zeros(size), np.empty(size)
-            lb[:n], ub[:n] = lower, upper
-        # Slacks are in velocity units too, sigma = s / dt, so eta s^2 / dt^2 = eta sigma^2.
-        k = n
-        for i, softness in soft_blocks:
-            for r in range(offsets[i], offsets[i + 1]):
-                P[k, k] = 2.0 * softness.cost
-                G[r, k] = -1.0
-                ub[k] = softness.slack_limit / dt
-                k += 1
-        labels = tuple(label for b in blocks for label in b.labels)
-        build_us = (time.perf_counter() - start) * 1e6
-        return ControlProblem(P, c, G, h, lb, ub, labels, slack_rows, n, dt, build_us)
-
-    def solve(self, problem: ControlProblem) -> ControlSolution | None:
-        """Solve one problem; None when the solver finds no solution.
-
-        daqp is called directly with the bounds as its first rows: the same solver qpsolvers
-        would call, without its 5-10 us of conversions per cycle. Every other solver goes
-        through qpsolvers."""
-        start = time.perf_counter()
-        rows = len(problem.h)
-        if self.solver == "daqp":
-            x, _, exitflag, info = daqp.solve(
-                problem.P,
-                problem.c,
-                problem.G,
-                np.concatenate((problem.ub, problem.h)) if rows else problem.ub,
-                np.concatenate((problem.lb, np.full(rows, -1e30))) if rows else problem.lb,
-                **self.solver_settings,
-            )
-            x, multipliers = (x, info["lam"][len(problem.ub) :]) if exitflag >= 1 else (None, None)
-        else:
-            solution = qpsolvers.solve_problem(
-                qpsolvers.Problem(
-                    problem.P,
-                    problem.c,
-                    problem.G if rows else None,
-                    problem.h if rows else None,
-                    lb=problem.lb,
-                    ub=problem.ub,
-                ),
-                solver=self.solver,
-                **self.solver_settings,
-            )
-            x = solution.x if solution.found else None
-            multipliers = solution.z if rows and solution.z is not None else np.zeros(rows)
-        solve_us = (time.perf_counter() - start) * 1e6
-        if x is None or not np.isfinite(x).all():
-            return None
-        n, labels = problem.dof, problem.row_labels
-        q_dot = x[:n]
-        return ControlSolution(
-            q_dot * problem.dt,
-            q_dot,
-            SolveStatus.OPTIMAL,
-            problem.build_us,
-            solve_us,
-            labels,
-            np.flatnonzero(np.abs(multipliers) > self.multiplier_tolerance),
-            tuple(labels[row] for row in problem.slack_rows),
-            x[n:] * problem.dt,
-        )
-
-    def step(
-        self, q: np.ndarray, objectives: list, targets: dict, constraints: list[Constraint]
-    ) -> ControlSolution:
-        """Build and solve at q, with the documented fall-backs; never raises for infeasibility.
-
-        `objectives` are objects with `term(state)` (or `term(state, desired)` for TipTracking,
-        whose desired tip displacement is `targets["tip"]`)."""
-        self.state.update(q)
-        terms = [
-            objective.term(self.state, targets["tip"])
-            if hasattr(objective, "position_weight")
-            else objective.term(self.state)
-            for objective in objectives
-        ]
-        problem = self.build(q, terms, constraints)
-        solution = self.solve(problem)
+    def step(self, q: np.ndarray, targets: Targets) -> ControlSolution:
+        """Assemble and solve at q, with the documented fall-backs; never raises for
+        infeasibility: a failed solve is retried relaxed (RELAXED), then held (HELD, dq = 0)."""
+        assembler = self._assembler
+        assembler.assemble(q, targets)
+        solution = self._solve(assembler.qp, SolveStatus.OPTIMAL)
         if solution is not None:
             return solution
-        relaxed = self.build(q, terms, constraints, relax_hard=True)
-        solution = self.solve(relaxed)
+        assembler.relax()
+        solution = self._solve(assembler.relaxed, SolveStatus.RELAXED)
         if solution is not None:
-            return solution._replace(status=SolveStatus.RELAXED, build_us=relaxed.build_us)
-        zero = np.zeros(problem.dof)
-        return ControlSolution(zero, zero, SolveStatus.HELD, problem.build_us, 0.0)
+            return solution
+        zero = np.zeros(assembler.n)
+        return ControlSolution(zero, zero, SolveStatus.HELD, assembler.build_us, 0.0)
+
+    def _solve_daqp(self, qp: QpBuffers, status: SolveStatus) -> ControlSolution | None:
+        """daqp with the bounds as its first rows: the solver qpsolvers would call, without its
+        5-10 us of conversions per cycle."""
+        self._last = qp
+        start = time.perf_counter()
+        settings = self.solver_settings if qp is self._assembler.qp else self.relaxed_settings
+        x, _, exitflag, info = daqp.solve(qp.P, qp.c, qp.A, qp.upper, qp.lower, **settings)
+        solve_us = (time.perf_counter() - start) * 1e6
+        if exitflag < 1 or not math.isfinite(sum(x.tolist())):  # NaN and inf propagate
+            return None
+        active = info["lam"][qp.size :].nonzero()[0] if qp.rows else _NO_ACTIVE_ROWS
+        return self._solution(qp, x, active, status, solve_us)
+
+    def _solve_qpsolvers(self, qp: QpBuffers, status: SolveStatus) -> ControlSolution | None:
+        self._last = qp
+        rows, size = qp.rows, qp.size
+        start = time.perf_counter()
+        np.negative(qp.A, out=qp.G)
+        np.negative(qp.lower[size:], out=qp.h)
+        problem = qpsolvers.Problem(
+            qp.P, qp.c, qp.G if rows else None, qp.h if rows else None, lb=qp.lower[:size], ub=qp.upper[:size]
+        )
+        settings = self.solver_settings if qp is self._assembler.qp else self.relaxed_settings
+        solution = qpsolvers.solve_problem(problem, solver=self.solver, **settings)
+        solve_us = (time.perf_counter() - start) * 1e6
+        x = solution.x if solution.found else None
+        if x is None or not np.isfinite(x).all():
+            return None
+        multipliers = solution.z if rows and solution.z is not None else np.zeros(rows)
+        active = np.flatnonzero(np.abs(multipliers) > self.multiplier_tolerance)
+        return self._solution(qp, x, active, status, solve_us)
+
+    def _solution(
+        self, qp: QpBuffers, x: np.ndarray, active: np.ndarray, status: SolveStatus, solve_us: float
+    ) -> ControlSolution:
+        assembler, dt = self._assembler, self.dt
+        q_dot = x[: qp.n]
+        return ControlSolution(
+            q_dot * dt,
+            q_dot,
+            status,
+            assembler.build_us,
+            solve_us,
+            assembler.labels(),
+            active,
+            assembler.slack_labels(qp),
+            x[qp.n :] * dt if qp.slack_rows else _NO_SLACK_VALUES,
+        )
+
+    def problem(self) -> ControlProblem:
+        """The stacked QP of the last cycle (the relaxed one if the cycle relaxed), in the
+        form G x <= h, lb <= x <= ub, without padding rows (nor their slacks): copies, for
+        inspection."""
+        if self._last is None:
+            raise RuntimeError("problem(): no cycle has run yet")
+        qp, assembler = self._last, self._assembler
+        labels = assembler.labels()
+        rows = [r for r in range(qp.rows) if labels[r] is not None]
+        slack_columns = [qp.n + j for j, r in enumerate(qp.slack_rows) if labels[r] is not None]
+        columns = np.r_[np.arange(qp.n), slack_columns].astype(int)
+        renumbered = {r: i for i, r in enumerate(rows)}
+        return ControlProblem(
+            qp.P[np.ix_(columns, columns)],
+            qp.c[columns],
+            -qp.A[np.ix_(rows, columns)],
+            -qp.lower[qp.size :][rows],
+            qp.lower[columns],
+            qp.upper[columns],
+            tuple(labels[r] for r in rows),
+            tuple(renumbered[r] for r in qp.slack_rows if labels[r] is not None),
+            qp.n,
+            self.dt,
+            assembler.build_us,
+        )

@@ -12,7 +12,6 @@ from haptics import MasterLoop, PassivityController, SafetyLayer, SimulatedMaste
 from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
-from teleop.controller import CompiledCycle
 from teleop.fault_schedule import FaultSchedule
 from teleop.mapping import TeleopMapping
 from teleop.session.channels import TELEOP_FRAME, frame_layout, series_names
@@ -93,16 +92,11 @@ class Parts:
         self.robot, self.world = self.slave.robot, self.slave.world
         kinematics = self.robot.kinematics()
         self.control_dt = TICK_S * config.control_every
-        self.controller, self.objectives, self.constraints = config.controller.build(
+        self.controller = config.controller.build(
             kinematics.model,
             kinematics.tip_frame,
             self.control_dt,
             sim.phantom_geometry() if config.controller.needs_phantom() else None,
-        )
-        self.cycle = (
-            CompiledCycle(self.controller, self.objectives, self.constraints)
-            if self.controller.solver == "daqp"
-            else None
         )
         speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
         scale = config.teleop.mapping.scale if config.teleop is not None else 0.2

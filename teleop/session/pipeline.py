@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from teleop.controller import ControlSolution, SolveStatus
+from teleop.controller import ControlSolution, SolveStatus, Targets
 from teleop.session.build import Parts
 from teleop.session.channels import STATUS_CODE
 from teleop.session.stopwatch import Stopwatch
@@ -40,7 +40,7 @@ class Pipeline:
         self.tissue = parts.tissue
         self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
         self.faults_seen = 0  # the tissue's failures (tears) already reported
-        self._target = {"tip": parts.target_tip}
+        self._target = Targets(tip=parts.target_tip)  # the tip target updated in place
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -67,10 +67,7 @@ class Pipeline:
         self.last_cycle = k
         self.supervisor.slave_cycle(k, 0, self.control_every)
         parts = self.parts
-        if parts.cycle is not None:
-            solution = parts.cycle.step(parts.q, self._target)
-        else:
-            solution = parts.controller.step(parts.q, parts.objectives, self._target, parts.constraints)
+        solution = parts.controller.step(parts.q, self._target)
         self.solution = solution
         if solution.status is SolveStatus.OPTIMAL:
             self.status_code = 0.0
