@@ -1,9 +1,9 @@
 """The constrained slave controller and its virtual-fixture constraint library."""
 
-from teleop.controller.anatomy import MeshBoundary
 from teleop.controller.constraints import (
     BoundaryPlanes,
     Constraint,
+    MeshBoundary,
     MoveAlongCurve,
     MoveAlongLine,
     RemoteCenterOfMotion,

@@ -78,7 +78,7 @@ class PhantomConstraint:
             return MoveAlongCurve(
                 self.name, wire + self.params["offset"] * outward, self.params["tolerance"], self.soft
             )
-        from teleop.controller.anatomy import MeshBoundary
+        from teleop.controller.constraints.anatomy import MeshBoundary
 
         return MeshBoundary(
             self.name, geometry["vertices"], geometry["triangles"], soft=self.soft, **self.params

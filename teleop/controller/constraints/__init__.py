@@ -1,6 +1,8 @@
 """Constraints by kind: `base` (the row form every constraint writes), `fixed` (fixtures fixed in
-the world), `tool` (shaft points, the remote centre of motion, other slaves)."""
+the world), `tool` (shaft points, the remote centre of motion, other slaves), `anatomy` (the
+shaft against a triangle mesh)."""
 
+from teleop.controller.constraints.anatomy import MeshBoundary
 from teleop.controller.constraints.base import Constraint, FixedForm, FixedRows, Rows, Softness
 from teleop.controller.constraints.fixed import (
     BoundaryPlanes,
@@ -20,6 +22,7 @@ __all__ = [
     "Constraint",
     "FixedForm",
     "FixedRows",
+    "MeshBoundary",
     "MoveAlongCurve",
     "MoveAlongLine",
     "RemoteCenterOfMotion",

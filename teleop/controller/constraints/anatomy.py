@@ -22,7 +22,7 @@ import numpy as np
 
 from core.mesh import MeshQuery, TriangleMesh
 from core.so3 import skew
-from teleop.controller.constraints import Constraint, Softness
+from teleop.controller.constraints.base import Constraint, Softness
 from teleop.controller.state import CycleState
 
 
@@ -56,8 +56,8 @@ class MeshBoundary(Constraint):
         self._cos_merge = math.cos(merge_angle)
         self._merge_distance = merge_distance
         self._offsets = self.mesh.face_offsets
-        self.last_features = 0
         self._labels: tuple[str, ...] = ()
+        self._clearance = math.nan
         self._last_points = np.zeros((len(self.samples), 3))
         self._last_distances = np.full(len(self.samples), -np.inf)  # unknown: query first
 
@@ -73,7 +73,9 @@ class MeshBoundary(Constraint):
         moved = np.sqrt(
             np.einsum("ij,ij->i", sample_points - self._last_points, sample_points - self._last_points)
         )
-        for k in np.flatnonzero(self._last_distances - moved < self.threshold):
+        bounds = self._last_distances - moved
+        queried = np.flatnonzero(bounds < self.threshold)
+        for k in queried:
             point = sample_points[k]
             nearest, triangle = self._queries[k].closest_triangle(point)
             offset = point - nearest
@@ -86,8 +88,9 @@ class MeshBoundary(Constraint):
             near = ring[np.abs(clearance) < self.threshold]
             triangles.append(near)
             samples.append(np.full(len(near), k))
+        # The points not queried are farther than their bound, itself >= threshold.
+        self._clearance = float(self._last_distances[queried].min() if len(queried) else bounds.min())
         if not triangles:
-            self.last_features = 0
             return np.zeros(0, dtype=int), np.zeros(0), np.zeros((0, 3))
         candidates = np.concatenate(triangles)
         sample = np.concatenate(samples)
@@ -108,8 +111,14 @@ class MeshBoundary(Constraint):
                 kept.append(i)
                 suppressed |= duplicate[i]
         kept = np.array(kept[: self.max_rows])
-        self.last_features = len(kept)
         return candidates[kept], self.samples[sample[kept]], at[kept]
+
+    @property
+    def clearance(self) -> float:
+        """The smallest distance (m) from the shaft points queried in the last cycle to the mesh
+        (when none needed a query, the smallest lower bound of theirs, >= `threshold`); nan
+        before the first cycle."""
+        return self._clearance
 
     @property
     def row_count(self) -> int:
