@@ -23,9 +23,11 @@ of tip motion on every row.
 (daqp reports it exactly; for other solvers, multipliers above ACTIVE_TOLERANCE count).
 
 Starting outside a joint limit is recovered, not failed (Pink #206): that joint's bounds both
-point back toward the range, at most at the velocity limit. A failed or infeasible solve never raises: it
-returns the soft relaxation (every hard row made soft at a steep cost, status RELAXED) or, if
-that fails too, zero velocity (status HELD); the caller counts those.
+point back toward the range, at most at the velocity limit. A failed or infeasible solve
+never raises: it returns the soft relaxation (every hard row made soft at a steep cost, status
+RELAXED) or, if that fails too, zero velocity (status HELD); the caller counts those. Only daqp
+solves the relaxed problem today: quadprog and OSQP (through qpsolvers) fail on its 1e9 slack
+costs, so with them an infeasible cycle holds.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Weighted least-squares objectives (seed slides 37, 55, 88): ||W (A dq - b)||^2 each.
 
-Every objective has one signature, `term(state, targets) -> Term`. What a compiled cycle may
+Every objective has one signature, `term(state, targets) -> Term`. What the assembler may
 precompute it declares with `precompute(nv)` instead of being recognized by type:
 - `TipRows(weights)`: the term is W (J_tip dq - targets.tip) with a constant W; the cycle writes
   sqrt(2) W J_tip into its objective rows and never calls `term`;
@@ -72,7 +72,7 @@ class Objective:
         raise NotImplementedError
 
     def precompute(self, nv: int) -> TipRows | ConstantHessian | None:
-        """What a compiled cycle may compute once, for a model with `nv` velocities."""
+        """What the assembler may compute once, for a model with `nv` velocities."""
         return None
 
 

@@ -17,7 +17,7 @@ Hard rows must hold; soft rows get a slack s >= 0 (slides 69-70): H J dq + s >= 
 Two kinds:
 - fixed rows (`fixed()` gives their `FixedForm`): C constant and h = h0 - K p_tip with K (k, 3)
   constant: half-spaces fixed in the world (planes on the tip, polyhedra, point/line/plane
-  fixtures) and constant rows. A compiled cycle evaluates all of them in one product.
+  fixtures) and constant rows. The assembler evaluates all of them in one product.
 - the others write C and h each cycle (`write`): shaft points, the RCM, other slaves, meshes.
 """
 
@@ -93,7 +93,7 @@ class Constraint:
         raise NotImplementedError
 
     def fixed(self) -> FixedForm | None:
-        """The constant form of the rows, when they have one (a compiled cycle then evaluates
+        """The constant form of the rows, when they have one (the assembler then evaluates
         them together with the other fixed rows)."""
         return None
 
