@@ -174,7 +174,9 @@ def contact_figures(trace: Trace) -> Figures:
 def draw_path_distance(trace: Trace, figure: Figure) -> None:
     axis = figure.subplots()
     time, distance = trace.time("task/path_distance"), trace.values("task/path_distance")[:, 0]
-    axis.plot(time, distance * 1e3, color="tab:purple", lw=1.0, label="tip to path")
+    finite = distance[np.isfinite(distance)]
+    peak = f" (max {finite.max() * 1e3:.3f} mm)" if len(finite) else ""
+    axis.plot(time, distance * 1e3, color="tab:purple", lw=1.0, label=f"tip to path{peak}")
     mean, sd = _mean_sd(distance)
     if mean is not None and sd is not None:
         axis.axhline(mean * 1e3, color="k", ls="--", lw=1.0, label=f"mean {mean * 1e3:.3f} mm")
@@ -182,7 +184,7 @@ def draw_path_distance(trace: Trace, figure: Figure) -> None:
             (mean - sd) * 1e3, (mean + sd) * 1e3, color="k", alpha=0.1, label=f"SD {sd * 1e3:.3f} mm"
         )
     axis.set(xlabel="time [s]", ylabel="distance [mm]", title="Tip distance to the path")
-    axis.legend(loc="upper right", fontsize=8)
+    axis.legend(loc="lower right", fontsize=8)
     axis.grid(alpha=0.3)
 
 

@@ -247,6 +247,8 @@ def test_skull_path_tracing_follows_the_wire(tmp_path: Path) -> None:
     nearest = starts + t[..., None] * segments
     error = np.min(np.linalg.norm(tips[:, None, :] - nearest, axis=2), axis=1)
     assert error.max() < np.sqrt(2) * 5e-5 + 1e-6  # the band is +-tolerance on each lateral axis
+    # The trace's path error is this distance, computed at the end from the same positions.
+    np.testing.assert_allclose(record["task/path_distance"][300:, 0], error, rtol=0, atol=1e-12)
     assert np.ptp(tips[:, 0]) > 0.01  # more than a centimetre along the wire
     assert np.ptp(tips[:, 2]) > 0.0005  # and the tool followed it down the crown
 
@@ -262,6 +264,11 @@ def test_sinus_walls_hold_the_shaft_off(tmp_path: Path) -> None:
     signed = [surface.signed_distance(tip) for tip in record["tip/position"][::10]]
     assert min(signed) > 0.0005 - 3e-5  # the 0.5 mm margin, up to linearization on the facets
     assert min(signed) < 0.0006  # the operator did push the tool against the wall
+    # The recorded clearance of the shaft (every point the boundary queries) holds the margin
+    # too, and came as close: the shaft, not only the tip, is kept off the walls.
+    clearance = record["controller/clearance"][:, 0]
+    assert np.isfinite(clearance[1:]).all()
+    assert 0.0005 - 3e-5 < clearance.min() < 0.0006
 
 
 def test_teleop_trace_reads_back_as_recorded(surface_run) -> None:

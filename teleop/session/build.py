@@ -67,7 +67,7 @@ class Parts:
                 self.slave.world.close()
             raise
         self.trace.names.update(self._names())
-        self.frame = self.trace.frame(frame_layout(self.tissue))
+        self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries)))
         self.teleop_frame = self.trace.frame(TELEOP_FRAME) if config.teleop is not None else None
         self.channels = {name: self.trace.channel(name, width) for name, width in self._widths().items()}
 
@@ -82,6 +82,8 @@ class Parts:
     def _widths(self) -> dict[str, int]:
         teleop = self.config.teleop
         widths = {"scaling/force_limit": 1}
+        if self.paths:
+            widths["task/path_distance"] = 1  # written at the end, from the tip's positions
         count = len(teleop.fixtures) if teleop is not None and teleop.fixtures is not None else 0
         if count:
             widths["fixtures/remaining_cycles"] = widths["fixtures/enabled"] = count
@@ -98,6 +100,9 @@ class Parts:
             self.control_dt,
             sim.phantom_geometry() if config.controller.needs_phantom() else None,
         )
+        constraints = self.controller.constraints
+        self.boundaries = tuple(c for c in constraints if c.measures_clearance)
+        self.paths = tuple(path for path in (c.path() for c in constraints) if path is not None)
         speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
         scale = config.teleop.mapping.scale if config.teleop is not None else 0.2
         self.scaler = config.scaling.build(speed, admission.spring_speed, scale)

@@ -25,9 +25,12 @@ FRAME = (
 )
 
 
-def frame_layout(tissue: Tissue | None) -> tuple[tuple[str, int], ...]:
-    """FRAME with the tissue's own record (its channel and width) last; no tissue, no record."""
-    return FRAME if tissue is None else (*FRAME, (tissue.channel, len(tissue.labels)))
+def frame_layout(tissue: Tissue | None, boundaries: bool) -> tuple[tuple[str, int], ...]:
+    """FRAME, then the tissue's own record (its channel and width; no tissue, no record), then
+    the clearance to the anatomy when the controller has boundaries that measure it."""
+    tissue_record = () if tissue is None else ((tissue.channel, len(tissue.labels)),)
+    clearance = (("controller/clearance", 1),) if boundaries else ()
+    return (*FRAME, *tissue_record, *clearance)
 
 
 def series_names(tissue: Tissue | None) -> dict[str, list[str]]:
@@ -60,5 +63,7 @@ SERIES_NAMES = {
     "mapping/state": ["0 clutched, 1 engaged, 2 held"],
     "master/passivity_energy": ["E [J]"],
     "master/passivity_damping": ["alpha [N s/m]"],
+    "controller/clearance": ["shaft to anatomy [m]"],
+    "task/path_distance": ["tip to path [m]"],
 }
 STATUS_CODE = {SolveStatus.OPTIMAL: 0.0, SolveStatus.RELAXED: 1.0, SolveStatus.HELD: 2.0}

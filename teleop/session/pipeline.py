@@ -40,6 +40,8 @@ class Pipeline:
         self.tissue = parts.tissue
         self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
         self.faults_seen = 0  # the tissue's failures (tears) already reported
+        self.boundaries = parts.boundaries
+        self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
         self._target = Targets(tip=parts.target_tip)  # the tip target updated in place
 
     def tick(self, k: int) -> None:
@@ -69,6 +71,8 @@ class Pipeline:
         parts = self.parts
         solution = parts.controller.step(parts.q, self._target)
         self.solution = solution
+        if self.boundaries:
+            self.clearance_row = (min(boundary.clearance for boundary in self.boundaries),)
         if solution.status is SolveStatus.OPTIMAL:
             self.status_code = 0.0
         else:
@@ -128,6 +132,7 @@ class Pipeline:
             len(solution.active_rows),
             *self.operator.target_xyz,
             *self.tissue_state,
+            *self.clearance_row,
         )
 
     def set_target(self, twist: np.ndarray | tuple[float, ...]) -> None:

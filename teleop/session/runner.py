@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from core.polyline import distance_to_polyline
 from teleop.admission import Admission, admit, force_loop, loop_period
 from teleop.session.build import Parts
 from teleop.session.config import TICK_S, SessionConfig, SessionConfigError
@@ -94,6 +95,10 @@ def _finish(parts: Parts, tick: int) -> None:
     """Constant channels, the episodes' events, the trace file; the PyBullet client closed."""
     limit = parts.config.scaling.limit
     parts.channels["scaling/force_limit"][:tick] = limit.f_max if limit else np.nan  # written once
+    if parts.paths:  # the tip's distance to the nearest of the guided paths, from its positions
+        tips = parts.trace.channels["tip/position"][:tick]
+        distances = np.min([distance_to_polyline(tips, path) for path in parts.paths], axis=0)
+        parts.channels["task/path_distance"][:tick, 0] = distances
     for event in parts.supervisor.log.events:
         parts.trace.event(event.tick, event.text, event.level)
     parts.trace.close(tick)

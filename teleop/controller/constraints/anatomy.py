@@ -28,6 +28,7 @@ from teleop.controller.state import CycleState
 
 class MeshBoundary(Constraint):
     variable_rows = True
+    measures_clearance = True
 
     def __init__(
         self,

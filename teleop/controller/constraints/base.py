@@ -23,6 +23,7 @@ Two kinds:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,6 +81,9 @@ class Constraint:
     name: str
     soft: Softness | None = None
     variable_rows = False
+    # Whether `clearance` (m) measures the tool's distance to a boundary (anatomy meshes).
+    measures_clearance = False
+    clearance = math.nan
 
     @property
     def row_count(self) -> int:
@@ -91,6 +95,11 @@ class Constraint:
 
     def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
         raise NotImplementedError
+
+    def path(self) -> np.ndarray | None:
+        """The curve (N, 3), world, m, that this constraint guides the tip along (the path of a
+        path-tracing task, against which the session measures the tip's error), or None."""
+        return None
 
     def fixed(self) -> FixedForm | None:
         """The constant form of the rows, when they have one (the assembler then evaluates

@@ -187,6 +187,9 @@ class MoveAlongCurve(Constraint):
     def labels(self) -> tuple[str, ...]:
         return self._lines[0].labels()
 
+    def path(self) -> np.ndarray:
+        return np.asarray(self.curve, dtype=float)
+
     def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
         starts, tip = self._starts, state.tip_position
         t = np.clip(np.einsum("ij,ij->i", tip - starts, self._segments) / self._squared_lengths, 0, 1)
