@@ -9,6 +9,7 @@ import numpy as np
 
 from compliance import FixtureSet
 from haptics import MasterLoop, PassivityController, SafetyLayer, SimulatedMaster
+from scaling import LimitParams
 from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
@@ -36,7 +37,22 @@ class Master:
         self.mapping = TeleopMapping(teleop.mapping)
 
 
-class Parts:
+def build_session(
+    config: SessionConfig,
+    trace_path: str | Path,
+    *,
+    seed: int,
+    ticks: int,
+    admission: Admission,
+    watched: LimitParams | None,
+) -> Session:
+    """Everything a run of `ticks` ticks of the admitted `config` is made of, with `seed`;
+    `watched`: the tip-force limit the supervisor holds the run to (the file's, also when the
+    run is without limiting)."""
+    return Session(config, trace_path, seed, ticks, admission, None if watched is None else watched.f_max)
+
+
+class Session:
     """The world and robot, controller, scaler, operator, trace, supervisor and (teleoperated)
     master of one run. A failure while building leaves a trace with the error event and no
     PyBullet client behind."""

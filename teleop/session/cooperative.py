@@ -19,19 +19,19 @@ from __future__ import annotations
 
 import math
 
-from teleop.session.build import Parts
+from teleop.session.build import Session
 from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
 
 
 class CooperativePipeline(Pipeline):
-    def __init__(self, parts: Parts) -> None:
-        super().__init__(parts)
+    def __init__(self, session: Session) -> None:
+        super().__init__(session)
         self.previous_tip = self.robot.tip_xyz()
         self.rate = 1.0 / TICK_S
         self.handle_misses = 0
-        self.max_misses = parts.config.scaling.filter.max_misses
+        self.max_misses = session.config.scaling.filter.max_misses
 
     def tick(self, k: int) -> None:
         robot, watch = self.robot, self.watch

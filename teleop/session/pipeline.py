@@ -12,37 +12,37 @@ import numpy as np
 import pinocchio as pin
 
 from teleop.controller import ControlSolution, SolveStatus, Targets
-from teleop.session.build import Parts
+from teleop.session.build import Session
 from teleop.session.channels import STATUS_CODE
 from teleop.session.stopwatch import Stopwatch
 
 
 class Pipeline:
-    def __init__(self, parts: Parts) -> None:
-        self.parts = parts
-        config = parts.config
-        self.slave, self.robot, self.scaler = parts.slave, parts.robot, parts.scaler
-        self.supervisor, self.schedule, self.operator = parts.supervisor, parts.schedule, parts.operator
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        config = session.config
+        self.slave, self.robot, self.scaler = session.slave, session.robot, session.scaler
+        self.supervisor, self.schedule, self.operator = session.supervisor, session.schedule, session.operator
         self.master_every, self.control_every = config.master_every, config.control_every
         self.substeps = config.physics_substeps
         self.servo_steps = config.control_every * config.physics_substeps
         self.watch = Stopwatch()
         self.failures = 0  # controller cycles that were not optimal
         # The step's largest tip displacement and rotation, squared: the bounds over one period.
-        period = parts.control_dt
+        period = session.control_dt
         self._step_linear = (config.sim.max_tip_speed * period) ** 2
         self._step_angular = (config.sim.max_tip_angular_speed * period) ** 2
         self.last_cycle = 0  # the tick of the last controller cycle
         self.status_code = 0.0
-        dof = len(parts.q)
+        dof = len(session.q)
         self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
         self.twist_values: list[float] | tuple[float, ...] = [0.0] * 6
-        self.tissue = parts.tissue
+        self.tissue = session.tissue
         self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
         self.faults_seen = 0  # the tissue's failures (tears) already reported
-        self.boundaries = parts.boundaries
+        self.boundaries = session.boundaries
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
-        self._target = Targets(tip=parts.target_tip)  # the tip target updated in place
+        self._target = Targets(tip=session.target_tip)  # the tip target updated in place
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -68,8 +68,8 @@ class Pipeline:
             return
         self.last_cycle = k
         self.supervisor.slave_cycle(k, 0, self.control_every)
-        parts = self.parts
-        solution = parts.controller.step(parts.q, self._target)
+        session = self.session
+        solution = session.controller.step(session.q, self._target)
         self.solution = solution
         if self.boundaries:
             self.clearance_row = (min(boundary.clearance for boundary in self.boundaries),)
@@ -82,15 +82,15 @@ class Pipeline:
         self.supervisor.solved(k, solution.status, dq is not None)
         if dq is not None:
             # The joint bounds of the QP keep q within the limits (the robot checks it).
-            parts.q = pin.integrate(parts.model, parts.q, dq)
-            self.robot.interpolate_jp(parts.q, self.servo_steps)
+            session.q = pin.integrate(session.model, session.q, dq)
+            self.robot.interpolate_jp(session.q, self.servo_steps)
 
     def bounded(self, k: int, dq: np.ndarray) -> np.ndarray | None:
         """The joint step within the robot's tip speed bound (None if it is not finite):
         constraints (a band returning in a cycle, a boundary pushing the tool out) may ask
         faster than the bounded target did, and the robot's bound wins; the step is scaled, its
         direction kept."""
-        vx, vy, vz, wx, wy, wz = (self.parts.controller.state.jacobian @ dq).tolist()  # at this q
+        vx, vy, vz, wx, wy, wz = (self.session.controller.state.jacobian @ dq).tolist()  # at this q
         linear, angular = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz
         if linear <= self._step_linear and angular <= self._step_angular:  # the usual case
             self.supervisor.step_bounded(k, False, 0.0)
@@ -99,22 +99,22 @@ class Pipeline:
             return None
         scale = min(1.0, math.sqrt(self._step_linear / linear) if linear else 1.0)
         scale = min(scale, math.sqrt(self._step_angular / angular) if angular else 1.0)
-        speed = math.sqrt(linear) / self.parts.control_dt
+        speed = math.sqrt(linear) / self.session.control_dt
         self.supervisor.step_bounded(k, scale < 1.0, speed)
         return dq * scale
 
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:
         """The tick's row of every-tick channels (in the order of `channels.frame_layout`)."""
-        parts = self.parts
+        session = self.session
         tissue = self.tissue
         if tissue is not None:
             self.tissue_state = tissue.state()
             if tissue.faults > self.faults_seen:
                 self.faults_seen = tissue.faults
-                parts.trace.event(k, tissue.fault_text(), "ERROR")
+                session.trace.event(k, tissue.fault_text(), "ERROR")
         status, solution, slave = self.scaler.status, self.solution, self.slave
         exact = slave.tip_wrench
-        parts.frame[k] = (
+        session.frame[k] = (
             *hand,
             *slave.tip_force_sensed,
             *status.filtered_force,
@@ -137,5 +137,5 @@ class Pipeline:
 
     def set_target(self, twist: np.ndarray | tuple[float, ...]) -> None:
         """The controller's tip target: the twist over one controller period."""
-        np.multiply(twist, self.parts.control_dt, out=self.parts.target_tip)
+        np.multiply(twist, self.session.control_dt, out=self.session.target_tip)
         self.twist_values = twist if isinstance(twist, tuple) else twist.tolist()

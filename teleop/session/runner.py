@@ -12,12 +12,15 @@ import numpy as np
 
 from core.polyline import distance_to_polyline
 from teleop.admission import Admission, admit, force_loop, loop_period
-from teleop.session.build import Parts
+from teleop.session.build import Session, build_session
 from teleop.session.config import TICK_S, SessionConfig, SessionConfigError
 from teleop.session.cooperative import CooperativePipeline
 from teleop.session.pipeline import Pipeline
 from teleop.session.summary import summary
 from teleop.session.teleoperated import TeleopPipeline
+
+# A session mode is a pipeline file: a new mode (freehand, two arms) adds an entry, not a branch.
+PIPELINES: dict[str, type[Pipeline]] = {"cooperative": CooperativePipeline, "teleop": TeleopPipeline}
 
 
 def run_session(
@@ -49,10 +52,10 @@ def run_session(
         config = dataclasses.replace(config, scaling=dataclasses.replace(config.scaling, limit=None))
     admission = _admission(config, unchecked)
     ticks = round((duration or config.duration) / TICK_S)
-    parts = Parts(config, trace_path, seed, ticks, admission, None if watched is None else watched.f_max)
-    pipeline: Pipeline = (TeleopPipeline if config.teleop is not None else CooperativePipeline)(parts)
+    session = build_session(config, trace_path, seed=seed, ticks=ticks, admission=admission, watched=watched)
+    pipeline = PIPELINES[config.mode](session)  # the mode, chosen once
     if record is not None:
-        record.update(parts.trace.channels)
+        record.update(session.trace.channels)
     tick = 0
     wall_start = time.perf_counter()
     try:
@@ -67,8 +70,8 @@ def run_session(
         tick = ticks
     finally:
         wall = time.perf_counter() - wall_start
-        _finish(parts, tick)
-    return summary(parts, pipeline, tick, wall)
+        _finish(session, tick)
+    return summary(session, pipeline, tick, wall)
 
 
 def _admission(config: SessionConfig, unchecked: bool) -> Admission:
@@ -91,16 +94,16 @@ def _admission(config: SessionConfig, unchecked: bool) -> Admission:
     return Admission(loop_period(config), speed, None)
 
 
-def _finish(parts: Parts, tick: int) -> None:
+def _finish(session: Session, tick: int) -> None:
     """Constant channels, the episodes' events, the trace file; the PyBullet client closed."""
-    limit = parts.config.scaling.limit
-    parts.channels["scaling/force_limit"][:tick] = limit.f_max if limit else np.nan  # written once
-    if parts.paths:  # the tip's distance to the nearest of the guided paths, from its positions
-        tips = parts.trace.channels["tip/position"][:tick]
-        distances = np.min([distance_to_polyline(tips, path) for path in parts.paths], axis=0)
-        parts.channels["task/path_distance"][:tick, 0] = distances
-    for event in parts.supervisor.log.events:
-        parts.trace.event(event.tick, event.text, event.level)
-    parts.trace.close(tick)
-    parts.physics_steps = parts.world.steps
-    parts.world.close()
+    limit = session.config.scaling.limit
+    session.channels["scaling/force_limit"][:tick] = limit.f_max if limit else np.nan  # written once
+    if session.paths:  # the tip's distance to the nearest of the guided paths, from its positions
+        tips = session.trace.channels["tip/position"][:tick]
+        distances = np.min([distance_to_polyline(tips, path) for path in session.paths], axis=0)
+        session.channels["task/path_distance"][:tick, 0] = distances
+    for event in session.supervisor.log.events:
+        session.trace.event(event.tick, event.text, event.level)
+    session.trace.close(tick)
+    session.physics_steps = session.world.steps
+    session.world.close()

@@ -6,19 +6,19 @@ from typing import Any
 
 import numpy as np
 
-from teleop.session.build import Parts
+from teleop.session.build import Session
 from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
 
 
-def summary(parts: Parts, pipeline: Pipeline, tick: int, wall: float) -> dict[str, Any]:
+def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dict[str, Any]:
     """The figures of a run of `tick` ticks that took `wall` s: what it simulated, the peak true
     tissue force, the limit and how close the sensed force came to it, the faults, the safety
     events and violations, the tissue's own figures, the wall time per stage."""
-    config, supervisor, tissue = parts.config, parts.supervisor, parts.tissue
-    forces = parts.trace.channels["tissue/force"][:tick]
+    config, supervisor, tissue = session.config, session.supervisor, session.tissue
+    forces = session.trace.channels["tissue/force"][:tick]
     peak = float(np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()) if tick else 0.0
-    limit, watched, margin = config.scaling.limit, supervisor.f_max, parts.admission.gain_margin
+    limit, watched, margin = config.scaling.limit, supervisor.f_max, session.admission.gain_margin
     log = supervisor.log
     return {
         "session": config.name,
@@ -30,18 +30,18 @@ def summary(parts: Parts, pipeline: Pipeline, tick: int, wall: float) -> dict[st
         "tip_force_limit_n": limit.f_max if limit else None,
         "max_sensed_force_over_limit": supervisor.max_sensed_force / watched if watched else None,
         "max_tracking_error_m": supervisor.max_tracking_error if config.teleop is not None else None,
-        "spring_speed_m_s": parts.admission.spring_speed,
+        "spring_speed_m_s": session.admission.spring_speed,
         "force_loop_gain_margin": None if margin is None else round(margin, 3),
         "tears": 0,
         "peeled_length_m": 0.0,
         **(tissue.summary() if tissue is not None else {}),
         "controller_failures": pipeline.failures,
-        "physics_steps": parts.physics_steps,
+        "physics_steps": session.physics_steps,
         "master_loop_cycles": -(-tick // config.master_every),
         "controller_cycles": -(-tick // config.control_every),
         "faults": log.counts(),
         "safety_events": sum(event.phase == "onset" for event in log.events),
         "safety_violations": supervisor.violations(tick),
-        "trace": str(parts.trace.path),
+        "trace": str(session.trace.path),
         "split_us": pipeline.watch.per_tick_us(tick),
     }

@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from haptics import Buttons
 from teleop.mapping import MappingState
-from teleop.session.build import Parts
+from teleop.session.build import Session
 from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
@@ -39,19 +39,19 @@ _STATE_CODE = {MappingState.CLUTCHED: 0.0, MappingState.ENGAGED: 1.0, MappingSta
 
 
 class TeleopPipeline(Pipeline):
-    def __init__(self, parts: Parts) -> None:
-        super().__init__(parts)
-        master = parts.master
+    def __init__(self, session: Session) -> None:
+        super().__init__(session)
+        master = session.master
         self.device, self.loop, self.mapping = master.device, master.loop, master.mapping
         self.passivity, self.fixtures = master.passivity, master.fixtures
-        self.stall = parts.config.teleop.updater_stall
+        self.stall = session.config.teleop.updater_stall
         self.pressed = (False, True)  # the device's buttons: clutch, operator present
         self.feedback = np.zeros(3)
         self.command = np.zeros(6)
         self.holding = False  # a fault holds the slave: re-anchor when it clears
         self.fresh = False  # a valid tip sample came since the last master cycle
-        self.channels = parts.channels
-        self.fixture_count = len(self.fixtures) if parts.config.teleop.fixtures is not None else 0
+        self.channels = session.channels
+        self.fixture_count = len(self.fixtures) if session.config.teleop.fixtures is not None else 0
 
     def tick(self, k: int) -> None:
         robot, device, watch = self.robot, self.device, self.watch
@@ -102,10 +102,10 @@ class TeleopPipeline(Pipeline):
         mapping, pressed = self.mapping, self.device.buttons().clutch
         if pressed and mapping.state is not MappingState.CLUTCHED:
             mapping.disengage()
-            self.parts.trace.event(k, "clutch pressed: slave holds")
+            self.session.trace.event(k, "clutch pressed: slave holds")
         elif not pressed and mapping.state is MappingState.CLUTCHED:
             mapping.engage(master_position, master_rotation, tip, tip_rotation)
-            self.parts.trace.event(k, "engaged: start poses captured")
+            self.session.trace.event(k, "engaged: start poses captured")
 
     def intend(self, k: int, master_position, master_rotation, velocity, angular, tip, tip_rotation) -> None:
         """The intent twist -> speed bound -> limiting: the controller's tip target."""
@@ -116,7 +116,7 @@ class TeleopPipeline(Pipeline):
         else:
             if self.holding and mapping.state is MappingState.ENGAGED:
                 mapping.engage(master_position, master_rotation, tip, tip_rotation)  # no jump back
-                self.parts.trace.event(k, "re-anchored after a fault hold")
+                self.session.trace.event(k, "re-anchored after a fault hold")
             self.holding = False
             intent = mapping.intent(velocity, angular, tip, tip_rotation)
         if self.schedule.non_finite_intent:
@@ -143,7 +143,7 @@ class TeleopPipeline(Pipeline):
     def record_master(self, k: int, master_position, master_rotation, desired_position, tip_xyz) -> None:
         """The tick's row of teleoperation's every-tick channels (`channels.TELEOP_FRAME`)."""
         loop, mapping, passivity = self.loop, self.mapping, self.passivity
-        self.parts.teleop_frame[k] = (
+        self.session.teleop_frame[k] = (
             *master_position,
             *loop.command_before_safety,
             *self.command,
