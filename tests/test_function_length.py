@@ -1,5 +1,5 @@
-"""Functions short enough to read at once: none in the session package over 60 lines
-(issue Order 2), the bound the brief sets for the whole project."""
+"""Functions short enough to read at once: none over 60 lines, in the session package (issue
+Order 2) or anywhere in the project (the brief's bound)."""
 
 from __future__ import annotations
 
@@ -23,6 +23,6 @@ def long_functions(folder: Path) -> list[str]:
     return found
 
 
-@pytest.mark.parametrize("package", ["teleop/session"])
+@pytest.mark.parametrize("package", ["core", "compliance", "scaling", "sims", "haptics", "teleop"])
 def test_no_function_is_longer_than_sixty_lines(package: str) -> None:
     assert not long_functions(ROOT / package)
