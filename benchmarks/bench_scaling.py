@@ -37,14 +37,23 @@ def main() -> None:
     handle = np.array([0.3, -0.2, -1.0, 0.01, 0.0, 0.0])
     filter_params = FilterParams()
     limit = LimitParams(f_max=0.0075, f_spring=0.0015)
+    spring_speed = 0.002  # m/s; a session resolves it from its force loop (docs/safety.md)
 
-    cooperative = CooperativeScaler(AdmittanceParams(), filter_params, limit, LateralParams(sensitivity=0.5))
+    cooperative = CooperativeScaler(
+        AdmittanceParams(), filter_params, limit, LateralParams(sensitivity=0.5), spring_speed=spring_speed
+    )
     cooperative_us = per_tick_us(lambda tick: cooperative.step(handle, readings[tick]))
 
-    teleop = TeleopScaler(FeedbackParams(), filter_params, limit)
+    teleop = TeleopScaler(FeedbackParams(), filter_params, limit, spring_speed=spring_speed)
     master_R_slave = np.eye(3)
-    velocity = np.array([0.002, 0.0, -0.004])
-    teleop_us = per_tick_us(lambda tick: teleop.step(velocity, readings[tick], master_R_slave))
+    intent = (0.002, 0.0, -0.004, 0.0, 0.0, 0.0)
+
+    def teleop_tick(tick: int) -> None:  # a reading, the feedback and the command of one tick
+        teleop.observe(readings[tick])
+        teleop.feedback_force(master_R_slave)
+        teleop.command(intent)
+
+    teleop_us = per_tick_us(teleop_tick)
 
     print(
         json.dumps({"cooperative_tick_us": round(cooperative_us, 2), "teleop_tick_us": round(teleop_us, 2)})
