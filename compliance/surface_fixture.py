@@ -9,13 +9,13 @@ from compliance.compliance_fixture import ComplianceFixture
 from compliance.errors import FixtureError
 from compliance.gains import SignedGains
 from compliance.surfaces import Surface
+from core.checks import check_number
 from core.so3 import frame_rows_from_z_axis, frames_from_z_axes
 
 
 def check_magnitude(value: float, what: str, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
-        raise FixtureError(f"{what}: expected a magnitude >= 0 in {unit}, got {value!r}")
-    return float(value)
+    """A magnitude >= 0 in `unit`, or FixtureError."""
+    return check_number(value, f"{what} ({unit})", low=0.0, error=FixtureError)
 
 
 class SurfaceFixture(Fixture):

@@ -7,12 +7,12 @@ its cycles counted; the start-up gate that stays closed past `startup_timeout` i
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from core import EpisodeEvent, EpisodeLog
+from core.checks import check_fields, check_integer, check_number
 from haptics.device import DeviceSpec
 
 
@@ -36,16 +36,11 @@ class SafetyParams:
     max_force_step: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("startup_force", "ramp_time", "startup_timeout", "brake_velocity", "max_force_step"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
-                raise ValueError(f"safety.{name}: expected a finite number > 0, got {value!r}")
+        positive = ("startup_force", "ramp_time", "startup_timeout", "brake_velocity", "max_force_step")
+        check_fields(self, "safety", positive, low=0.0, strict=True)
         for name in ("startup_cycles", "watchdog_cycles"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"safety.{name}: expected an integer >= 1, got {value!r}")
-        if not 0 < self.brake_damping_share <= 1:
-            raise ValueError("safety.brake_damping_share: expected a number in (0, 1]")
+            check_integer(getattr(self, name), f"safety.{name}", low=1)
+        check_number(self.brake_damping_share, "safety.brake_damping_share", low=0.0, high=1.0, strict=True)
 
 
 _KINDS = {

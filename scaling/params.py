@@ -1,17 +1,14 @@
-"""Validation shared by the frozen parameter dataclasses."""
+"""Validation shared by the frozen parameter dataclasses: `core.checks` with this package's error."""
 
 from __future__ import annotations
 
 import math
 
+from core import checks
 from scaling.errors import ScalingError
 
 
 def check_number(value: float, what: str, *, minimum: float | None = None, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ScalingError(f"{what}: expected a finite number, got {value!r}")
-    if positive and value <= 0:
-        raise ScalingError(f"{what}: expected a number > 0, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise ScalingError(f"{what}: expected a number >= {minimum:g}, got {value!r}")
-    return float(value)
+    """A finite number (> 0 when `positive`, >= `minimum` when given), or ScalingError."""
+    low = 0.0 if positive else (-math.inf if minimum is None else minimum)
+    return checks.check_number(value, what, low=low, strict=positive, error=ScalingError)

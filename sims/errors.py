@@ -2,6 +2,7 @@
 
 import math
 
+from core import checks
 from core.config import ConfigError
 
 
@@ -22,12 +23,6 @@ def check_fields(
     strict: bool = False,
     high: float = math.inf,
 ) -> None:
-    """Raise SimError unless every named field of `params` is a finite number in range
-    (low < value when `strict`, else low <= value; value <= high)."""
-    for name in names:
-        value = getattr(params, name)
-        number = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
-        if not number or value < low or (strict and value == low) or value > high:
-            bound = f"> {low:g}" if strict else f">= {low:g}"
-            expected = f"a number {bound}" + (f" and <= {high:g}" if high < math.inf else "")
-            raise SimError(f"{section}.{name}: expected {expected}, got {value!r}")
+    """`core.checks.check_fields` raising SimError: every named field of `params` a finite
+    number in range (low < value when `strict`, else low <= value; value <= high)."""
+    checks.check_fields(params, section, names, low=low, high=high, strict=strict, error=SimError)
