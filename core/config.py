@@ -300,7 +300,13 @@ class Reader:
         seconds = self.number(value, key, minimum=0.0)
         cycles = seconds * rate_hz
         if abs(cycles - round(cycles)) > 1e-6:
-            raise self.fail(key, value, f"a whole number of cycles at {rate_hz:g} Hz ({cycles:g} cycles)")
+            below, above = math.floor(cycles) / rate_hz, math.ceil(cycles) / rate_hz
+            raise self.fail(
+                key,
+                value,
+                f"a whole number of cycles at {rate_hz:g} Hz ({cycles:g} cycles; {below:g} s and"
+                f" {above:g} s are whole)",
+            )
         return round(cycles)
 
     # -- arrays --------------------------------------------------------------------------------

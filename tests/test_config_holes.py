@@ -206,10 +206,15 @@ def test_a_fixture_timeout_lasts_its_seconds_at_every_master_loop_rate(tmp_path,
 
 
 def test_a_timeout_that_is_not_whole_master_loop_cycles_is_refused(tmp_path) -> None:
-    # The shipped slab's 0.05 s is 12.5 cycles at 250 Hz: refused, not rounded.
-    path = session_variant(tmp_path, "surface_following", {"session.master_loop_rate_hz": 250})
+    # 0.05 s is 12.5 cycles at 250 Hz: refused, not rounded, and the error says what would do.
+    fixture = yaml.safe_load((SESSIONS.parent / "fixtures" / "teleop_slab.yaml").read_text())
+    fixture["fixtures"][0]["timeout"] = 0.05
+    (tmp_path / "slab.yaml").write_text(yaml.safe_dump(fixture))
+    changes = {"session.master_loop_rate_hz": 250, "fixtures.file": str(tmp_path / "slab.yaml")}
+    path = session_variant(tmp_path, "surface_following", changes)
     with pytest.raises(
-        ConfigError, match=r"teleop_slab\.yaml: fixtures\[0\]\.timeout.*250 Hz \(12\.5 cycles\)"
+        ConfigError,
+        match=r"slab\.yaml: fixtures\[0\]\.timeout: got 0\.05, .*250 Hz \(12\.5 cycles; 0\.048 s and 0\.052 s are whole\)",
     ):
         load_session(path)
 

@@ -99,7 +99,7 @@ def test_an_expired_fixture_raises_an_event_and_its_rearming_another(tmp_path: P
     path = session_variant(tmp_path, "surface_following", {"fixtures.updater_stall": [1.0, 1.2]})
     summary, _, events = run(path, tmp_path, 1.5)
     onset, recovery = episode(events, "fixture_expired:slab")
-    assert onset == 999 + 50  # armed for 50 cycles at the last update (tick 999), silent after them
+    assert onset == 999 + 40  # armed for 40 cycles (0.04 s) at the last update (tick 999), silent after
     assert recovery == 1200  # re-armed when the updater reports in again
     assert summary["faults"]["fixture_expired:slab"] == 1
 

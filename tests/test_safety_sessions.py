@@ -10,8 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-from conftest import SESSIONS, session_variant
+from conftest import session_variant
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -40,26 +39,13 @@ HELD_ROWS = {
     "master loop 250 Hz, physics 4 kHz": {
         "session.master_loop_rate_hz": 250,
         "session.physics_rate_hz": 4000,
-        "fixtures.file": "<slab fixture, whole cycles at every rate>",
     },
     "feedback gamma 1000": {"scaling.feedback.gamma": 1000.0},
 }
 
 
-def slab_fixture(folder: Path) -> str:
-    """The shipped slab fixture with a 0.04 s timeout: whole master-loop cycles at every rate
-    the tests use (its 0.05 s is 12.5 cycles at 250 Hz, which the session refuses)."""
-    document = yaml.safe_load((SESSIONS.parent / "fixtures" / "teleop_slab.yaml").read_text())
-    document["fixtures"][0]["timeout"] = 0.04
-    path = folder / "slab_fixture.yaml"
-    path.write_text(yaml.safe_dump(document))
-    return str(path)
-
-
 @pytest.mark.parametrize("changes", HELD_ROWS.values(), ids=HELD_ROWS.keys())
 def test_what_ran_away_is_held_within_the_limit(tmp_path: Path, changes: dict) -> None:
-    if "fixtures.file" in changes:
-        changes = {**changes, "fixtures.file": slab_fixture(tmp_path)}
     config = load_session(session_variant(tmp_path, "surface_following", changes))
     record: dict = {}
     summary = run_session(config, tmp_path / "row.rrd", duration=6.0, record=record)
@@ -225,7 +211,6 @@ def test_teleoperation_holds_its_limit_everywhere(tmp_path, common, scale, gamma
         **common,
         "scaling.feedback.gamma": gamma,
         "mapping.scale": scale,
-        "fixtures.file": slab_fixture(tmp_path),
         "operator.script": [
             {"hold": 0.1},
             {"move_by": [0.0, 0.0, -0.02], "speed": 0.01},

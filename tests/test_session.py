@@ -218,7 +218,7 @@ def test_a_stalled_fixture_updater_lets_the_fixture_expire(surface_run) -> None:
     fixture_force = np.linalg.norm(record["master/fixture_wrench"][:, :3], axis=1)
     start = 8500
     timeout = config.teleop.fixtures["slab"].configured_cycles
-    assert timeout == 50
+    assert timeout == 40  # 0.04 s at the 1 kHz master loop
     assert remaining[start - 1] == timeout - 1  # armed every tick while the updater runs
     assert remaining[start + timeout - 2] == 0 or remaining[start + timeout - 1] == 0
     assert np.all(fixture_force[start + timeout + 1 : 9000] == 0.0)  # expired: renders nothing
