@@ -197,11 +197,23 @@ def command_report(arguments: argparse.Namespace) -> int:
 
 
 def command_list(arguments: argparse.Namespace) -> int:
-    """The shipped configs by the name `run` and `check` accept, their kind and first comment line."""
+    """The shipped configs by the name `run` and `check` accept, their kind and the first sentence
+    of their heading comment."""
     for name, path in shipped.shipped().items():
-        first = next((line[2:] for line in path.read_text().splitlines() if line.startswith("# ")), "")
-        print(f"{name:24} {path.parent.name.removesuffix('s'):8} {first}")
+        print(f"{name:24} {path.parent.name.removesuffix('s'):8} {_first_sentence(path)}")
     return EXIT_OK
+
+
+def _first_sentence(path: Path) -> str:
+    """The first sentence of the file's leading comment block (it may span lines)."""
+    lines = []
+    for line in path.read_text().splitlines():
+        if not line.startswith("#"):
+            break
+        lines.append(line.lstrip("#").strip())
+    text = " ".join(lines)
+    end = text.find(". ")
+    return text if end < 0 else text[: end + 1]
 
 
 def build_parser() -> argparse.ArgumentParser:
