@@ -42,6 +42,22 @@ def test_the_wheel_carries_every_shipped_file() -> None:
     assert shipped_files and shipped_files <= carried
 
 
+def test_the_wheel_carries_every_package() -> None:
+    """Every folder of the six packages that is a Python package is found by the packaging's
+    `find` patterns, so a non-editable install imports all of it."""
+    from setuptools import find_packages
+
+    include = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    found = set(find_packages(where=str(ROOT), include=include["include"]))
+    packages = {
+        ".".join(init.parent.relative_to(ROOT).parts)
+        for top in ("core", "compliance", "scaling", "sims", "haptics", "teleop")
+        for init in (ROOT / top).rglob("__init__.py")
+    }
+    assert "teleop.controller.constraints" in packages
+    assert packages == found
+
+
 def test_a_config_is_named_by_path_or_by_its_shipped_name(tmp_path: Path) -> None:
     peel = shipped.configs_root() / "sessions" / "membrane_peel.yaml"
     assert shipped.resolve("membrane_peel") == peel
