@@ -23,6 +23,14 @@ Vec3 = tuple[float, float, float]
 _NO_WRENCH = (0.0,) * 6
 
 
+# What a script may ask of a hand (docs/safety.md, "Input bounds"): farther, faster, longer or
+# harder than this is a typo, not an experiment, and the trajectory generator fails on it.
+REACH_M = 2.0  # any coordinate or displacement (m)
+SPEED_M_S = 10.0  # a move's speed (m/s)
+SEGMENT_S = 86400.0  # a segment's duration (s)
+PUSH_N = 100.0  # a push's force per axis (N)
+
+
 @dataclass(frozen=True)
 class HandParams:
     """stiffness (N/m) and damping (N s/m) of the hand holding the handle; tremor_amplitude (m,
@@ -38,8 +46,16 @@ class HandParams:
     max_jerk: float = 1.0
 
     def __post_init__(self) -> None:
-        check_fields(self, "operator.hand", ("stiffness", "damping", "tremor_amplitude", "reaction_delay"))
-        check_fields(self, "operator.hand", ("max_velocity", "max_acceleration", "max_jerk"), strict=True)
+        # Upper bounds an order of magnitude past any human hand (docs/safety.md, "Input
+        # bounds"): beyond them a number is a typo, and 1e308 N/m overflows the spring to NaN.
+        hand = "operator.hand"
+        check_fields(self, hand, ("stiffness",), high=1e4)
+        check_fields(self, hand, ("damping",), high=1e3)
+        check_fields(self, hand, ("tremor_amplitude",), high=1e-3)
+        check_fields(self, hand, ("reaction_delay",), high=2.0)
+        check_fields(self, hand, ("max_velocity",), strict=True, high=SPEED_M_S)
+        check_fields(self, hand, ("max_acceleration",), strict=True, high=1e3)
+        check_fields(self, hand, ("max_jerk",), strict=True, high=1e6)
 
 
 @dataclass(frozen=True)
@@ -228,30 +244,44 @@ class Script:
         return segments
 
 
+def _bounded(reader: Reader, value: object, key: str, bound: float, unit: str) -> np.ndarray:
+    """A 3-vector whose components are within +-bound (unit)."""
+    vector = reader.vector(value, key, unit=unit)
+    if np.max(np.abs(vector)) > bound:
+        raise reader.fail(key, value, f"components within +-{bound:g} {unit}")
+    return vector
+
+
+def _duration(reader: Reader, value: object, key: str) -> float:
+    return reader.number(value, key, minimum=0.0, maximum=SEGMENT_S, unit="s")
+
+
 def _timed(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
-    return ScriptStep(kind, duration=reader.number(entry[kind], f"{key}.{kind}", minimum=0.0))
+    return ScriptStep(kind, duration=_duration(reader, entry[kind], f"{key}.{kind}"))
 
 
 def _push(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
-    duration = reader.number(entry.get("duration", 1.0), f"{key}.duration", minimum=0.0)
-    return ScriptStep("push", duration=duration, force=reader.vector(entry["push"], f"{key}.push"))
+    duration = _duration(reader, entry.get("duration", 1.0), f"{key}.duration")
+    return ScriptStep(
+        "push", duration=duration, force=_bounded(reader, entry["push"], f"{key}.push", PUSH_N, "N")
+    )
 
 
 def _move(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
     speed = entry.get("speed")
     if speed is not None:
-        speed = reader.number(speed, f"{key}.speed", positive=True, unit="m/s")
+        speed = reader.number(speed, f"{key}.speed", positive=True, maximum=SPEED_M_S, unit="m/s")
     value = entry[kind]
     if kind == "follow":
         points = reader.sequence(value, f"{key}.follow", "[x, y, z] points", empty=False)
-        targets = tuple(reader.vector(p, f"{key}.follow[{j}]") for j, p in enumerate(points))
+        targets = tuple(_bounded(reader, p, f"{key}.follow[{j}]", REACH_M, "m") for j, p in enumerate(points))
         return ScriptStep(kind, speed=speed, points=targets)
     if kind != "peel":
-        return ScriptStep(kind, speed=speed, vector=reader.vector(value, f"{key}.{kind}", unit="m"))
+        return ScriptStep(kind, speed=speed, vector=_bounded(reader, value, f"{key}.{kind}", REACH_M, "m"))
     direction = reader.direction(value, f"{key}.peel")
     if "distance" not in entry:
         raise reader.fail(f"{key}.distance", None, "a distance (m): how far to peel")
-    distance = reader.number(entry["distance"], f"{key}.distance", minimum=0.0, unit="m")
+    distance = reader.number(entry["distance"], f"{key}.distance", minimum=0.0, maximum=REACH_M, unit="m")
     return ScriptStep(kind, speed=speed, vector=direction, distance=distance)
 
 

@@ -243,3 +243,48 @@ def test_reader_messages_keep_the_form_file_key_value_expected() -> None:
     with pytest.raises(ConfigError, match=r"t\.n: got 2\.0, expected a number <= 1"):
         reader.number(2.0, "t.n", maximum=1.0)
     assert reader.cycles(0.05, "t", 500.0) == 25
+
+
+# What a review found after the first round: values read nowhere, or read and never bounded.
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"session.name": [1, 2]}, r"session\.name: got \[1, 2\], expected a non-empty string"),
+        ({"session.name": "../../x"}, r"session\.name: got '\.\./\.\./x', expected letters, digits"),
+        ({"session.duration": 1e300}, r"session\.duration: got 1e\+300, expected at most 86400 s"),
+        ({"operator.hand": {"stiffness": 1e308}}, r"operator\.hand\.stiffness: .*<= 10000"),
+        ({"operator.script": [{"move_by": [0, 0, -1e308]}]}, r"script\[0\]\.move_by: .*within \+-2 m"),
+        (
+            {"operator.script": [{"hold": 1e308}]},
+            r"script\[0\]\.hold: got 1e\+308, expected a number <= 86400",
+        ),
+        ({"operator.script": [{"move_by": [0, 0, 0.01], "speed": 1e308}]}, r"script\[0\]\.speed: .*<= 10"),
+        ({"sim": []}, r"sim: got \[\], expected a mapping"),
+        ({"scaling": 0}, r"scaling: got 0, expected a mapping"),
+        ({"master": {"device": "Nope"}}, r"master: .*no master section: it is teleoperation's"),
+    ],
+    ids=[
+        "name-list",
+        "name-path",
+        "duration",
+        "hand",
+        "move_by",
+        "hold",
+        "speed",
+        "sim",
+        "scaling",
+        "master",
+    ],
+)
+def test_what_the_review_found_is_refused(tmp_path, capsys, changes, message) -> None:
+    path = session_variant(tmp_path, "membrane_peel", changes)
+    with pytest.raises(ConfigError, match=message):
+        load_session(path)
+    refused(path, tmp_path, capsys)
+
+
+def test_a_fixture_file_given_to_run_is_named_as_one(tmp_path, capsys) -> None:
+    path = SESSIONS.parent / "fixtures" / "floor.yaml"
+    assert main(["run", str(path), "--trace", str(tmp_path / "never.rrd")]) == EXIT_INVALID
+    output = capsys.readouterr().err
+    assert "this is a fixture file" in output and "Traceback" not in output

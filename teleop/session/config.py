@@ -10,6 +10,7 @@ whole divisors (master loop, controller) of the tick rate. They are read first a
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,6 +40,12 @@ _SESSION_KEYS = (
     "controller_rate_hz",
 )
 _SECTIONS = ("session", "sim", "scaling", "controller", "operator", "master", "mapping", "fixtures", "faults")
+_TELEOP_ONLY = ("master", "mapping", "fixtures")
+# The longest run a session may ask for (s): one day. Traces are held in memory until the end
+# (about 1.4 MB per simulated second for the peel), so longer runs cannot be written today.
+MAX_DURATION_S = 86400.0
+# A session's name names its default trace file (out/<name>.rrd): letters, digits, - _ . only.
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 
 
 @dataclass(frozen=True)
@@ -187,8 +194,41 @@ def _head(reader: Reader, document: dict) -> tuple[dict, str, float, int]:
     head = reader.mapping(document.get("session"), "session", (), _SESSION_KEYS, none_is_empty=True)
     mode = reader.enum(head.get("mode", "cooperative"), "session.mode", ("cooperative", "teleop"))
     duration = reader.seconds(head.get("duration", 10.0), "session.duration", positive=True)
+    if duration > MAX_DURATION_S:
+        raise reader.fail("session.duration", duration, f"at most {MAX_DURATION_S:g} s (one day)")
     seed = reader.integer(head.get("seed", 0), "session.seed", minimum=0)
     return head, mode, duration, seed
+
+
+def _name(reader: Reader, head: dict, file: str) -> str:
+    """The session's name (default: the file's stem), fit to name its trace file."""
+    name = reader.string(head.get("name", Path(file).stem), "session.name")
+    if not _NAME.fullmatch(name):
+        raise reader.fail("session.name", name, "letters, digits, '-', '_' and '.' (at most 100)")
+    return name
+
+
+def _sections(reader: Reader, document: object, mode: str) -> dict:
+    """The document's sections, each a mapping (null: empty); a fixture file or a cooperative
+    session with teleoperation's sections is refused, not run on defaults."""
+    if isinstance(document, dict) and isinstance(document.get("fixtures"), list):
+        raise reader.fail(
+            "fixtures", "[...]", "a session file: this is a fixture file (name it in fixtures.file)"
+        )
+    if not isinstance(document, dict):
+        raise reader.fail("<top level>", document, f"a mapping with {', '.join(_SECTIONS)}")
+    reader.mapping(document, "", (), _SECTIONS)
+    for section in _SECTIONS[:-1]:  # all but faults, a list its own reader checks
+        value = document.get(section)
+        if value is not None and not isinstance(value, dict):
+            raise reader.fail(section, value, "a mapping")
+    if mode == "cooperative":  # (an unknown mode is refused by the session section's reader)
+        for section in _TELEOP_ONLY:
+            if section in document:
+                raise reader.fail(
+                    section, "{...}", f"no {section} section: it is teleoperation's, the mode is {mode}"
+                )
+    return {section: document.get(section) or {} for section in _SECTIONS}
 
 
 def _check_phantom_needs(reader: Reader, controller: ControllerConfig, sim: SimConfig) -> None:
@@ -213,29 +253,30 @@ def _rates(reader: Reader, head: dict, sim: SimConfig) -> tuple[Rates, int, int,
     return rates, master_every, control_every, substeps
 
 
+def _has_head(document: object) -> bool:
+    return isinstance(document, dict) and isinstance(document.get("session"), dict)
+
+
 def _read_session(path: str | Path) -> SessionConfig:
     file = str(path)
     reader = Reader(file)
     document = read_yaml(path)
-    if not isinstance(document, dict):
-        raise reader.fail("<top level>", document, f"a mapping with {', '.join(_SECTIONS)}")
-    reader.mapping(document, "", (), _SECTIONS)
-    head, mode, duration, seed = _head(reader, document)
-    sim = parse_sim(document.get("sim") or {}, file)
+    mode = document.get("session", {}).get("mode", "cooperative") if _has_head(document) else "cooperative"
+    sections = _sections(reader, document, mode)
+    head, mode, duration, seed = _head(reader, sections)
+    sim = parse_sim(sections["sim"], file)
     rates, master_every, control_every, substeps = _rates(reader, head, sim)
     if sim.world.timestep != TICK_S / substeps:
         sim = dataclasses.replace(sim, world=dataclasses.replace(sim.world, timestep=TICK_S / substeps))
-    scaling = parse_scaling(document.get("scaling") or {}, file, rates=rates)
+    scaling = parse_scaling(sections["scaling"], file, rates=rates)
     if scaling.mode != mode:
         raise reader.fail("scaling.mode", scaling.mode, f"the session's mode, {mode}")
-    controller = parse_controller(document.get("controller") or {}, file)
+    controller = parse_controller(sections["controller"], file)
     _check_phantom_needs(reader, controller, sim)
-    operator = reader.mapping(
-        document.get("operator"), "operator", ("script",), ("hand",), none_is_empty=True
-    )
+    operator = reader.mapping(sections["operator"], "operator", ("script",), ("hand",), none_is_empty=True)
     return SessionConfig(
         teleop=_teleop_sections(reader, document, rates) if mode == "teleop" else None,
-        name=head.get("name", Path(file).stem),
+        name=_name(reader, head, file),
         mode=mode,
         duration=duration,
         seed=seed,
