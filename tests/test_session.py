@@ -335,3 +335,30 @@ def test_teleop_check_accepts_every_shipped_config(capsys: pytest.CaptureFixture
     assert len(shipped) >= 10
     assert main(["check", *map(str, shipped)]) == 0
     assert capsys.readouterr().out.count("OK ") == len(shipped)
+
+
+def test_a_pipeline_that_fails_to_start_still_closes_the_trace_and_the_physics(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import pybullet
+
+    from teleop.session import runner
+
+    built, build = [], runner.build_session
+
+    def keep(*args, **kwargs):
+        built.append(build(*args, **kwargs))
+        return built[-1]
+
+    class Broken:
+        def __init__(self, session) -> None:
+            raise RuntimeError("broken pipeline")
+
+    monkeypatch.setattr(runner, "build_session", keep)
+    monkeypatch.setitem(runner.PIPELINES, "cooperative", Broken)
+    trace = tmp_path / "broken.rrd"
+    with pytest.raises(RuntimeError, match="broken pipeline"):
+        run_session(load_session(PEEL), trace, duration=0.1)
+    assert read_trace(trace) is not None and trace.stat().st_size > 0  # closed: a readable file
+    client = built[0].world.client_id
+    assert not pybullet.getConnectionInfo(physicsClientId=client)["isConnected"]

@@ -5,8 +5,6 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import numpy as np
-
 from compliance import FixtureSet
 from haptics import MasterLoop, PassivityController, SafetyLayer, SimulatedMaster
 from scaling import LimitParams
@@ -126,6 +124,5 @@ class Session:
         start = self.master.device.measured_cp()[0] if self.master is not None else self.robot.tip_point()
         self.operator = ScriptedOperator(config.script.place(start), start, config.hand, seed, TICK_S)
         self.tissue = self.slave.tissue
-        self.model = kinematics.model  # the commanded q below is a configuration of this model
-        self.q = self.robot.measured_jp()
-        self.target_tip = np.zeros(6)  # the tip target (twist x controller period), in place
+        self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model
+        self.physics_steps = 0  # counted when the run ends

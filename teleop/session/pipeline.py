@@ -7,6 +7,7 @@ A mode is a subclass whose `tick(k)` reads top to bottom in its documented order
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -34,15 +35,18 @@ class Pipeline:
         self._step_angular = (config.sim.max_tip_angular_speed * period) ** 2
         self.last_cycle = 0  # the tick of the last controller cycle
         self.status_code = 0.0
-        dof = len(session.q)
+        # The commanded configuration: its one owner. The robot's servo interpolates toward it.
+        self.q = self.robot.measured_jp()
+        self.target_tip = np.zeros(6)  # the tip target (twist x controller period), in place
+        dof = len(self.q)
         self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
-        self.twist_values: list[float] | tuple[float, ...] = [0.0] * 6
+        self.twist_values: tuple[float, ...] = (0.0,) * 6
         self.tissue = session.tissue
         self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
         self.faults_seen = 0  # the tissue's failures (tears) already reported
         self.boundaries = session.boundaries
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
-        self._target = Targets(tip=session.target_tip)  # the tip target updated in place
+        self._target = Targets(tip=self.target_tip)  # the tip target updated in place
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -68,8 +72,7 @@ class Pipeline:
             return
         self.last_cycle = k
         self.supervisor.slave_cycle(k, 0, self.control_every)
-        session = self.session
-        solution = session.controller.step(session.q, self._target)
+        solution = self.session.controller.step(self.q, self._target)
         self.solution = solution
         if self.boundaries:
             self.clearance_row = (min(boundary.clearance for boundary in self.boundaries),)
@@ -82,8 +85,8 @@ class Pipeline:
         self.supervisor.solved(k, solution.status, dq is not None)
         if dq is not None:
             # The joint bounds of the QP keep q within the limits (the robot checks it).
-            session.q = pin.integrate(session.model, session.q, dq)
-            self.robot.interpolate_jp(session.q, self.servo_steps)
+            self.q = pin.integrate(self.session.model, self.q, dq)
+            self.robot.interpolate_jp(self.q, self.servo_steps)
 
     def bounded(self, k: int, dq: np.ndarray) -> np.ndarray | None:
         """The joint step within the robot's tip speed bound (None if it is not finite):
@@ -135,7 +138,8 @@ class Pipeline:
             *self.clearance_row,
         )
 
-    def set_target(self, twist: np.ndarray | tuple[float, ...]) -> None:
-        """The controller's tip target: the twist over one controller period."""
-        np.multiply(twist, self.session.control_dt, out=self.session.target_tip)
-        self.twist_values = twist if isinstance(twist, tuple) else twist.tolist()
+    def set_target(self, twist: Sequence[float]) -> None:
+        """The controller's tip target: the twist (6 values, m/s and rad/s) over one controller
+        period."""
+        np.multiply(twist, self.session.control_dt, out=self.target_tip)
+        self.twist_values = tuple(twist)

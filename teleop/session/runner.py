@@ -53,12 +53,12 @@ def run_session(
     admission = _admission(config, unchecked)
     ticks = round((duration or config.duration) / TICK_S)
     session = build_session(config, trace_path, seed=seed, ticks=ticks, admission=admission, watched=watched)
-    pipeline = PIPELINES[config.mode](session)  # the mode, chosen once
-    if record is not None:
-        record.update(session.trace.channels)
     tick = 0
     wall_start = time.perf_counter()
     try:
+        pipeline = PIPELINES[config.mode](session)  # the mode, chosen once
+        if record is not None:
+            record.update(session.trace.channels)
         for tick in range(ticks):
             pipeline.tick(tick)
             if progress is not None and tick % 500 == 0:
@@ -95,15 +95,20 @@ def _admission(config: SessionConfig, unchecked: bool) -> Admission:
 
 
 def _finish(session: Session, tick: int) -> None:
-    """Constant channels, the episodes' events, the trace file; the PyBullet client closed."""
-    limit = session.config.scaling.limit
-    session.channels["scaling/force_limit"][:tick] = limit.f_max if limit else np.nan  # written once
-    if session.paths:  # the tip's distance to the nearest of the guided paths, from its positions
-        tips = session.trace.channels["tip/position"][:tick]
-        distances = np.min([distance_to_polyline(tips, path) for path in session.paths], axis=0)
-        session.channels["task/path_distance"][:tick, 0] = distances
-    for event in session.supervisor.log.events:
-        session.trace.event(event.tick, event.text, event.level)
-    session.trace.close(tick)
-    session.physics_steps = session.world.steps
-    session.world.close()
+    """Constant and derived channels, the episodes' events, the trace file; the PyBullet client
+    closed, whatever fails on the way."""
+    try:
+        limit = session.config.scaling.limit
+        session.channels["scaling/force_limit"][:tick] = limit.f_max if limit else np.nan  # written once
+        if session.paths:  # the tip's distance to the nearest guided path, from its positions
+            tips = session.trace.channels["tip/position"][:tick]
+            distances = np.min([distance_to_polyline(tips, path) for path in session.paths], axis=0)
+            session.channels["task/path_distance"][:tick, 0] = distances
+        for event in session.supervisor.log.events:
+            session.trace.event(event.tick, event.text, event.level)
+    finally:
+        try:
+            session.trace.close(tick)
+        finally:
+            session.physics_steps = session.world.steps
+            session.world.close()
