@@ -362,3 +362,12 @@ def test_a_pipeline_that_fails_to_start_still_closes_the_trace_and_the_physics(
     assert read_trace(trace) is not None and trace.stat().st_size > 0  # closed: a readable file
     client = built[0].world.client_id
     assert not pybullet.getConnectionInfo(physicsClientId=client)["isConnected"]
+
+
+def test_a_session_without_a_membrane_reports_no_tears_rather_than_zero(tmp_path: Path) -> None:
+    summary = run_session(
+        load_session(ROOT / "configs" / "sessions" / "skull_path_tracing.yaml"),
+        tmp_path / "s.rrd",
+        duration=0.05,
+    )
+    assert summary["tears"] is None and summary["peeled_length_m"] is None

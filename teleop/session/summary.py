@@ -32,8 +32,8 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "max_tracking_error_m": supervisor.max_tracking_error if config.teleop is not None else None,
         "spring_speed_m_s": session.admission.spring_speed,
         "force_loop_gain_margin": None if margin is None else round(margin, 3),
-        "tears": 0,
-        "peeled_length_m": 0.0,
+        "tears": None,  # null unless the tissue can tear or peel: a slab reports none, not 0
+        "peeled_length_m": None,
         **(tissue.summary() if tissue is not None else {}),
         "controller_failures": pipeline.failures,
         "physics_steps": session.physics_steps,
