@@ -5,34 +5,17 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from compliance import FixtureSet
-from haptics import MasterLoop, PassivityController, SafetyLayer, SimulatedMaster
+import numpy as np
+
 from scaling import LimitParams
 from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
 from teleop.fault_schedule import FaultSchedule
-from teleop.mapping import TeleopMapping
-from teleop.session.channels import TELEOP_FRAME, frame_layout, series_names
+from teleop.session.channels import frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
-
-
-class Master:
-    """The teleoperation master: the device, its safety layer, passivity and loop, the mapping."""
-
-    def __init__(self, config: SessionConfig, supervisor: Supervisor) -> None:
-        teleop = config.teleop
-        self.device = SimulatedMaster(teleop.device, teleop.dynamics, TICK_S)
-        self.device.enable()
-        self.safety = SafetyLayer(teleop.device, teleop.safety, TICK_S, supervisor.log)
-        self.passivity = PassivityController(
-            teleop.passivity, teleop.device.max_damping, config.master_every * TICK_S
-        )
-        self.fixtures = teleop.fixtures or FixtureSet([])
-        self.loop = MasterLoop(self.device, self.fixtures, self.safety, teleop.kept_updated, self.passivity)
-        self.mapping = TeleopMapping(teleop.mapping)
 
 
 def build_session(
@@ -51,9 +34,11 @@ def build_session(
 
 
 class Session:
-    """The world and robot, controller, scaler, operator, trace, supervisor and (teleoperated)
-    master of one run. A failure while building leaves a trace with the error event and no
-    PyBullet client behind."""
+    """What every mode of a run is made of: the world and robot, the tissue, the controller, the
+    speed bound, the trace and its mode-independent channels, the supervisor and the fault
+    schedule. The mode's own parts (the scaler, a master, where the hand holds) are its
+    pipeline's. A failure while building leaves a trace with the error event and no PyBullet
+    client behind."""
 
     def __init__(
         self,
@@ -80,28 +65,15 @@ class Session:
             if self.slave is not None:
                 self.slave.world.close()
             raise
-        self.trace.names.update(self._names())
+        self.trace.names.update(series_names(self.tissue))
         self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries)))
-        self.teleop_frame = self.trace.frame(TELEOP_FRAME) if config.teleop is not None else None
-        self.channels = {name: self.trace.channel(name, width) for name, width in self._widths().items()}
+        widths = {"scaling/force_limit": 1, **({"task/path_distance": 1} if self.paths else {})}
+        self.channels = {name: self.trace.channel(name, width) for name, width in widths.items()}
 
-    def _names(self) -> dict[str, list[str]]:
-        teleop = self.config.teleop
-        names = series_names(self.tissue)
-        if teleop is None or teleop.fixtures is None:
-            return names
-        fixtures = list(teleop.fixtures.names)
-        return {**names, "fixtures/remaining_cycles": fixtures, "fixtures/enabled": fixtures}
-
-    def _widths(self) -> dict[str, int]:
-        teleop = self.config.teleop
-        widths = {"scaling/force_limit": 1}
-        if self.paths:
-            widths["task/path_distance"] = 1  # written at the end, from the tip's positions
-        count = len(teleop.fixtures) if teleop is not None and teleop.fixtures is not None else 0
-        if count:
-            widths["fixtures/remaining_cycles"] = widths["fixtures/enabled"] = count
-        return widths
+    def operator_from(self, start: np.ndarray) -> ScriptedOperator:
+        """The scripted hand, its script placed at `start` (m, world): where the hand holds."""
+        config = self.config
+        return ScriptedOperator(config.script.place(start), start, config.hand, self.seed, TICK_S)
 
     def _build(self, config: SessionConfig, sim, seed: int, admission: Admission) -> None:
         self.slave = sim.build()
@@ -117,12 +89,7 @@ class Session:
         constraints = self.controller.constraints
         self.boundaries = tuple(c for c in constraints if c.measures_clearance)
         self.paths = tuple(path for path in (c.path() for c in constraints) if path is not None)
-        speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
-        scale = config.teleop.mapping.scale if config.teleop is not None else 0.2
-        self.scaler = config.scaling.build(speed, admission.spring_speed, scale)
-        self.master = Master(config, self.supervisor) if config.teleop is not None else None
-        start = self.master.device.measured_cp()[0] if self.master is not None else self.robot.tip_point()
-        self.operator = ScriptedOperator(config.script.place(start), start, config.hand, seed, TICK_S)
+        self.speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
         self.tissue = self.slave.tissue
         self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model
         self.physics_steps = 0  # counted when the run ends

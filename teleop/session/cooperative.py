@@ -27,7 +27,8 @@ from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS,
 
 class CooperativePipeline(Pipeline):
     def __init__(self, session: Session) -> None:
-        super().__init__(session)
+        scaler = session.config.scaling.build(session.speed, session.admission.spring_speed)
+        super().__init__(session, scaler, session.robot.tip_point())  # the hand holds the handle
         self.previous_tip = self.robot.tip_xyz()
         self.rate = 1.0 / TICK_S
         self.handle_misses = 0

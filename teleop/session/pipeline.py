@@ -12,6 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from scaling import CooperativeScaler, TeleopScaler
 from teleop.controller import ControlSolution, SolveStatus, Targets
 from teleop.session.build import Session
 from teleop.session.channels import STATUS_CODE
@@ -19,11 +20,15 @@ from teleop.session.stopwatch import Stopwatch
 
 
 class Pipeline:
-    def __init__(self, session: Session) -> None:
+    def __init__(
+        self, session: Session, scaler: CooperativeScaler | TeleopScaler, hand_start: np.ndarray
+    ) -> None:
+        """`scaler`: the mode's; `hand_start` (m, world): where the operator's hand holds."""
         self.session = session
         config = session.config
-        self.slave, self.robot, self.scaler = session.slave, session.robot, session.scaler
-        self.supervisor, self.schedule, self.operator = session.supervisor, session.schedule, session.operator
+        self.slave, self.robot, self.scaler = session.slave, session.robot, scaler
+        self.supervisor, self.schedule = session.supervisor, session.schedule
+        self.operator = session.operator_from(hand_start)
         self.master_every, self.control_every = config.master_every, config.control_every
         self.substeps = config.physics_substeps
         self.servo_steps = config.control_every * config.physics_substeps

@@ -56,7 +56,7 @@ def run_session(
     tick = 0
     wall_start = time.perf_counter()
     try:
-        pipeline = PIPELINES[config.mode](session)  # the mode, chosen once
+        pipeline = _start(session)
         if record is not None:
             record.update(session.trace.channels)
         for tick in range(ticks):
@@ -72,6 +72,15 @@ def run_session(
         wall = time.perf_counter() - wall_start
         _finish(session, tick)
     return summary(session, pipeline, tick, wall)
+
+
+def _start(session: Session) -> Pipeline:
+    """The mode's pipeline, chosen once, with its own parts (a set-up failure is an event)."""
+    try:
+        return PIPELINES[session.config.mode](session)
+    except BaseException as exc:
+        session.trace.event(0, f"set-up failed: {type(exc).__name__}: {exc}", "ERROR")
+        raise
 
 
 def _admission(config: SessionConfig, unchecked: bool) -> Admission:

@@ -24,12 +24,15 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from haptics import Buttons
-from teleop.mapping import MappingState
+from compliance import FixtureSet
+from haptics import Buttons, MasterLoop, PassivityController, SafetyLayer, SimulatedMaster
+from teleop.mapping import MappingState, TeleopMapping
 from teleop.session.build import Session
-from teleop.session.config import TICK_S
+from teleop.session.channels import TELEOP_FRAME
+from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.pipeline import Pipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
+from teleop.supervision import Supervisor
 
 _EYE = np.eye(3)
 _NAN3 = np.full(3, math.nan)
@@ -38,10 +41,30 @@ _HOLD6 = (0.0,) * 6
 _STATE_CODE = {MappingState.CLUTCHED: 0.0, MappingState.ENGAGED: 1.0, MappingState.HELD: 2.0}
 
 
+class Master:
+    """The teleoperation master: the device, its safety layer, passivity and loop, the mapping."""
+
+    def __init__(self, config: SessionConfig, supervisor: Supervisor) -> None:
+        teleop = config.teleop
+        self.device = SimulatedMaster(teleop.device, teleop.dynamics, TICK_S)
+        self.device.enable()
+        self.safety = SafetyLayer(teleop.device, teleop.safety, TICK_S, supervisor.log)
+        self.passivity = PassivityController(
+            teleop.passivity, teleop.device.max_damping, config.master_every * TICK_S
+        )
+        self.fixtures = teleop.fixtures or FixtureSet([])
+        self.loop = MasterLoop(self.device, self.fixtures, self.safety, teleop.kept_updated, self.passivity)
+        self.mapping = TeleopMapping(teleop.mapping)
+
+
 class TeleopPipeline(Pipeline):
     def __init__(self, session: Session) -> None:
-        super().__init__(session)
-        master = session.master
+        config = session.config
+        master = Master(config, session.supervisor)
+        scaler = config.scaling.build(
+            session.speed, session.admission.spring_speed, config.teleop.mapping.scale
+        )
+        super().__init__(session, scaler, master.device.measured_cp()[0])  # the hand holds the master
         self.device, self.loop, self.mapping = master.device, master.loop, master.mapping
         self.passivity, self.fixtures = master.passivity, master.fixtures
         self.stall = session.config.teleop.updater_stall
@@ -50,8 +73,19 @@ class TeleopPipeline(Pipeline):
         self.command = np.zeros(6)
         self.holding = False  # a fault holds the slave: re-anchor when it clears
         self.fresh = False  # a valid tip sample came since the last master cycle
-        self.channels = session.channels
-        self.fixture_count = len(self.fixtures) if session.config.teleop.fixtures is not None else 0
+        self.frame = session.trace.frame(TELEOP_FRAME)
+        self.fixture_count = len(self.fixtures) if config.teleop.fixtures is not None else 0
+        self.channels = self._fixture_channels(session) if self.fixture_count else {}
+
+    def _fixture_channels(self, session: Session) -> dict:
+        """Each fixture's remaining cycles and whether it is enabled, a column per fixture."""
+        names = list(self.fixtures.names)
+        trace = session.trace
+        trace.names.update({"fixtures/remaining_cycles": names, "fixtures/enabled": names})
+        return {
+            entity: trace.channel(entity, len(names))
+            for entity in ("fixtures/remaining_cycles", "fixtures/enabled")
+        }
 
     def tick(self, k: int) -> None:
         robot, device, watch = self.robot, self.device, self.watch
@@ -143,7 +177,7 @@ class TeleopPipeline(Pipeline):
     def record_master(self, k: int, master_position, master_rotation, desired_position, tip_xyz) -> None:
         """The tick's row of teleoperation's every-tick channels (`channels.TELEOP_FRAME`)."""
         loop, mapping, passivity = self.loop, self.mapping, self.passivity
-        self.session.teleop_frame[k] = (
+        self.frame[k] = (
             *master_position,
             *loop.command_before_safety,
             *self.command,
