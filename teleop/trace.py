@@ -6,7 +6,8 @@ session that raises still leaves a complete, readable trace.
 
 Fixed entity paths for tools that read traces: `tissue/force` (true force on the tissue, N)
 and `tip/force_sensed` (the sensor reading, N), on the `sim_time` (duration) and `tick`
-(sequence) timelines.
+(sequence) timelines; `session/name` (static text, when the recorder was given one) names the
+session that wrote the trace.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 APPLICATION = "vfteleop"
+SESSION_ENTITY = "session/name"
 
 
 def force_analysis_blueprint() -> rrb.Blueprint:
@@ -53,12 +55,21 @@ class TraceRecorder:
     """Preallocated channels (entity path -> (capacity, width) float array) and events.
 
     The file is created (empty) by the constructor, so a path that cannot be written fails
-    before a session runs rather than after it (TraceWriteError)."""
+    before a session runs rather than after it (TraceWriteError). `session`, the name of the
+    session recorded, is written as the static text `session/name` (read_session_name)."""
 
     def __init__(
-        self, path: str | Path, capacity: int, dt: float, names: dict[str, list[str]] | None = None
+        self,
+        path: str | Path,
+        capacity: int,
+        dt: float,
+        names: dict[str, list[str]] | None = None,
+        session: str | None = None,
     ) -> None:
+        if session is not None and (not isinstance(session, str) or not session.strip()):
+            raise ValueError(f"trace {path}: session name {session!r}: expected a non-empty string")
         self.path = Path(path)
+        self.session = session
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with open(self.path, "ab"):
@@ -103,6 +114,8 @@ class TraceRecorder:
         recording = rr.RecordingStream(APPLICATION, recording_id=str(uuid.uuid4()), send_properties=False)
         recording.set_log_time_enabled(False)
         recording.save(self.path, default_blueprint=force_analysis_blueprint())
+        if self.session is not None:
+            recording.log(SESSION_ENTITY, rr.TextDocument(self.session), static=True)
         index = np.arange(ticks)
         times = [rr.TimeColumn("tick", sequence=index), rr.TimeColumn("sim_time", duration=index * self.dt)]
         for entity, buffer in self.channels.items():
@@ -176,3 +189,14 @@ def read_events(path: str | Path) -> list[tuple[int, str]]:
             for t, text in zip(ticks, texts, strict=True)
         )
     return sorted(events)
+
+
+def read_session_name(path: str | Path) -> str | None:
+    """The session name a trace records (`session/name`); None for a trace written without one."""
+    for chunk in _chunks(path):
+        if chunk.entity_path != f"/{SESSION_ENTITY}" or not chunk.is_static:
+            continue
+        texts = chunk.to_record_batch().column("TextDocument:text").to_pylist()
+        if texts:
+            return texts[-1][0] if isinstance(texts[-1], list) else texts[-1]
+    return None
