@@ -10,7 +10,7 @@ import pytest
 from teleop.cli import main
 from teleop.report import summarize, write_report
 from teleop.session import SessionConfigError, load_session, run_session
-from teleop.trace import TraceWriteError, read_events, read_trace
+from teleop.trace import TraceWriteError, read_events, read_session_name, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
@@ -52,6 +52,7 @@ def test_trace_reads_back_as_recorded(peel_runs) -> None:
         np.testing.assert_array_equal(ticks, np.arange(len(buffer)))
         np.testing.assert_array_equal(values, buffer)  # bit for bit
     assert {"tissue/force", "tip/force_sensed"} <= set(channels)
+    assert read_session_name(limited["trace"]) == "membrane_peel"  # the report's titles use it
 
 
 def test_a_session_that_raises_leaves_a_readable_trace(tmp_path: Path) -> None:

@@ -53,7 +53,7 @@ class Session:
         the run is without limiting)."""
         self.config, self.seed, self.ticks, self.admission = config, seed, ticks, admission
         sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
-        self.trace = TraceRecorder(trace_path, ticks, TICK_S)  # first: checks the path
+        self.trace = TraceRecorder(trace_path, ticks, TICK_S, session=config.name)  # first: checks the path
         self.supervisor = Supervisor(watched_limit, TICK_S, config.mode)
         self.schedule = FaultSchedule(config.faults, TICK_S)
         self.slave = None
