@@ -56,6 +56,11 @@ class Pipeline:
     def tick(self, k: int) -> None:
         raise NotImplementedError
 
+    def max_tracking_error(self) -> float | None:
+        """The largest master-to-slave tracking error (m) of the run; None where the mode has no
+        master to track."""
+        return None
+
     def inject(self, k: int) -> None:
         """The fault schedule's state at this tick, applied to the sensors."""
         schedule = self.schedule

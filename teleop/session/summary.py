@@ -29,7 +29,7 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "peak_tip_force_n": peak,
         "tip_force_limit_n": limit.f_max if limit else None,
         "max_sensed_force_over_limit": supervisor.max_sensed_force / watched if watched else None,
-        "max_tracking_error_m": supervisor.max_tracking_error if config.teleop is not None else None,
+        "max_tracking_error_m": pipeline.max_tracking_error(),
         "spring_speed_m_s": session.admission.spring_speed,
         "force_loop_gain_margin": None if margin is None else round(margin, 3),
         "tears": None,  # null unless the tissue can tear or peel: a slab reports none, not 0

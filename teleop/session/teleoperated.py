@@ -131,6 +131,9 @@ class TeleopPipeline(Pipeline):
             self.pressed = buttons
         return hand
 
+    def max_tracking_error(self) -> float:
+        return self.supervisor.max_tracking_error
+
     def clutch(self, k: int, master_position, master_rotation, tip, tip_rotation) -> None:
         """The mapping's transitions on the device's clutch button, as with a real master."""
         mapping, pressed = self.mapping, self.device.buttons().clutch
