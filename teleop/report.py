@@ -93,6 +93,19 @@ def force_limit(trace: Trace) -> float | None:
     return float(value[0]) if value.size else None
 
 
+def _legend_outside(axis, fontsize: int = 8) -> None:
+    """The legend right of the plot, where it hides no data."""
+    axis.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=fontsize, borderaxespad=0.0)
+
+
+def _time_axis(axis, time: np.ndarray) -> None:
+    """A time axis spanning the data, the legend outside, a light grid."""
+    if len(time) > 1:
+        axis.set_xlim(time[0], time[-1])
+    _legend_outside(axis)
+    axis.grid(alpha=0.3)
+
+
 # --- tissue force with the limit (every trace) -------------------------------------------------
 
 
@@ -204,10 +217,7 @@ def draw_tissue_force(trace: Trace, figure: Figure) -> None:
         axis.axhline(limit * 1e3, color="k", ls="--", lw=1.0, label=f"limit {limit * 1e3:g} mN")
     title = f"Tissue force: {trace.session}" if trace.session else "Tissue force"
     axis.set(xlabel="time [s]", ylabel="force [mN]", title=title)
-    if len(time) > 1:
-        axis.set_xlim(time[0], time[-1])
-    axis.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
-    axis.grid(alpha=0.3)
+    _time_axis(axis, time)
     if list_axis is not None:
         figure.tight_layout()  # the axis' final width, which the event numbers are spaced by
         draw_events(trace, axis, list_axis, columns)
@@ -294,10 +304,7 @@ def draw_path_distance(trace: Trace, figure: Figure) -> None:
             (mean - sd) * 1e3, (mean + sd) * 1e3, color="k", alpha=0.1, label=f"SD {sd * 1e3:.3f} mm"
         )
     axis.set(xlabel="time [s]", ylabel="distance [mm]", title="Tip distance to the path")
-    if len(time) > 1:
-        axis.set_xlim(time[0], time[-1])
-    axis.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
-    axis.grid(alpha=0.3)
+    _time_axis(axis, time)
 
 
 def path_distance_figures(trace: Trace) -> Figures:
@@ -332,10 +339,7 @@ def draw_clearance(trace: Trace, figure: Figure) -> None:
             bbox={"boxstyle": "round", "fc": "white", "ec": "0.6", "alpha": 0.9},
         )
     axis.set(xlabel="time [s]", ylabel="clearance [mm]", title="Shaft clearance to the anatomy")
-    if len(time) > 1:
-        axis.set_xlim(time[0], time[-1])
-    axis.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
-    axis.grid(alpha=0.3)
+    _time_axis(axis, time)
 
 
 def clearance_figures(trace: Trace) -> Figures:
@@ -383,7 +387,7 @@ def draw_master(trace: Trace, figure: Figure) -> None:
     if len(time) > 1:
         force_axis.set_xlim(time[0], time[-1])
     for axis in (position_axis, gap_axis, force_axis):
-        axis.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
+        _legend_outside(axis, fontsize=7)
         axis.grid(alpha=0.3)
 
 
