@@ -32,16 +32,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from teleop.controller.constraints import Constraint, Softness
+from teleop.controller.limits import JointBounds
 from teleop.controller.objectives import ConstantHessian, Objective, Targets, TipRows
 from teleop.controller.state import CycleState
 
 INFINITY = 1e30  # daqp's bound for "no bound"
 RELAXED_COST = 1e9  # per (row unit)^2: steeper than any configured soft layer
 RELAXED = Softness(RELAXED_COST, np.inf)
-
-
-def _within(low: float, value: float, high: float) -> bool:
-    return low <= value <= high
 
 
 class QpBuffers:
@@ -79,17 +76,18 @@ class Assembler:
         objectives: Sequence[Objective],
         constraints: Sequence[Constraint],
         dt: float,
-        limits: tuple[np.ndarray, np.ndarray, np.ndarray],
         limit_gain: float,
     ) -> None:
-        """`limits`: lower and upper joint positions and the velocity limits (nv,)."""
+        """`limit_gain`: the share of the distance to a joint position limit one cycle may
+        cover (see `limits.JointBounds`)."""
         self.state, self.objectives, self.dt = state, tuple(objectives), dt
         fixed = [c for c in constraints if c.fixed() is not None]
         self.constraints = (*fixed, *(c for c in constraints if c.fixed() is None))
         self.n = state.model.nv
         self._layout_rows(len(fixed))
         self._layout_objective()
-        self._layout_bounds(*limits, limit_gain)
+        # The joint bounds (slide 86), written into [upper; lower][:, :n] of the QP.
+        self.joint_bounds = JointBounds(state.model, dt, limit_gain, self.qp.bounds[:, : self.n])
         self.build_us = 0.0
 
     def _layout_rows(self, fixed_count: int) -> None:
@@ -158,21 +156,6 @@ class Assembler:
         self._hessian, self._gradient = self.qp.P[:n, :n], self.qp.c[:n]
         self._constant_hessian = constant
 
-    def _layout_bounds(self, lower: np.ndarray, upper: np.ndarray, speed: np.ndarray, gain: float) -> None:
-        # Joint bounds (ConstrainedController.joint_bounds), written into [upper; lower][:, :n].
-        dt = self.dt
-        self._limits = np.vstack((upper, lower))
-        self._limit_scale = gain / dt
-        self._speed = speed.copy()
-        self._minus_speed = -self._speed
-        self._joint_bounds = self.qp.bounds[:, : self.n]
-        # Where (limit - q) gain / dt is beyond the velocity limit on both sides, as floats.
-        reach = speed * dt / gain
-        self._interior_low = (lower + reach).tolist()
-        self._interior_high = (upper - reach).tolist()
-        self._speed_bounds = np.vstack((self._speed, self._minus_speed))
-        self._at_speed_limits = False
-
     def assemble(self, q: np.ndarray, targets: Targets) -> None:
         """The cycle's QP at q into `qp`."""
         start = time.perf_counter()
@@ -180,19 +163,7 @@ class Assembler:
         state.update(q)
         self._constraint_rows(state)
         self._objective(state, targets)
-        # Far from every position limit the bounds are the velocity limits themselves: one
-        # comparison in floats instead of four array operations.
-        if all(map(_within, self._interior_low, q.tolist(), self._interior_high)):
-            if not self._at_speed_limits:
-                self._joint_bounds[:] = self._speed_bounds
-                self._at_speed_limits = True
-        else:
-            bounds = self._joint_bounds
-            np.subtract(self._limits, q, out=bounds)
-            np.multiply(bounds, self._limit_scale, out=bounds)
-            np.minimum(bounds, self._speed, out=bounds)
-            np.maximum(bounds, self._minus_speed, out=bounds)
-            self._at_speed_limits = False
+        self.joint_bounds.write(q)
         self.build_us = (time.perf_counter() - start) * 1e6
 
     def _constraint_rows(self, state: CycleState) -> None:

@@ -6,14 +6,16 @@ daqp directly or, for every other solver, through qpsolvers from the same buffer
 `problem()` gives the stacked `ControlProblem` of the last cycle, for inspection.
 
 Decision variables x = [q_dot; s / dt]: joint VELOCITIES (rad/s or m/s; the increment is
-dq = q_dot dt) and one slack per soft row. Velocity units keep the solution far above the
-tolerances of first-order solvers (in increment units, ~6e-4 rad, OSQP's error is as large as
-the solution: docs/references.md, "QP solvers").
+dq = q_dot dt, a tangent vector of model.nv coordinates that the caller applies with
+pin.integrate(model, q, dq), so models with nq != nv work) and one slack per soft row.
+Velocity units keep the solution far above the tolerances of first-order solvers (in
+increment units, ~6e-4 rad, OSQP's error is as large as the solution: docs/references.md,
+"QP solvers").
 
     minimize   sum_i ||W_i (A_i dq - b_i)||^2 + sum_j eta_j s_j^2   (scaled by 1/dt^2)
     subject to H J dq >= h              (hard rows)
                H J dq + s >= h, 0 <= s <= s_up   (soft rows)
-               joint position and velocity limits as bounds on q_dot (slide 86)
+               joint position and velocity limits as bounds on q_dot (slide 86, `limits`)
 
 Constraint rows come normalized (unit coefficient rows on the tip twist, see `constraints`), so
 G = -H J and h' = -h / dt need no further scaling: the solver's tolerance is in m/s (or rad/s)
@@ -147,25 +149,17 @@ class ConstrainedController:
         # makes daqp cycle to its iteration limit, so it is solved at the solver's own defaults.
         self.relaxed_settings = dict(solver_settings or {})
         self.multiplier_tolerance = 0.0 if solver == "daqp" else ACTIVE_TOLERANCE
-        self.lower = model.lowerPositionLimit.copy()
-        self.upper = model.upperPositionLimit.copy()
-        self.velocity_limit = model.velocityLimit.copy()
-        self._minus_velocity_limit = -self.velocity_limit
-        limits = (self.lower, self.upper, self.velocity_limit)
-        self._assembler = Assembler(self.state, objectives, constraints, dt, limits, limit_gain)
+        self._assembler = Assembler(self.state, objectives, constraints, dt, limit_gain)
         self.objectives, self.constraints = self._assembler.objectives, self._assembler.constraints
         self._solve = self._solve_daqp if solver == "daqp" else self._solve_qpsolvers
         self._last: QpBuffers | None = None
 
     def joint_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on q_dot: the position limits over one cycle (times `limit_gain`), both
-        clipped to the velocity limits. Inside the range, lower <= 0 <= upper. Outside a limit
-        both bounds point back toward the range: the joint must return by `limit_gain` of
-        its excess per cycle, at most at its velocity limit (recovery, not infeasibility)."""
-        v, scale = self.velocity_limit, self.limit_gain / self.dt
-        lower = np.clip((self.lower - q) * scale, self._minus_velocity_limit, v)
-        upper = np.clip((self.upper - q) * scale, self._minus_velocity_limit, v)
-        return lower, upper
+        """(lower, upper) bounds on q_dot (nv,) at q (nq,): the assembler's (`limits.JointBounds`,
+        slide 86), as new arrays. Inside the range, lower <= 0 <= upper; outside a limit both
+        point back toward the range, at most at the velocity limit. A joint with nq != nv
+        (continuous, free flyer) has no position bound, only its velocity limit."""
+        return self._assembler.joint_bounds(q)
 
     def step(self, q: np.ndarray, targets: Targets) -> ControlSolution:
         """Assemble and solve at q, with the documented fall-backs; never raises for
