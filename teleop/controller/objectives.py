@@ -8,11 +8,16 @@ precompute it declares with `precompute(nv)` instead of being recognized by type
   so 2 A^T W^2 A is computed once; `term` is called only for b, and not at all when b = 0 for
   good (`moving_target` False);
 - None: `term` every cycle.
+
+Every term is on dq, a tangent vector of model.nv coordinates; joint-space terms are sized by
+nv, and an error between configurations is pin.difference (nv), so models with nq != nv
+(continuous joints, a free-flyer root) work.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +31,14 @@ class Term:
     matrix: np.ndarray  # A (k, n) on dq
     target: np.ndarray  # b (k,)
     weights: np.ndarray  # W diagonal (k,)
+
+
+@cache
+def _identity(n: int) -> np.ndarray:
+    """The (n, n) identity, shared and read-only: joint-space terms return it every cycle."""
+    identity = np.eye(n)
+    identity.flags.writeable = False
+    return identity
 
 
 def _no_motion() -> np.ndarray:
@@ -116,8 +129,8 @@ class JointMotion(Objective):
     weight: float = 1e-2
 
     def term(self, state: CycleState, targets: Targets) -> Term:
-        n = state.q.shape[0]
-        return Term(np.eye(n), np.zeros(n), np.full(n, self.weight))
+        n = state.model.nv
+        return Term(_identity(n), np.zeros(n), np.full(n, self.weight))
 
     def precompute(self, nv: int) -> ConstantHessian:
         return ConstantHessian(np.eye(nv), np.full(nv, self.weight), moving_target=False)
@@ -125,7 +138,9 @@ class JointMotion(Objective):
 
 @dataclass(frozen=True)
 class StayFromJointLimits(Objective):
-    """Pull each joint toward mid-range by `gain` of its offset per cycle (dimensionless)."""
+    """Pull each joint toward mid-range by `gain` of its offset per cycle (dimensionless);
+    `lower`, `upper` (nq,): the position limits (the model's). A joint with nq != nv has no
+    range along its velocity coordinates (`limits`): there the target is dq = 0."""
 
     lower: np.ndarray
     upper: np.ndarray
@@ -134,8 +149,14 @@ class StayFromJointLimits(Objective):
 
     def term(self, state: CycleState, targets: Targets) -> Term:
         middle = 0.5 * (self.lower + self.upper)
-        n = state.q.shape[0]
-        return Term(np.eye(n), self.gain * (middle - state.q), np.full(n, self.weight))
+        n, q_index = state.model.nv, state.q_index
+        if q_index is None:
+            offset = middle - state.q
+        else:
+            vector = q_index[q_index >= 0]
+            offset = np.zeros(n)
+            offset[q_index >= 0] = middle[vector] - state.q[vector]
+        return Term(_identity(n), self.gain * offset, np.full(n, self.weight))
 
     def precompute(self, nv: int) -> ConstantHessian:
         return ConstantHessian(np.eye(nv), np.full(nv, self.weight), moving_target=True)
@@ -153,8 +174,8 @@ class SingularityRegularization(Objective):
         jacobian = state.jacobian
         manipulability = float(np.sqrt(max(np.linalg.det(jacobian @ jacobian.T), 0.0)))
         ratio = min(manipulability / self.threshold, 1.0)
-        n = state.q.shape[0]
-        return Term(np.eye(n), np.zeros(n), np.full(n, self.max_weight * (1.0 - ratio)))
+        n = state.model.nv
+        return Term(_identity(n), np.zeros(n), np.full(n, self.max_weight * (1.0 - ratio)))
 
 
 class PoseTracking(Objective):
@@ -184,21 +205,19 @@ class PoseTracking(Objective):
 
 @dataclass(frozen=True)
 class PostureTarget(Objective):
-    """||W (dq + gain (q - q_target))||, W = cost (per radian): a preferred posture, q_target
-    `targets.posture` when given, else `target`."""
+    """||W (dq - gain pin.difference(q, q_target))||, W = cost (per radian): a preferred
+    posture, q_target (nq,) `targets.posture` when given, else `target`. The error is a tangent
+    vector (nv,): q_target - q where nq == nv, the exact joint-space offset on the others."""
 
     target: np.ndarray
     cost: float = 1e-3
     gain: float = 1.0
 
-    def __post_init__(self) -> None:
-        n = len(self.target)
-        object.__setattr__(self, "_identity", np.eye(n))
-        object.__setattr__(self, "_weights", np.full(n, self.cost))
-
     def term(self, state: CycleState, targets: Targets) -> Term:
         target = self.target if targets.posture is None else targets.posture
-        return Term(self._identity, self.gain * (target - state.q), self._weights)
+        error = pin.difference(state.model, state.q, target)
+        n = state.model.nv
+        return Term(_identity(n), self.gain * error, np.full(n, self.cost))
 
     def precompute(self, nv: int) -> ConstantHessian:
-        return ConstantHessian(self._identity, self._weights, moving_target=True)
+        return ConstantHessian(_identity(nv), np.full(nv, self.cost), moving_target=True)

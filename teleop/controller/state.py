@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from teleop.controller.limits import tangent_limits
+
 
 class CycleState:
     """q, the tip pose and the tip Jacobian (world-aligned, at the tip) for one cycle. A
@@ -16,6 +18,9 @@ class CycleState:
         self.data = model.createData()
         self.tip_frame = tip_frame
         self.q = np.zeros(model.nq)
+        # With nq != nv: the q coordinate of each velocity coordinate of a joint with nq == nv
+        # (-1 for the others, see `limits`); None when every joint has nq == nv.
+        self.q_index = None if model.nq == model.nv else tangent_limits(model)[2]
         self.jacobian = np.zeros((6, model.nv))
         # A reference into data.oMf (updated in place by every update), looked up once.
         self._tip_placement = self.data.oMf[tip_frame]
