@@ -34,7 +34,7 @@ class Pipeline:
         self._step_angular = (config.sim.max_tip_angular_speed * period) ** 2
         self.last_cycle = 0  # the tick of the last controller cycle
         self.status_code = 0.0
-        dof = len(session.q)
+        dof = session.model.nv  # dq is a tangent vector
         self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
         self.twist_values: list[float] | tuple[float, ...] = [0.0] * 6
         self.tissue = session.tissue
