@@ -43,7 +43,7 @@ class Pipeline:
         # The commanded configuration: its one owner. The robot's servo interpolates toward it.
         self.q = self.robot.measured_jp()
         self.target_tip = np.zeros(6)  # the tip target (twist x controller period), in place
-        dof = len(self.q)
+        dof = session.model.nv  # dq is a tangent vector
         self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
         self.twist_values: tuple[float, ...] = (0.0,) * 6
         self.tissue = session.tissue
