@@ -55,6 +55,7 @@ def admit(config: SessionConfig) -> Admission:
     _check_phantom(config)
     spring_speed, margin = _check_loops(config)
     _check_speeds(config)
+    _check_approach(config)
     _check_feedback_noise(config)
     return Admission(loop_period(config), spring_speed, margin)
 
@@ -268,6 +269,43 @@ def _path_speed(step: ScriptStep, axis_speed: float) -> float:
     if direction is not None and max(map(abs, direction)) > 0:
         return axis_speed * math.hypot(*direction) / max(map(abs, direction))
     return axis_speed * math.sqrt(3.0)
+
+
+def _approach_speed(config: SessionConfig) -> float:
+    """The fastest tip speed (m/s) the script asks for: the hand's path speed (times the
+    mapping's scale, plus the pose correction's speed, in teleoperation), at most the robot's."""
+    teleop, hand = config.teleop, config.hand
+    scale = teleop.mapping.scale if teleop is not None else 1.0
+    correction = teleop.mapping.correction_speed if teleop is not None else 0.0
+    fastest = 0.0
+    for step in config.script.steps:
+        if step.moves:
+            axis = min(step.speed, hand.max_velocity) if step.speed is not None else hand.max_velocity
+            fastest = max(fastest, _path_speed(step, axis))
+    return min(fastest * scale + correction, config.sim.max_tip_speed)
+
+
+def _check_approach(config: SessionConfig) -> None:
+    """The limiter's spring band must take two loop periods to cross at the fastest approach:
+    k v T <= f_spring / 2, k the tissue's stiffness at the limit. One period for the reading to
+    reach the estimate, one for the backed-off command to act: a narrower band is crossed before
+    the limiter sees it, and the force overshoots (1.16 f_max at scale 2 against the 1 mN
+    slab, docs/safety.md)."""
+    limit = config.scaling.limit
+    if limit is None or config.sim.tissue is None:
+        return
+    stiffness = _tissue_compliance(config).stiffness
+    speed, period = _approach_speed(config), loop_period(config)
+    rise = stiffness * speed * period
+    if rise > limit.f_spring / 2:
+        raise SessionConfigError(
+            config.file,
+            "scaling.limit.f_spring",
+            limit.f_spring,
+            f"at least {2 * rise:.3g} N: an approach at {speed:.3g} m/s into the tissue's"
+            f" {stiffness:.3g} N/m raises the force {rise * 1e3:.3g} mN per {period * 1e3:g} ms loop"
+            " period, and the band must take two periods to cross (or slow the script down)",
+        )
 
 
 def _check_speeds(config: SessionConfig) -> None:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import session_variant
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from teleop.cli import EXIT_SAFETY, main
@@ -94,6 +94,18 @@ REFUSED_ROWS = {
         {"mapping.scale": 20.0},
         "operator.script[4].speed",
     ),
+    # Found by the property test: at scale 2 the 1 mN slab's 0.2 mN band is crossed in about
+    # one loop period (k v T = 7.19 N/m x 0.025 m/s x 1 ms = 0.18 mN), and a seed peaked at
+    # 1.158 f_max. The band must take two periods to cross: at least 0.36 mN.
+    "a spring band the approach crosses in one period": (
+        "surface_following",
+        {
+            "scaling.limit": {"f_max": 0.001, "f_spring": 0.0002},
+            "mapping.scale": 2.0,
+            "operator.script": [{"hold": 0.1}, {"move_by": [0.0, 0.0, -0.02], "speed": 0.01}],
+        },
+        "scaling.limit.f_spring",
+    ),
     "a stage speed above the robot's bound": (
         "membrane_peel",
         {"sim.robot": {"kind": "steady_hand", "max_tip_speed": 0.002}},
@@ -172,7 +184,15 @@ EXAMPLES = int(os.environ.get("VFTELEOP_SESSION_EXAMPLES", "20"))
 
 
 def check_run(path: Path, tmp_path: Path, duration: float) -> None:
-    config = load_session(path)  # the documented ranges are admitted
+    """The promise: a configuration is refused before the run, or the run holds the limit and
+    the speed bound. The strategies' ranges meet one refusal, a spring band too narrow for the
+    script's approach (docs/safety.md, section 3); every other configuration is admitted."""
+    try:
+        config = load_session(path)
+    except SessionConfigError as error:
+        assert error.key == "scaling.limit.f_spring" and "two periods to cross" in str(error), error
+        event("refused: the spring band is too narrow for the approach")
+        return
     record: dict = {}
     summary = run_session(config, tmp_path / "property.rrd", duration=duration, record=record)
     ticks = round(duration * 1000)
