@@ -9,7 +9,8 @@ press, skull path tracing, the sinus) with parameters drawn from the documented 
 100-2000, sensor dropouts and spikes) and a random schedule of injected faults. Checked in
 every run: the true tissue force within 1.1 x the limit, the measured tip speed within 1.05 x
 its bound, every command finite, each injected fault reported as the episode it causes, the
-trace readable with the summary's peak in it, and no exception.
+trace readable with the summary's peak in it, and no exception. A configuration the admission
+refuses before the run (the promise's other half) is counted in `refused`, not run.
 """
 
 from __future__ import annotations
@@ -126,7 +127,7 @@ def variant(folder: Path, name: str, changes: dict, index: int) -> Path:
 
 def check(index: int, seed: int, duration: float) -> dict:
     """One session; what it broke (an empty `violations` list: nothing)."""
-    from teleop.session import load_session, run_session
+    from teleop.session import SessionConfigError, load_session, run_session
     from teleop.trace import read_trace
 
     rng = np.random.default_rng([seed, index])
@@ -135,6 +136,11 @@ def check(index: int, seed: int, duration: float) -> dict:
     with tempfile.TemporaryDirectory() as folder:
         try:
             config = load_session(variant(Path(folder), name, changes, index))
+        except SessionConfigError as exc:  # refused before the run: the promise's other half
+            result["refused"] = str(exc).split(": ", 1)[1]
+            result["changes"] = changes
+            return result
+        try:
             record: dict = {}
             summary = run_session(config, Path(folder) / "soak.rrd", duration=duration, record=record)
             ticks = round(duration * 1000)
@@ -209,6 +215,7 @@ def main() -> None:
                 "faults_injected": sum(r["faults"] for r in results),
                 "invariant_violations": sum(len(r["violations"]) for r in results),
                 "uncaught_exceptions": len(exceptions),
+                "refused": sum("refused" in r for r in results),
                 "worst_peak_over_limit": round(max(peaks), 4) if peaks else None,
                 "peak_rss_mb": round(children, 1),
                 "wall_s": round(time.perf_counter() - start, 1),
