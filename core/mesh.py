@@ -17,6 +17,8 @@ from pathlib import Path
 import coal
 import numpy as np
 
+_OBJ_BLOCK = 16384  # rows formatted per write by `TriangleMesh.write_obj`
+
 
 class MeshError(ValueError):
     """A mesh, given as arrays or read from a file, that breaks its definition. Messages name the
@@ -61,9 +63,15 @@ class TriangleMesh:
 
     def write_obj(self, path: str | Path) -> None:
         """Write as a Wavefront .obj, 9 significant digits: what `load` reads back."""
-        lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in self.vertices.tolist()]
-        lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in self.triangles.tolist()]
-        Path(path).write_text("\n".join(lines) + "\n")
+        # In blocks of rows: the whole file as Python strings and lists was ~65 MB at 327,680
+        # triangles; the bytes written are the same.
+        with Path(path).open("w") as file:
+            for start in range(0, len(self.vertices), _OBJ_BLOCK):
+                rows = self.vertices[start : start + _OBJ_BLOCK].tolist()
+                file.write("".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in rows))
+            for start in range(0, len(self.triangles), _OBJ_BLOCK):
+                rows = self.triangles[start : start + _OBJ_BLOCK].tolist()
+                file.write("".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in rows))
 
     @cached_property
     def bvh(self) -> coal.BVHModelOBBRSS:
@@ -127,13 +135,20 @@ def _indices(triangles: object, vertex_count: int) -> np.ndarray:
 
 
 def _face_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    # Edges formed in place and dropped early: a 327,680-triangle mesh has 7.9 MB per (T, 3)
+    # temporary, and the same operations in place give the same bits.
     a, b, c = (vertices[triangles[:, i]] for i in range(3))
-    normals = np.cross(b - a, c - a)
+    b -= a
+    c -= a
+    del a
+    normals = np.cross(b, c)
+    del b, c
     lengths = np.linalg.norm(normals, axis=1)
     if np.any(lengths <= 0.0):
         bad = int(np.argmax(lengths <= 0.0))
         raise MeshError(f"mesh.triangles[{bad}]: degenerate triangle (zero area)")
-    return normals / lengths[:, None]
+    normals /= lengths[:, None]
+    return normals
 
 
 def _read_bytes(path: Path) -> bytes:

@@ -38,7 +38,11 @@ def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
     faces = _ICOSAHEDRON_FACES.copy()
     for _ in range(subdivisions):
         edges = np.sort(np.concatenate((faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]])), axis=1)
-        unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+        # One int64 key per edge (low * V + high) sorts as the (low, high) rows would: the same
+        # unique edges in the same order as np.unique(edges, axis=0), without its row-view copies.
+        keys, inverse = np.unique(edges[:, 0] * len(vertices) + edges[:, 1], return_inverse=True)
+        unique = np.stack(np.divmod(keys, len(vertices)), axis=1)
+        del edges, keys
         midpoints = vertices[unique].mean(axis=1)
         midpoints /= np.linalg.norm(midpoints, axis=1, keepdims=True)
         middle = len(vertices) + inverse.reshape(3, -1).T  # per face: mid of (01, 12, 20)
@@ -63,8 +67,13 @@ def lumps(
     centers = rng.normal(size=(count, 3))
     centers /= np.linalg.norm(centers, axis=1, keepdims=True)
     heights = rng.uniform(-amplitude, amplitude, size=count)
-    cosine = directions @ centers.T
-    return np.exp((cosine - 1.0) / width**2) @ heights
+    # In place: the (N, count) temporaries of the one-line expression were 4 x 52 MB at the
+    # sinus's 163,842 vertices; the same operations in the same order, so the same bits.
+    bumps = directions @ centers.T
+    bumps -= 1.0
+    bumps /= width**2
+    np.exp(bumps, out=bumps)
+    return bumps @ heights
 
 
 def obj_file(mesh: TriangleMesh) -> Path:

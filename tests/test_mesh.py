@@ -126,6 +126,15 @@ def test_face_offsets_and_one_ring_against_brute_force() -> None:
     assert mesh.face_offsets[0] == pytest.approx(1 / np.sqrt(3))
 
 
+def test_face_normals_equal_the_plain_formula_bit_for_bit() -> None:
+    # Computed in place to spare (T, 3) temporaries on big meshes: the same bits as written plainly.
+    mesh = random_mesh(seed=5, count=400)
+    a, b, c = (mesh.vertices[mesh.triangles[:, i]] for i in range(3))
+    normals = np.cross(b - a, c - a)
+    np.testing.assert_array_equal(mesh.face_normals, normals / np.linalg.norm(normals, axis=1)[:, None])
+    assert not mesh.vertices.flags.writeable and not mesh.face_normals.flags.writeable
+
+
 def test_arrays_are_read_only_and_the_bvh_is_shared() -> None:
     with pytest.raises(ValueError, match="read-only"):
         OCTAHEDRON.vertices[0, 0] = 2.0
@@ -153,6 +162,19 @@ def test_invalid_arrays_are_rejected(vertices, triangles, match: str) -> None:
 def test_whole_float_indices_are_indices() -> None:
     mesh = TriangleMesh(np.eye(3), np.array([[0.0, 1.0, 2.0]]))
     assert mesh.triangles.dtype == np.int64
+
+
+def test_obj_written_in_blocks_is_the_whole_mesh(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Blocks of 4 rows over 21 vertices and 7 triangles: partial last blocks on both sections.
+    import core.mesh
+
+    monkeypatch.setattr(core.mesh, "_OBJ_BLOCK", 4)
+    mesh = random_mesh(3, 7)
+    assert len(mesh.vertices) % 4 and len(mesh.triangles) % 4
+    mesh.write_obj(tmp_path / "blocks.obj")
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in mesh.vertices.tolist()]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in mesh.triangles.tolist()]
+    assert (tmp_path / "blocks.obj").read_text() == "\n".join(lines) + "\n"
 
 
 def test_obj_round_trip_and_polygons(tmp_path: Path) -> None:

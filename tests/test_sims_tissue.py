@@ -10,7 +10,7 @@ from core.mesh import MeshQuery
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
-from sims.phantoms import icosphere, load_into, sinus_cavity, skull_phantom
+from sims.phantoms import icosphere, load_into, lumps, sinus_cavity, skull_phantom
 
 DT = 1e-3
 PARAMS = MembraneParams(adhesion_hard=0.006, adhesion_soft=0.006, tensile_strength=0.0095)
@@ -147,6 +147,38 @@ def test_icosphere_counts() -> None:
         vertices, faces = icosphere(level)
         assert len(faces) == 20 * 4**level
         np.testing.assert_allclose(np.linalg.norm(vertices, axis=1), 1.0)
+
+
+def reference_icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
+    """The subdivision as first written, edges deduplicated as rows by np.unique(axis=0)."""
+    vertices, faces = icosphere(0)
+    for _ in range(subdivisions):
+        edges = np.sort(np.concatenate((faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]])), axis=1)
+        unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+        midpoints = vertices[unique].mean(axis=1)
+        midpoints /= np.linalg.norm(midpoints, axis=1, keepdims=True)
+        ab, bc, ca = (len(vertices) + inverse.reshape(3, -1).T).T
+        vertices = np.vstack((vertices, midpoints))
+        a, b, c = faces.T
+        quads = ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))
+        faces = np.concatenate([np.stack(corners, 1) for corners in quads])
+    return vertices, faces
+
+
+def test_icosphere_and_lumps_equal_their_plain_forms_bit_for_bit() -> None:
+    # The memory-lean forms (one int64 key per edge, lumps computed in place) must give the very
+    # same bits: the skull's mesh is in the bit-identical reference traces.
+    for level in range(5):
+        for built, reference in zip(icosphere(level), reference_icosphere(level), strict=True):
+            np.testing.assert_array_equal(built, reference)
+    directions = icosphere(3)[0]
+    bumps = lumps(directions, np.random.default_rng(7), count=12, amplitude=0.03, width=0.5)
+    rng = np.random.default_rng(7)
+    centers = rng.normal(size=(12, 3))
+    centers /= np.linalg.norm(centers, axis=1, keepdims=True)
+    heights = rng.uniform(-0.03, 0.03, size=12)
+    np.testing.assert_array_equal(bumps, np.exp((directions @ centers.T - 1.0) / 0.5**2) @ heights)
+    assert np.ptp(bumps) > 0.01  # the bumps are there, not a constant
 
 
 def test_phantoms_load_into_pybullet_as_the_same_geometry() -> None:
