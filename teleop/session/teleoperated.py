@@ -180,7 +180,8 @@ class TeleopPipeline(Pipeline):
     def record_master(self, k: int, master_position, master_rotation, desired_position, tip_xyz) -> None:
         """The tick's row of teleoperation's every-tick channels (`channels.TELEOP_FRAME`)."""
         loop, mapping, passivity = self.loop, self.mapping, self.passivity
-        self.frame[k] = (
+        row = k % self.rows
+        self.frame[row] = (
             *master_position,
             *loop.command_before_safety,
             *self.command,
@@ -198,7 +199,7 @@ class TeleopPipeline(Pipeline):
         )
         if self.fixture_count:
             fixtures, ch = self.fixtures, self.channels
-            ch["fixtures/remaining_cycles"][k] = [
+            ch["fixtures/remaining_cycles"][row] = [
                 np.nan if f.remaining_cycles is None else f.remaining_cycles for f in fixtures
             ]
-            ch["fixtures/enabled"][k] = [fixtures.is_enabled(name) for name in fixtures.names]
+            ch["fixtures/enabled"][row] = [fixtures.is_enabled(name) for name in fixtures.names]

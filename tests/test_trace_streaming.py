@@ -1,0 +1,184 @@
+"""The trace is written a chunk at a time as the run goes: a run killed or interrupted leaves
+every chunk written before readable by rerun's own reader, with the very values a complete run
+of the same seed records over those ticks (the session is deterministic); a signal that stops
+the run is an event and an exit code of 128 + its number; a file cut short is read back to its
+last complete chunk and said to be cut; a new run replaces a stale file at its path."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from teleop.session import load_session, run_session
+from teleop.session.build import CHUNK_S
+from teleop.session.config import TICK_S
+from teleop.trace import TraceReadError, TraceRecorder, read_events, read_trace
+
+ROOT = Path(__file__).resolve().parents[1]
+PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
+CHUNK = round(CHUNK_S / TICK_S)  # ticks
+WALL_CLOCK = {"controller/solve_us"}  # differs run to run: not compared
+CHUNKS_BEFORE_SIGNAL = 3
+
+
+def _ticks_read(path: Path) -> int:
+    """The ticks of `tissue/force` the file holds so far (0 while nothing is readable)."""
+    try:
+        channels = read_trace(path)
+    except (TraceReadError, OSError):
+        return 0
+    return len(channels["tissue/force"][0]) if "tissue/force" in channels else 0
+
+
+def _run_until_chunks(trace: Path, chunks: int) -> subprocess.Popen:
+    """A real `teleop run` of 60 s writing `trace`, once the file holds `chunks` chunks."""
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "teleop.cli",
+            "run",
+            "membrane_peel",
+            "--duration",
+            "60",
+            "--trace",
+            str(trace),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60.0  # start-up (imports, the world) is a few seconds
+    while _ticks_read(trace) < chunks * CHUNK:
+        if process.poll() is not None or time.monotonic() > deadline:
+            process.kill()
+            pytest.fail(f"the run wrote fewer than {chunks} chunks (exit code {process.returncode})")
+        time.sleep(0.05)
+    return process
+
+
+@pytest.fixture(scope="module")
+def complete_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
+    """Every channel of an uninterrupted in-process run of the same session and seed, long
+    enough to cover the ticks a signalled run gets to."""
+    record: dict[str, np.ndarray] = {}
+    run_session(
+        load_session(PEEL), tmp_path_factory.mktemp("complete") / "peel.rrd", duration=6.0, record=record
+    )
+    return record
+
+
+def _assert_prefix_of(channels: dict, complete: dict[str, np.ndarray], at_least: int) -> dict[str, int]:
+    """Each channel read holds ticks 0..n-1 (n >= at_least), equal bit for bit to the complete
+    run's; returns n per channel."""
+    assert set(channels) == set(complete)
+    lengths = {}
+    for entity, (ticks, values) in channels.items():
+        n = len(ticks)
+        assert n >= at_least, entity
+        np.testing.assert_array_equal(ticks, np.arange(n), err_msg=entity)
+        if entity not in WALL_CLOCK:
+            np.testing.assert_array_equal(values, complete[entity][:n], err_msg=entity)
+        lengths[entity] = n
+    return lengths
+
+
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM, signal.SIGHUP], ids=lambda s: s.name)
+def test_a_signalled_run_leaves_every_chunk_written(tmp_path: Path, complete_run, signum) -> None:
+    trace = tmp_path / "peel.rrd"
+    trace.write_bytes(b"stale bytes of an older run" * 1000)  # replaced when the run starts
+    process = _run_until_chunks(trace, CHUNKS_BEFORE_SIGNAL)
+    process.send_signal(signum)
+    code = process.wait(timeout=30)
+    channels = read_trace(trace)
+    lengths = _assert_prefix_of(channels, complete_run, CHUNKS_BEFORE_SIGNAL * CHUNK)
+    if signum == signal.SIGKILL:
+        assert code == -signal.SIGKILL
+        assert channels.cut  # no end of file: the writer never finished
+        assert all(n % CHUNK == 0 for n in lengths.values())  # only whole chunks
+        return
+    assert code == 128 + signum
+    assert not channels.cut
+    assert list(RrdReader(trace).stream())  # closed: rerun's reader reads the whole file
+    (ticks,) = set(lengths.values())  # the last, partial chunk too: every channel the same ticks
+    assert (ticks, f"interrupted by {signum.name}") in read_events(trace)
+
+
+def test_a_second_signal_while_stopping_leaves_the_chunks_written(tmp_path: Path, complete_run) -> None:
+    trace = tmp_path / "peel.rrd"
+    process = _run_until_chunks(trace, CHUNKS_BEFORE_SIGNAL)
+    process.send_signal(signal.SIGTERM)
+    process.send_signal(signal.SIGTERM)  # while the first one's chunk is being written, or after
+    assert process.wait(timeout=30) == 128 + signal.SIGTERM
+    _assert_prefix_of(read_trace(trace), complete_run, CHUNKS_BEFORE_SIGNAL * CHUNK)
+
+
+@pytest.fixture(scope="module")
+def one_second(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, np.ndarray]]:
+    trace = tmp_path_factory.mktemp("second") / "peel.rrd"
+    record: dict[str, np.ndarray] = {}
+    run_session(load_session(PEEL), trace, duration=1.0, record=record)
+    return trace, record
+
+
+def test_a_complete_trace_is_chunks_that_read_back_as_one(one_second) -> None:
+    trace, record = one_second
+    channels = read_trace(trace)
+    assert not channels.cut
+    _assert_prefix_of(channels, record, round(1.0 / TICK_S))
+    force_chunks = [
+        c for c in RrdReader(trace).stream() if c.entity_path == "/tissue/force" and not c.is_static
+    ]
+    assert [c.num_rows for c in force_chunks] == [CHUNK] * round(1.0 / TICK_S / CHUNK)
+
+
+@pytest.mark.parametrize("fraction", [0.5, 0.8])
+def test_a_truncated_trace_reads_back_to_its_last_complete_chunk(
+    tmp_path: Path, one_second, fraction
+) -> None:
+    trace, record = one_second
+    data = trace.read_bytes()
+    cut = tmp_path / "cut.rrd"
+    cut.write_bytes(data[: int(len(data) * fraction)])
+    with pytest.raises(RuntimeError):  # rerun's reader alone gives nothing of it
+        list(RrdReader(cut).stream())
+    channels = read_trace(cut)
+    assert channels.cut
+    lengths = _assert_prefix_of(channels, record, CHUNK)  # a whole chunk of every channel at least
+    assert all(n % CHUNK == 0 for n in lengths.values()) and min(lengths.values()) < round(1.0 / TICK_S)
+
+
+def test_a_new_run_replaces_a_stale_trace_when_it_starts(tmp_path: Path) -> None:
+    trace = tmp_path / "t.rrd"
+    stale = TraceRecorder(trace, 500, TICK_S, chunk_ticks=100)
+    stale.channel("old/channel", 1)[:] = 1.0
+    stale.close(100)
+    recorder = TraceRecorder(trace, 500, TICK_S, chunk_ticks=100)
+    assert read_trace(trace) == {}  # before the new run writes anything, the old one is gone
+    buffer = recorder.channel("new/channel", 2)
+    for k in range(250):
+        buffer[k % 100] = (k, -k)
+        recorder.advance(k + 1)
+    recorder.close(250)
+    channels = read_trace(trace)
+    assert set(channels) == {"new/channel"} and not channels.cut
+    ticks, values = channels["new/channel"]
+    np.testing.assert_array_equal(ticks, np.arange(250))
+    np.testing.assert_array_equal(values, np.stack([np.arange(250), -np.arange(250)], axis=1))
+
+
+def test_the_rings_hold_one_chunk_whatever_the_duration(tmp_path: Path) -> None:
+    for ticks in (1_000, 3_600_000):  # a second, an hour
+        recorder = TraceRecorder(tmp_path / f"{ticks}.rrd", ticks, TICK_S, chunk_ticks=CHUNK)
+        assert recorder.channel("a", 3).shape == (CHUNK, 3)
+        assert recorder.frame([("b", 2), ("c", 4)]).shape == (CHUNK, 6)
+        recorder.close(0)
+    with pytest.raises(ValueError, match="chunk_ticks"):
+        TraceRecorder(tmp_path / "bad.rrd", 10, TICK_S, chunk_ticks=0)
