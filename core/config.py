@@ -52,10 +52,16 @@ class ConfigError(ValueError):
 
     def __init__(self, file: str, key: str, value: object, expected: str, *, reveal: bool = True) -> None:
         self.file, self.value, self.expected = str(file), value, expected
-        key = key or "<top level>"
+        key = _printable(key) or "<top level>"
         self.key = key if len(key) <= _KEY_SHOWN else key[: _KEY_SHOWN - 3] + "..."
         got = shown(value) if reveal else "a value not shown (the file is outside the config's folder)"
         super().__init__(f"{self.file}: {self.key}: got {got}, expected {expected}")
+
+
+def _printable(text: str) -> str:
+    """`text` with its unprintable characters escaped: a key from the file holding a line break or
+    a control character must not break the message's one line."""
+    return text if text.isprintable() else "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 class _Loader(yaml.CSafeLoader if yaml.__with_libyaml__ else yaml.SafeLoader):  # type: ignore[misc]
@@ -320,8 +326,12 @@ class Reader:
     def direction(self, value: object, key: str, size: int = 3) -> np.ndarray:
         """`size` finite numbers, not all zero (not normalised)."""
         vector = self.vector(value, key, size)
-        if np.linalg.norm(vector) < 1e-12:
-            raise self.fail(key, value, "a non-zero direction")
+        # Its users normalise it by np.linalg.norm, whose square overflows to inf above ~1e154
+        # (the direction would become zeros): refused, as a zero direction is.
+        with np.errstate(over="ignore"):
+            length = float(np.sqrt(vector @ vector))
+        if not 1e-12 <= length < math.inf:
+            raise self.fail(key, value, "a non-zero direction of finite length (|v|^2 below 1e308)")
         return vector
 
     def nonnegative(self, value: object, key: str, size: int = 3) -> np.ndarray:
@@ -353,7 +363,7 @@ class Reader:
             return pin.rpy.rpyToMatrix(self.vector(data, where))
         if form == "quaternion_xyzw":
             x, y, z, w = self.vector(data, where, 4)
-            if abs(math.sqrt(x * x + y * y + z * z + w * w) - 1.0) > 1e-6:
+            if abs(math.hypot(x, y, z, w) - 1.0) > 1e-6:  # hypot: no overflow at 1e300
                 raise self.fail(where, data, "a unit quaternion (norm 1 within 1e-6)")
             return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
         rotation = self.matrix(data, where, 3)

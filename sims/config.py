@@ -28,6 +28,7 @@ adhesion_hard, adhesion_soft, soft_direction, tensile_strength, peel_viscosity, 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -137,7 +138,14 @@ _MEMBRANE = tuple(f.name for f in dataclasses.fields(MembraneParams))
 def _membrane(reader: Reader, table: dict, key: str) -> MembraneSpec:
     front = reader.vector(table["front"], f"{key}.front", unit="m")
     shape, value = reader.one_of(table["path"], f"{key}.path", ("line", "circle"))
-    target = reader.vector(value, f"{key}.path.{shape}", unit="m")
+    where = f"{key}.path.{shape}"
+    # A line's direction: non-zero and of finite length, or normalising it yields NaN or zeros.
+    target = reader.direction(value, where) if shape == "line" else reader.vector(value, where, unit="m")
+    if shape == "circle":  # the radius is |front - center| by np.linalg.norm: its square must be finite
+        with np.errstate(over="ignore"):
+            squared = float((front - target) @ (front - target))
+        if not 0 < squared < math.inf:
+            raise reader.fail(where, value, f"a center off the front {front.tolist()}, nearer than 1e154 m")
     try:
         path = FrontPath(front, direction=target) if shape == "line" else FrontPath(front, center=target)
     except SimError as exc:

@@ -109,8 +109,10 @@ def _phantom_boundary(reader: Reader, table: dict, key: str, name: str, soft: So
 def _boundary_planes(reader: Reader, table: dict, key: str, name: str, soft: Softness | None):
     points = reader.points(table["points"], f"{key}.points")
     normals = reader.points(table["normals"], f"{key}.normals", len(points))
-    if np.any(np.linalg.norm(normals, axis=1) < 1e-12):
-        raise reader.fail(f"{key}.normals", table["normals"], "non-zero directions")
+    with np.errstate(over="ignore"):  # a square overflowing to inf would normalise to zeros
+        squared = np.einsum("ij,ij->i", normals, normals)
+    if not np.all((squared >= 1e-24) & (squared < np.inf)):
+        raise reader.fail(f"{key}.normals", table["normals"], "non-zero directions of finite length")
     shaft = table.get("shaft_points", [0.0])
     if not isinstance(shaft, list) or not shaft:
         raise reader.fail(f"{key}.shaft_points", shaft, "a list of distances >= 0 behind the tip (m)")
