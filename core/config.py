@@ -51,16 +51,17 @@ class ConfigError(ValueError):
     referenced it, and its contents are none of the message's business."""
 
     def __init__(self, file: str, key: str, value: object, expected: str, *, reveal: bool = True) -> None:
-        self.file, self.value, self.expected = str(file), value, expected
+        # The key and the expectation may quote the file (a key, a path it names): one line.
+        self.file, self.value, self.expected = str(file), value, _printable(expected)
         key = _printable(key) or "<top level>"
         self.key = key if len(key) <= _KEY_SHOWN else key[: _KEY_SHOWN - 3] + "..."
         got = shown(value) if reveal else "a value not shown (the file is outside the config's folder)"
-        super().__init__(f"{self.file}: {self.key}: got {got}, expected {expected}")
+        super().__init__(f"{self.file}: {self.key}: got {got}, expected {self.expected}")
 
 
 def _printable(text: str) -> str:
-    """`text` with its unprintable characters escaped: a key from the file holding a line break or
-    a control character must not break the message's one line."""
+    """`text` with its unprintable characters escaped: a key or a path from the file holding a
+    line break or a control character must not break the message's one line."""
     return text if text.isprintable() else "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 

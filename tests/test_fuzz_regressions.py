@@ -72,3 +72,15 @@ def test_boundary_plane_normals_whose_squares_overflow_are_refused(tmp_path) -> 
     plane = {"kind": "boundary_planes", "name": "wall", "points": [[0, 0, 0]], "normals": [[0, 0, 1e200]]}
     path = session_variant(tmp_path, "membrane_peel", {"controller.constraints": [plane]})
     refused(path, "controller.constraints[0].normals")
+
+
+def test_a_mesh_path_with_a_line_separator_is_shown_escaped_on_one_line(tmp_path) -> None:
+    # The message's "looked for <path>" quoted the path as it was, U+2028 and all.
+    path = tmp_path / "mesh.yaml"
+    source = (SESSIONS.parent / "fixtures" / "surface_mesh.yaml").read_text()
+    path.write_text(source.replace("file: meshes/", "file: m\u2028eshes/"))
+    with pytest.raises(ConfigError) as caught:
+        compliance.load(path)
+    assert caught.value.key == "fixtures[0].surface.mesh.file"
+    assert len(str(caught.value).splitlines()) == 1
+    assert "m\\u2028eshes" in str(caught.value)
