@@ -50,7 +50,8 @@ class SensorModel:
     Every reading consumes 6 normal and 4 uniform numbers, whichever corruptions fire, so the
     stream (and every later reading) does not depend on them. They are drawn in blocks of
     1024 readings: one generator call instead of two per reading. `dead` (set by a fault
-    schedule) makes every reading missing; `take_clipped` tells whether one was clipped since
+    schedule) makes every reading missing, `offset` (N, 3 floats, set by a fault schedule) is
+    added to every reading as a bias step; `take_clipped` tells whether one was clipped since
     it last looked."""
 
     def __init__(self, params: SensorParams, seed: int, timestep: float) -> None:
@@ -64,6 +65,7 @@ class SensorModel:
         self.saturations = 0
         self.clipped = False  # a reading was clipped since `take_clipped` last looked
         self.dead = False
+        self.offset = (0.0, 0.0, 0.0)
         self._range = params.range
         self._normals: list[list[float]] = []
         self._uniforms: list[list[float]] = []
@@ -97,7 +99,8 @@ class SensorModel:
             bias[1] += step * dy
             bias[2] += step * dz
             self.bias = np.array(bias)
-        bx, by, bz = bias
+        ox, oy, oz = self.offset
+        bx, by, bz = bias[0] + ox, bias[1] + oy, bias[2] + oz
         sigma = params.noise
         ex, ey, ez = exact[:3].tolist() if isinstance(exact, np.ndarray) else exact[:3]
         rx, ry, rz = ex + sigma * nx + bx, ey + sigma * ny + by, ez + sigma * nz + bz

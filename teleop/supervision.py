@@ -19,6 +19,7 @@ from teleop.controller import SolveStatus
 _REACTIONS = {
     "tip_sensor_dead": "the slave holds (and the master brakes)",
     "handle_sensor_dead": "the tool holds",
+    "tip_sensor_bias": "an injected bias on the tip readings: the limit acts on the biased reading",
     "tip_sensor_saturated": "the reading is clipped at full scale: the limit backs the tip off",
     "handle_sensor_saturated": "the reading is clipped at full scale",
     "force_over_limit": "the limiter backs the tip off",
@@ -72,6 +73,7 @@ class Supervisor:
             return self.episodes.get(kind, none)
 
         self._tip_dead, self._handle_dead = get("tip_sensor_dead"), get("handle_sensor_dead")
+        self._tip_bias = get("tip_sensor_bias")
         self._tip_saturated, self._handle_saturated = (
             get("tip_sensor_saturated"),
             get("handle_sensor_saturated"),
@@ -92,6 +94,10 @@ class Supervisor:
         if force > self.max_sensed_force and not status.sensor_fault:
             self.max_sensed_force = force
         self._over.update(tick, force > self.threshold and not status.sensor_fault, force)
+
+    def biased(self, tick: int, active: bool) -> None:
+        """Every tick: whether an injected bias step is on the tip readings (a fault schedule's)."""
+        self._tip_bias.update(tick, active)
 
     def handle(self, tick: int, dead: bool, misses: int, sensor: SensorModel) -> None:
         self._handle_dead.update(tick, dead, misses)

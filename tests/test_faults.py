@@ -4,6 +4,7 @@ the summary, the reaction docs/safety.md documents, and the exit code of `teleop
 from __future__ import annotations
 
 import itertools
+import re
 from pathlib import Path
 
 import numpy as np
@@ -287,3 +288,42 @@ def test_a_non_finite_joint_step_is_never_sent(tmp_path: Path, monkeypatch: pyte
     assert np.all(np.isfinite(record["tip/position"][:800]))
     held = record["tip/position"][501:505]
     assert np.ptp(held, axis=0).max() < 1e-6  # the servos hold the last setpoint meanwhile
+
+
+def test_a_tip_sensor_bias_step_offsets_the_readings_with_an_episode(tmp_path: Path) -> None:
+    # Noise-free readings, so the offset is exact: +2 mN on z from 0.5 s to 0.8 s, nothing else.
+    bias = [{"kind": "tip_sensor_bias", "start": 0.5, "end": 0.8, "bias": [0.0, 0.0, 0.002]}]
+    changes = {"sim.tip_sensor": {"noise": 0.0}, "session.seed": 4}
+    clean = session_variant(tmp_path, "membrane_peel", changes, "clean")
+    biased = session_variant(tmp_path, "membrane_peel", {**changes, "faults": bias}, "biased")
+    _, reference, _ = run(clean, tmp_path, 0.5)  # before the window the runs are the same
+    summary, record, events = run(biased, tmp_path, 1.0)
+    assert episode(events, "tip_sensor_bias") == (500, 800)
+    assert summary["faults"]["tip_sensor_bias"] == 1
+    np.testing.assert_array_equal(record["tip/force_sensed"][:500], reference["tip/force_sensed"][:500])
+    # In the window each reading is the exact tip force plus the bias (the sensor is read at the
+    # tick's last physics step: the trace's exact force is that step's).
+    window = slice(501, 800)
+    offset = record["tip/force_sensed"][window] - record["tip/force_exact"][window]
+    np.testing.assert_allclose(offset, np.tile([0.0, 0.0, 0.002], (299, 1)), atol=1e-12)
+    after = slice(801, 1000)
+    np.testing.assert_allclose(
+        record["tip/force_sensed"][after], record["tip/force_exact"][after], atol=1e-12
+    )
+
+
+@pytest.mark.parametrize(
+    ("entry", "key"),
+    [
+        ({"kind": "tip_sensor_bias", "start": 0.1, "end": 0.2}, "faults[0].bias"),
+        ({"kind": "tip_sensor_bias", "start": 0.1, "end": 0.2, "bias": [0, 0]}, "faults[0].bias"),
+        ({"kind": "tip_sensor_bias", "start": 0.1, "end": 0.2, "bias": [0, 0, "x"]}, "faults[0].bias[2]"),
+        ({"kind": "slave_stall", "start": 0.1, "end": 0.2, "bias": [0, 0, 1]}, "faults[0].bias"),
+    ],
+)
+def test_a_bias_belongs_to_the_bias_fault_alone(tmp_path: Path, entry: dict, key: str) -> None:
+    from teleop.session import SessionConfigError
+
+    path = session_variant(tmp_path, "membrane_peel", {"faults": [entry]})
+    with pytest.raises(SessionConfigError, match=re.escape(key)):
+        load_session(path)

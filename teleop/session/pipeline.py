@@ -67,6 +67,8 @@ class Pipeline:
         schedule.at(k)
         self.slave.tip_sensor.dead = schedule.tip_sensor_dead
         self.slave.handle_sensor.dead = schedule.handle_sensor_dead
+        self.slave.tip_sensor.offset = schedule.tip_sensor_bias
+        self.supervisor.biased(k, schedule.tip_sensor_biased)
 
     def physics(self, handle_wrench: tuple[float, ...] | None = None) -> None:
         """The physics steps of one tick, with the hand's wrench on the handle (None: no hand)."""
