@@ -5,6 +5,9 @@ invariant of docs/safety.md. One JSON line on stdout; each violation on stderr.
 
     python benchmarks/soak.py --sessions 1000 --seed 1 --workers 2 --duration 2
 
+(From a worktree beside an editable install of another, `PYTHONPATH=.` makes it run this tree's
+code.)
+
 Each session is a shipped one (the teleoperated slab press, the cooperative slab or membrane
 press, skull path tracing, the sinus) with parameters drawn from the documented ranges (limit
 1-30 mN, mapping scale 0.05-2, master loop 100-1000 Hz, physics 1-4 kHz, feedback gamma

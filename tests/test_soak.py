@@ -5,6 +5,7 @@ reads and that agree with their summaries; and the soak's checks do catch a disa
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -21,8 +22,13 @@ import soak  # noqa: E402  (a script of benchmarks/, not a package)
 
 def test_a_20_session_soak_breaks_nothing() -> None:
     command = [sys.executable, str(BENCHMARKS / "soak.py"), "--sessions", "20", "--seed", "0"]
+    environment = {**os.environ, "PYTHONPATH": str(BENCHMARKS.parent)}  # this tree's code, not an install's
     done = subprocess.run(
-        [*command, "--workers", "2", "--duration", "1"], capture_output=True, text=True, check=False
+        [*command, "--workers", "2", "--duration", "1"],
+        capture_output=True,
+        text=True,
+        check=False,
+        env=environment,
     )
     assert done.returncode == 0, done.stderr
     line = json.loads(done.stdout.strip().splitlines()[-1])
