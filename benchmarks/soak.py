@@ -23,14 +23,16 @@ and 0.2 s after it: a bias the sensor cannot see is outside the promise, docs/sa
 there the soak checks that it is reported), the measured tip speed within 1.05 x its bound,
 every command finite, each injected fault reported as the episode it causes, the trace
 readable by rerun's own reader (`unreadable_traces` otherwise) and agreeing with the summary
-(peak force, tears, the onsets of every episode kind), no exception, and the worker's peak
-RSS under `--rss-bound-mb`. A configuration the admission refuses before the run (the
-promise's other half) is counted in `refused`, not run.
+(peak force, tears, the onsets of every episode kind), no exception, and each session's peak
+RSS under `--rss-bound-mb` (the high-water mark reset before each run). `worst_peak_over_limit`
+is taken where the force invariant is. A configuration the admission refuses before the run
+(the promise's other half) is counted in `refused`, not run.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import resource
 import sys
@@ -61,7 +63,9 @@ EXPECTED = {
     "tip_sensor_bias": ("tip_sensor_bias", 0.001),
 }
 BIAS_SETTLE = 0.2  # s after a bias window in which the true force is not held to the limit
-RSS_BOUND_MB = 2048.0  # a worker's peak RSS (MB) over all its sessions of 2.5 s at most
+# A session's peak RSS (MB), sessions of 2.5 s at most: the sinus (its mesh and distance field)
+# peaks near 2.3 GB at 2 s, the others under 1 GB.
+RSS_BOUND_MB = 3072.0
 # Contradictory hard constraints: two planes 1 mm apart, each band 10 um wide: no tip meets both.
 CONTRADICTION = [
     {"kind": "plane", "name": f"side_{i}", "point": [0.0, y, 0.0], "normal": [0, 1, 0], "tolerance": 1.0e-5}
@@ -181,9 +185,27 @@ def injected(changes: dict) -> int:
     )
 
 
+def reset_peak_rss() -> None:
+    """Restart the process's RSS high-water mark (Linux: `5` to /proc/self/clear_refs), so that
+    `peak_rss_mb` is one session's; where it cannot be reset the mark stays the worker's."""
+    with contextlib.suppress(OSError):
+        Path("/proc/self/clear_refs").write_text("5")
+
+
+def peak_rss_mb() -> float:
+    """The process's RSS high-water mark (MB) since the last reset (VmHWM), else its lifetime's."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KB on Linux
+
+
 def check(index: int, seed: int, duration: float, rss_bound_mb: float = RSS_BOUND_MB) -> dict:
     """One session; what it broke (an empty `violations` list: nothing), `unreadable` when
-    rerun cannot read its trace, `rss_mb` the worker's peak RSS so far (MB)."""
+    rerun cannot read its trace, `rss_mb` the session's peak RSS (MB)."""
     from teleop.session import SessionConfigError, load_session, run_session
 
     rng = np.random.default_rng([seed, index])
@@ -197,20 +219,21 @@ def check(index: int, seed: int, duration: float, rss_bound_mb: float = RSS_BOUN
             result["changes"] = changes
             return result
         try:
+            reset_peak_rss()
             record: dict = {}
             summary = run_session(config, Path(folder) / "soak.rrd", duration=duration, record=record)
             ticks = round(duration * 1000)
             result["violations"] = invariants(config, summary, record, ticks, changes)
             result["violations"] += agreement(summary)
-            if config.scaling.limit is not None:
-                result["peak_over_limit"] = summary["peak_tip_force_n"] / config.scaling.limit.f_max
+            if config.scaling.limit is not None:  # outside bias windows, as the invariant
+                result["peak_over_limit"] = promised_peak(record, ticks, changes) / config.scaling.limit.f_max
         except TraceReadError as exc:  # rerun's reader cannot decode the trace
             result["unreadable"] = str(exc)
         except Exception as exc:  # the soak counts these: none is expected
             result["exception"] = "".join(traceback.format_exception_only(exc)).strip()
-    result["rss_mb"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)  # KB on Linux
+    result["rss_mb"] = round(peak_rss_mb(), 1)
     if result["rss_mb"] > rss_bound_mb:
-        result["violations"].append(f"worker peak RSS {result['rss_mb']} MB > {rss_bound_mb:g} MB")
+        result["violations"].append(f"peak RSS {result['rss_mb']} MB > {rss_bound_mb:g} MB")
     result["changes"] = changes
     return result
 
@@ -236,14 +259,20 @@ def agreement(summary: dict) -> list[str]:
     return found
 
 
+def promised_peak(record: dict, ticks: int, changes: dict) -> float:
+    """The peak true tissue force (N) where the promise holds: outside each bias window and
+    `BIAS_SETTLE` after it (a bias the sensor cannot see is outside the promise)."""
+    force = np.linalg.norm(record["tissue/force"][:ticks], axis=1)
+    for fault in changes.get("faults", []):
+        if fault["kind"] == "tip_sensor_bias":
+            force[round(fault["start"] * 1000) : round((fault["end"] + BIAS_SETTLE) * 1000)] = 0.0
+    return float(force.max())
+
+
 def invariants(config, summary: dict, record: dict, ticks: int, changes: dict) -> list[str]:
     found = []
     limit = config.scaling.limit
-    force = np.linalg.norm(record["tissue/force"][:ticks], axis=1)
-    for fault in changes.get("faults", []):  # a bias the sensor cannot see is outside the promise
-        if fault["kind"] == "tip_sensor_bias":
-            force[round(fault["start"] * 1000) : round((fault["end"] + BIAS_SETTLE) * 1000)] = 0.0
-    peak = float(force.max())
+    peak = promised_peak(record, ticks, changes)
     if limit is not None and peak > 1.1 * limit.f_max:
         found.append(f"true tissue force {peak:.4g} N > 1.1 x {limit.f_max:.4g}")
     speed = float(np.linalg.norm(np.diff(record["tip/position"][:ticks], axis=0), axis=1).max() / 0.001)
@@ -337,7 +366,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--duration", type=float, default=2.5, help="simulated seconds per session")
-    parser.add_argument("--rss-bound-mb", type=float, default=RSS_BOUND_MB, help="a worker's peak RSS bound")
+    parser.add_argument(
+        "--rss-bound-mb", type=float, default=RSS_BOUND_MB, help="a session's peak RSS bound (MB)"
+    )
     arguments = parser.parse_args()
     line, results = soak(
         arguments.sessions, arguments.seed, arguments.workers, arguments.duration, arguments.rss_bound_mb
