@@ -34,3 +34,70 @@ def distance_to_polyline(points: np.ndarray, polyline: np.ndarray, chunk: int = 
         gaps = block[:, None, :] - nearest
         result[begin : begin + chunk] = np.sqrt(np.einsum("nmk,nmk->nm", gaps, gaps).min(axis=1))
     return result
+
+
+NEAREST = 8  # midpoints examined per point in one vectorized query
+
+
+class PolylineDistance:
+    """`distance_to_polyline` for many batches of points against one polyline, each point
+    against only the segments that can hold its nearest point (the readable form above is the
+    reference; tests/test_polyline.py checks they agree).
+
+    Why it is exact: a vertex is a point of the curve, so the distance u to the nearest vertex
+    bounds the distance from above; a segment of midpoint m and half-length h is at least
+    |p - m| - h away, so only segments with |p - m| <= u + max h can be nearer. KD-trees
+    (scipy's cKDTree) over the vertices and the midpoints find both in O(log M) a point instead
+    of O(M): 250 points against the skull's 399-segment path cost about 7 ms brute force. The
+    NEAREST midpoints of every point are examined in one array; a point whose ball holds more
+    takes the whole ball."""
+
+    def __init__(self, polyline: np.ndarray) -> None:
+        from scipy.spatial import cKDTree
+
+        polyline = np.asarray(polyline, dtype=float)
+        if polyline.ndim != 2 or polyline.shape[1] != 3 or len(polyline) < 2:
+            raise ValueError(f"polyline: expected (M >= 2, 3) vertices, got shape {polyline.shape}")
+        if not np.isfinite(polyline).all():
+            raise ValueError("polyline: its vertices must be finite")
+        starts, segments = polyline[:-1], np.diff(polyline, axis=0)
+        squared = np.einsum("ij,ij->i", segments, segments)
+        keep = squared > 0.0  # repeated vertices add no segment
+        if not keep.any():
+            raise ValueError("polyline: all its vertices are the same point")
+        self.starts, self.segments, self.squared = starts[keep], segments[keep], squared[keep]
+        half = 0.5 * np.sqrt(self.squared)
+        self.reach = float(half.max())
+        self.vertices = cKDTree(polyline)
+        self.midpoints = cKDTree(self.starts + 0.5 * self.segments)
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """The distance (m) from each of the points (N, 3); non-finite points give NaN."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        result = np.full(len(points), np.nan)
+        finite = np.isfinite(points).all(axis=1)
+        if not finite.any():
+            return result
+        inside = points[finite]
+        bound, _ = self.vertices.query(inside)
+        radius = (bound + self.reach) * (1.0 + 1e-9) + 1e-12  # never short of a candidate by rounding
+        # the NEAREST midpoints first, in one array; a point with more candidates than that
+        # (its last nearest midpoint still within the radius) takes all of its ball
+        k = min(NEAREST, len(self.segments))
+        gaps, which = self.midpoints.query(inside, k=k)
+        gaps, which = gaps.reshape(len(inside), k), which.reshape(len(inside), k)
+        nearest = self._distances(inside[:, None, :], which).min(axis=1)
+        more = np.flatnonzero(gaps[:, -1] <= radius) if k < len(self.segments) else []
+        for i in more:
+            ball = np.asarray(self.midpoints.query_ball_point(inside[i], radius[i]), dtype=np.intp)
+            nearest[i] = self._distances(inside[i][None, None, :], ball[None, :]).min()
+        result[finite] = nearest
+        return result
+
+    def _distances(self, points: np.ndarray, which: np.ndarray) -> np.ndarray:
+        """|p - nearest point of segment `which`| for points (N, 1, 3) and indices (N, k)."""
+        relative = points - self.starts[which]
+        segments = self.segments[which]
+        t = np.clip(np.einsum("nkj,nkj->nk", relative, segments) / self.squared[which], 0.0, 1.0)
+        gaps = relative - t[..., None] * segments
+        return np.sqrt(np.einsum("nkj,nkj->nk", gaps, gaps))

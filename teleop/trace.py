@@ -1,9 +1,9 @@
 """Session traces: channels buffered in numpy rings during the run and written to a rerun .rrd
-in chunks as it goes, with `send_columns` (never `rr.log` per tick: 46-62 us a row against
-0.2-0.3 us, docs/references.md, "Libraries"), with a force-analysis blueprint embedded. A chunk
-(0.25 s of a session) is in the file at the latest when the next one is sent, so a session that
-raises, is interrupted or is killed leaves its chunks readable; `close()` writes the last one and
-waits for the file, with its footer.
+in chunks as it goes, columnar (never `rr.log` per tick: 46-62 us a row against 0.2-0.3 us,
+docs/references.md, "Libraries"), with a force-analysis blueprint embedded. A chunk (0.25 s of a
+session) is encoded and written by a process of its own (teleop/trace_writer.py) a few
+milliseconds after its last tick, so a session that raises, is interrupted or is killed leaves
+its chunks readable; `close()` writes the last one and waits for the file, with its footer.
 
 Fixed entity paths for tools that read traces: `tissue/force` (true force on the tissue, N)
 and `tip/force_sensed` (the sensor reading, N), on the `sim_time` (duration) and `tick`
@@ -15,38 +15,17 @@ session that wrote the trace. The readers recover the complete chunks of a file 
 from __future__ import annotations
 
 import tempfile
-import uuid
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import rerun as rr
-import rerun.blueprint as rrb
-from rerun.chunk import Chunk, RrdReader
+from rerun.chunk import RrdReader
 
 from teleop.trace_file import STREAM_HEADER, complete_prefix
-
-APPLICATION = "vfteleop"
-SESSION_ENTITY = "session/name"
-
-
-def force_analysis_blueprint() -> rrb.Blueprint:
-    return rrb.Blueprint(
-        rrb.Grid(
-            rrb.TimeSeriesView(name="Tissue force [N]", origin="/tissue/force"),
-            rrb.TimeSeriesView(name="Tip force sensed [N]", origin="/tip/force_sensed"),
-            rrb.TimeSeriesView(name="Tip force filtered [N]", origin="/tip/force_filtered"),
-            rrb.TimeSeriesView(name="Hand wrench [N, N m]", origin="/hand/wrench"),
-            rrb.TimeSeriesView(name="Peel", origin="/tissue/peel"),
-            rrb.TimeSeriesView(name="Contact", origin="/tissue/contact"),
-            rrb.TimeSeriesView(name="Controller", origin="/controller"),
-            rrb.TextLogView(name="Events", origin="/events"),
-            grid_columns=2,
-        ),
-        collapse_panels=True,
-    )
+from teleop.trace_process import WriterFailedError, WriterProcess
+from teleop.trace_writer import SESSION_ENTITY, Column
 
 
 class TraceWriteError(OSError):
@@ -57,33 +36,16 @@ class TraceWriteError(OSError):
         super().__init__(f"cannot write the trace: {reason}")
 
 
-_SCALARS = next(iter(rr.Scalars.columns(scalars=np.zeros((1, 1))))).component_descriptor()
-_INDEX = {"rerun:kind": "index"}
-_TICK = pa.field("tick", pa.int64(), metadata={**_INDEX, "rerun:index_name": "tick"})
-_SIM_TIME = pa.field("sim_time", pa.duration("ns"), metadata={**_INDEX, "rerun:index_name": "sim_time"})
-
-
-def _scalars_field(entity: str) -> pa.Field:
-    """The arrow field of a channel's `Scalars:scalars` column, as `rr.Scalars.columns` tags it."""
-    metadata = {
-        "rerun:kind": "data",
-        "rerun:entity_path": f"/{entity}",
-        "rerun:archetype": _SCALARS.archetype,
-        "rerun:component": _SCALARS.component,
-        "rerun:component_type": _SCALARS.component_type,
-    }
-    return pa.field(f"/{entity}:{_SCALARS.component}", pa.list_(pa.float64()), metadata=metadata)
-
-
 class TraceRecorder:
     """Channels (entity path -> (chunk_ticks, width) float array) written as rings, and events.
 
     The rows of tick k go to row `k % chunk_ticks`; the runner calls `advance(k + 1)` after
-    each tick, and each full chunk (and the last one, in `close`) is sent with `send_columns`
-    and flushed to the file: memory does not grow with the run, and a run killed at any time
-    leaves every chunk sent before the last one readable (that one too, unless the kill came
-    within the millisecond or so rerun's writer takes to write it). Callbacks given to `on_chunk` fill derived
-    channels of a chunk before it is sent. `keep=True` also keeps a copy of every channel for
+    each tick, and each full chunk (and the last one, in `close`) is written to the writer
+    process's pipe, which encodes it and flushes it to the file: memory does not grow with the
+    run (the rings and the pipe hold a chunk each), and a run killed at any time, SIGKILL
+    included, leaves every chunk it sent (the writer reads the pipe to its end and closes the
+    file). Callbacks given to `on_chunk` fill derived channels of a chunk before
+    it is sent. `keep=True` also keeps a copy of every channel for
     the whole run (`kept`: entity -> (capacity, width) array, NaN past the ticks run) for tests.
 
     The constructor replaces any file at `path` (a stale trace is never read as this run's) and
@@ -122,29 +84,25 @@ class TraceRecorder:
         self._derive: list[Callable[[int], None]] = []
         self._named: set[str] = set()
         self._events_sent = 0
-        self._offsets: dict[int, pa.Array] = {}  # the list offsets of a chunk's rows, by width
-        self._schema: tuple | None = None  # ((rows, *entities), the batch's schema)
-        self.recording = self._open()
+        self._columns: list[Column] = []  # where each channel lives in the rings
+        self.writer_cpu_s = 0.0  # the writer's CPU time (s), once closed
+        self._open()
+        self.writer = WriterProcess(self.path, session, dt)  # it starts the file while the run is built
+        self._laid_out = False
 
-    def _open(self) -> rr.RecordingStream:
+    def _open(self) -> None:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with open(self.path, "wb"):  # replaces a stale file now, not when the first chunk comes
                 pass
         except OSError as exc:
             raise TraceWriteError(self.path, exc.strerror or str(exc)) from exc
-        recording = rr.RecordingStream(APPLICATION, recording_id=str(uuid.uuid4()), send_properties=False)
-        recording.set_log_time_enabled(False)
-        recording.save(self.path, default_blueprint=force_analysis_blueprint())
-        if self.session is not None:
-            recording.log(SESSION_ENTITY, rr.TextDocument(self.session), static=True)
-        return recording
 
     def channel(self, entity: str, width: int) -> np.ndarray:
         """The ring of a channel; write row `tick % chunk_ticks` each tick."""
         buffer = np.full((self.chunk_ticks, width), np.nan)
-        self._add(entity, buffer)
         self._buffers.append(buffer)
+        self._add(entity, buffer, 0)
         return buffer
 
     def frame(self, layout: Sequence[tuple[str, int]]) -> np.ndarray:
@@ -152,15 +110,20 @@ class TraceRecorder:
         `layout` (entity, width) is a view of its columns, in order. A loop then writes all of
         them with one row assignment per tick instead of one per channel (about 0.5 us each)."""
         buffer = np.full((self.chunk_ticks, sum(width for _, width in layout)), np.nan)
+        self._buffers.append(buffer)
         start = 0
         for entity, width in layout:
-            self._add(entity, buffer[:, start : start + width])
+            self._add(entity, buffer, start, width)
             start += width
-        self._buffers.append(buffer)
         return buffer
 
-    def _add(self, entity: str, ring: np.ndarray) -> None:
+    def _add(self, entity: str, buffer: np.ndarray, start: int, width: int | None = None) -> None:
+        if self._laid_out:
+            raise RuntimeError(f"trace channel {entity!r}: added after the first chunk was written")
+        width = buffer.shape[1] if width is None else width
+        ring = buffer[:, start : start + width]
         self.channels[entity] = ring
+        self._columns.append(Column(entity, len(self._buffers) - 1, start, width))
         if self.kept is not None:
             self.kept[entity] = np.full((self.capacity, ring.shape[1]), np.nan)
 
@@ -178,52 +141,27 @@ class TraceRecorder:
             self._send(ticks)
 
     def _send(self, ticks: int) -> None:
-        """The rows of ticks `count .. ticks - 1` and the events logged since the last chunk.
-        rerun's writer thread puts them in the file while the loop goes on: the non-blocking
-        flush after the send hands the chunk over, and the loop never waits for the disk (a
-        blocking flush per chunk cost about 0.6 ms, 2.4 us a tick). A chunk is in the file about
-        a millisecond after its send (the kill tests read it back); `close` waits for all."""
+        """The rows of ticks `count .. ticks - 1` and the events logged since the last chunk,
+        handed to the writer process (teleop/trace_writer.py), which puts them in the file while
+        the loop goes on: the loop's part is the derived channels and one copy of its rings."""
         ticks = min(ticks, self.count + self.chunk_ticks)  # a ring holds one chunk
-        rows, start, recording = ticks - self.count, self.count, self.recording
+        rows, start = ticks - self.count, self.count
         for derive in self._derive:
             derive(rows)
-        for entity in self.names.keys() - self._named:
-            if entity in self.channels:
-                recording.log(entity, rr.SeriesLines(names=self.names[entity]), static=True)
-                self._named.add(entity)
-        if rows > 0:
-            recording.send_chunks(Chunk.from_record_batch(self._batch(start, ticks)))
-        for tick, level, text in self.events[self._events_sent :]:
-            recording.set_time("tick", sequence=tick)
-            recording.set_time("sim_time", duration=tick * self.dt)
-            recording.log("events", rr.TextLog(text, level=level))
+        if not self._laid_out:  # the channels are all known once the first chunk is sent
+            self.writer.layout(self._buffers, self._columns)
+            self._laid_out = True
+        new = sorted(e for e in self.names.keys() - self._named if e in self.channels)
+        names = [(entity, tuple(self.names[entity])) for entity in new]
+        self._named.update(entity for entity, _ in names)
+        self.writer.chunk(self._buffers, start, rows, self.events[self._events_sent :], names)
         self._events_sent = len(self.events)
-        recording.flush(timeout_sec=0.0)  # start writing this chunk now, without waiting
+        if self.kept is not None:
+            for entity, ring in self.channels.items():
+                self.kept[entity][start:ticks] = ring[:rows]
         self.count = ticks
         for buffer in self._buffers:
             buffer.fill(np.nan)  # a row a tick does not write stays NaN, as in one long buffer
-
-    def _batch(self, start: int, ticks: int) -> pa.RecordBatch:
-        """Every channel's rows of ticks `start .. ticks - 1` in one arrow batch, a column each
-        (rerun splits it into a chunk per entity): one call into rerun a chunk instead of one a
-        channel (about 50 us each). The times are those `rr.TimeColumn` makes."""
-        rows, index = ticks - start, np.arange(start, ticks)
-        key = (rows, *self.channels)
-        if self._schema is None or self._schema[0] != key:
-            fields = [_TICK, _SIM_TIME, *(_scalars_field(entity) for entity in self.channels)]
-            self._schema = (key, pa.schema(fields))
-        sim_time = ((index * self.dt) * 1e9).astype("timedelta64[ns]")
-        columns = [pa.array(index), pa.array(sim_time, pa.duration("ns"))]
-        offsets = self._offsets
-        for entity, ring in self.channels.items():
-            width = ring.shape[1]
-            if width not in offsets or len(offsets[width]) != rows + 1:
-                offsets[width] = pa.array(np.arange(rows + 1, dtype=np.int32) * width)
-            values = pa.array(ring[:rows].flatten())  # a copy: the ring is reused once sent
-            columns.append(pa.ListArray.from_arrays(offsets[width], values))
-            if self.kept is not None:
-                self.kept[entity][start:ticks] = ring[:rows]
-        return pa.RecordBatch.from_arrays(columns, schema=self._schema[1])
 
     def close(self, ticks: int) -> Path:
         """Write the rows not yet sent (up to `ticks`) and the events; finalize the file."""
@@ -233,8 +171,12 @@ class TraceRecorder:
         try:
             self._send(max(ticks, self.count))
         finally:
-            self.recording.flush()
-            self.recording.disconnect()
+            try:
+                self.writer.close()
+            except WriterFailedError as exc:  # the writer's failure, after the run
+                raise TraceWriteError(self.path, str(exc)) from exc
+            finally:
+                self.writer_cpu_s = self.writer.cpu_s
         return self.path
 
 

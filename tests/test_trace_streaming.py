@@ -19,7 +19,8 @@ from rerun.chunk import RrdReader
 from teleop.session import load_session, run_session
 from teleop.session.build import CHUNK_S
 from teleop.session.config import TICK_S
-from teleop.trace import TraceReadError, TraceRecorder, read_events, read_trace
+from teleop.trace import TraceReadError, TraceRecorder, TraceWriteError, read_events, read_trace
+from teleop.trace_file import complete_prefix
 
 ROOT = Path(__file__).resolve().parents[1]
 PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
@@ -64,6 +65,14 @@ def _run_until_chunks(trace: Path, chunks: int) -> subprocess.Popen:
     return process
 
 
+def _wait_until_finished(trace: Path, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not complete_prefix(trace).finished:
+        if time.monotonic() > deadline:
+            pytest.fail(f"{trace}: the writer did not close the file within {timeout} s")
+        time.sleep(0.05)
+
+
 @pytest.fixture(scope="module")
 def complete_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
     """Every channel of an uninterrupted in-process run of the same session and seed, long
@@ -97,12 +106,16 @@ def test_a_signalled_run_leaves_every_chunk_written(tmp_path: Path, complete_run
     process = _run_until_chunks(trace, CHUNKS_BEFORE_SIGNAL)
     process.send_signal(signum)
     code = process.wait(timeout=30)
+    if signum == signal.SIGKILL:
+        assert code == -signal.SIGKILL
+        _wait_until_finished(trace)  # the writer reads the pipe to its end and closes the file
     channels = read_trace(trace)
     lengths = _assert_prefix_of(channels, complete_run, CHUNKS_BEFORE_SIGNAL * CHUNK)
     if signum == signal.SIGKILL:
-        assert code == -signal.SIGKILL
-        assert channels.cut  # no end of file: the writer never finished
-        assert all(n % CHUNK == 0 for n in lengths.values())  # only whole chunks
+        assert not channels.cut and list(RrdReader(trace).stream())  # closed, with its footer
+        (ticks,) = set(lengths.values())  # whole chunks only: the ones sent before the kill
+        assert ticks % CHUNK == 0
+        assert not [text for _, text in read_events(trace) if text.startswith("interrupted")]
         return
     assert code == 128 + signum
     assert not channels.cut
@@ -161,7 +174,7 @@ def test_a_new_run_replaces_a_stale_trace_when_it_starts(tmp_path: Path) -> None
     stale.channel("old/channel", 1)[:] = 1.0
     stale.close(100)
     recorder = TraceRecorder(trace, 500, TICK_S, chunk_ticks=100)
-    assert read_trace(trace) == {}  # before the new run writes anything, the old one is gone
+    assert b"old/channel" not in trace.read_bytes()  # before the new run writes a chunk, the old one is gone
     buffer = recorder.channel("new/channel", 2)
     for k in range(250):
         buffer[k % 100] = (k, -k)
@@ -182,3 +195,36 @@ def test_the_rings_hold_one_chunk_whatever_the_duration(tmp_path: Path) -> None:
         recorder.close(0)
     with pytest.raises(ValueError, match="chunk_ticks"):
         TraceRecorder(tmp_path / "bad.rrd", 10, TICK_S, chunk_ticks=0)
+
+
+def test_a_writer_that_dies_is_an_error_at_close_and_its_chunks_stay(tmp_path: Path) -> None:
+    trace = tmp_path / "t.rrd"
+    recorder = TraceRecorder(trace, 1000, TICK_S, chunk_ticks=100)
+    buffer = recorder.channel("a", 1)
+    for k in range(200):
+        buffer[k % 100] = k
+        recorder.advance(k + 1)
+    _wait_for_ticks(trace, "a", 200)
+    recorder.writer.process.kill()
+    recorder.writer.process.wait()
+    for k in range(200, 1000):  # the run goes on: no exception inside the loop
+        buffer[k % 100] = k
+        recorder.advance(k + 1)
+    with pytest.raises(TraceWriteError, match="writer"):
+        recorder.close(1000)
+    ticks, values = read_trace(trace)["a"]
+    assert read_trace(trace).cut and len(ticks) >= 200
+    np.testing.assert_array_equal(values[:, 0], np.arange(len(ticks)))
+
+
+def _wait_for_ticks(trace: Path, entity: str, ticks: int, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            if len(read_trace(trace).get(entity, ((),))[0]) >= ticks:
+                return
+        except (TraceReadError, OSError):
+            pass
+        if time.monotonic() > deadline:
+            pytest.fail(f"{trace}: fewer than {ticks} ticks of {entity} after {timeout} s")
+        time.sleep(0.05)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.polyline import distance_to_polyline
+from core.polyline import PolylineDistance
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
 
@@ -18,7 +18,8 @@ class ChunkDerivation:
     def __init__(
         self, trace: TraceRecorder, f_max: float | None, paths: tuple, supervisor: Supervisor
     ) -> None:
-        self.trace, self.paths, self.supervisor = trace, paths, supervisor
+        self.trace, self.supervisor = trace, supervisor
+        self.paths = [PolylineDistance(path) for path in paths]
         self.f_max = np.nan if f_max is None else f_max
         self.peak_force = 0.0
         self.events_seen = 0
@@ -29,7 +30,7 @@ class ChunkDerivation:
         channels["scaling/force_limit"][:rows] = self.f_max
         if self.paths and rows:
             tips = channels["tip/position"][:rows]
-            distances = np.min([distance_to_polyline(tips, path) for path in self.paths], axis=0)
+            distances = np.min([distance(tips) for distance in self.paths], axis=0)
             channels["task/path_distance"][:rows, 0] = distances
         if rows:
             forces = channels["tissue/force"][:rows]

@@ -1,0 +1,109 @@
+"""The recorder's handle on its writer process (teleop/trace_writer.py): it starts it, sends it
+the rings' layout and then each chunk, and waits for it at the end.
+
+The loop's part of a chunk is one write of its rings' bytes to the pipe; the pipe is the only
+buffer between the two, so memory stays at a chunk or two whatever the duration, and a writer
+that falls behind slows the loop rather than dropping a chunk. A writer that fails (a full
+disk, a crash) makes the writes fail: the failure is kept, nothing more is sent, and `close`
+raises it after the run (never inside the loop)."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from teleop.trace_writer import ARROW, CHUNK, CHUNK_HEAD, HEADER, LAYOUT, OPEN, Column
+
+PIPE_BYTES = 1 << 20  # a chunk of every shipped session fits: the write does not wait
+
+
+class WriterFailedError(OSError):
+    """The writer process failed; its message is the writer's."""
+
+
+class WriterProcess:
+    """A running writer; `cpu_s`, after `close`: the CPU time it used (s), the trace's cost off
+    the loop."""
+
+    def __init__(self, path: Path, session: str | None, dt: float) -> None:
+        # the writer imports this tree's code, whatever the interpreter's path says
+        root = str(Path(__file__).resolve().parents[1])
+        search = os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))
+        environment = {**os.environ, "PYTHONPATH": search}
+        self.errors = tempfile.TemporaryFile()  # noqa: SIM115 (closed in close())  # a file, not a pipe: the writer never waits on it
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "teleop.trace_writer"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=self.errors,
+            env=environment,
+        )
+        self.pipe = self.process.stdin.fileno()
+        _widen(self.pipe)
+        self.failure: str | None = None
+        self.cpu_s = 0.0
+        self._send(OPEN, [json.dumps({"path": str(path), "session": session, "dt": dt}).encode()])
+
+    def layout(self, rings: Sequence[np.ndarray], columns: Sequence[Column]) -> None:
+        """The rings' widths and where each channel lives in them: once, before the first chunk."""
+        layout = {
+            "ring_widths": [ring.shape[1] for ring in rings],
+            "columns": [[c.entity, c.ring, c.start, c.width] for c in columns],
+        }
+        self._send(LAYOUT, [json.dumps(layout).encode()])
+
+    def chunk(self, rings: Sequence[np.ndarray], start: int, rows: int, events, names) -> None:
+        """The first `rows` rows of each ring (ticks `start ..`), the events and series names."""
+        extra = json.dumps({"events": list(events), "names": [[e, list(n)] for e, n in names]}).encode()
+        parts = [CHUNK_HEAD.pack(start, rows, len(extra)), extra]
+        parts += [np.ascontiguousarray(ring[:rows]).reshape(-1).view(np.uint8) for ring in rings]
+        self._send(CHUNK, parts)
+
+    def arrow(self, payload: bytes) -> None:
+        """An arrow IPC stream of rerun-tagged record batches, written as they are."""
+        self._send(ARROW, [payload])
+
+    def _send(self, kind: int, parts: list) -> None:
+        if self.failure is not None:
+            return
+        length = sum(memoryview(part).nbytes for part in parts)
+        try:
+            for part in [HEADER.pack(kind, length), *parts]:
+                view = memoryview(part)
+                while view:
+                    view = view[os.write(self.pipe, view) :]
+        except OSError as exc:  # the writer is gone: say why at close
+            self.failure = f"the writer process stopped ({exc.strerror or exc})"
+
+    def close(self) -> None:
+        """End the pipe, wait for the writer to close the file; raise WriterFailedError."""
+        with contextlib.suppress(OSError):  # a writer already gone: its status says why
+            self.process.stdin.close()
+        if self.process.returncode is None:  # not reaped yet (by a test's wait): its CPU time too
+            _, status, usage = os.wait4(self.process.pid, 0)
+            self.process.returncode = os.waitstatus_to_exitcode(status)
+            self.cpu_s = usage.ru_utime + usage.ru_stime
+        self.errors.seek(0)
+        message = self.errors.read().decode(errors="replace").strip()
+        self.errors.close()
+        if self.process.returncode != 0 or self.failure is not None:
+            detail = message.splitlines()[-1] if message else f"exit code {self.process.returncode}"
+            raise WriterFailedError(f"{self.failure or 'the writer process failed'}: {detail}")
+
+
+def _widen(pipe: int) -> None:
+    """A pipe of PIPE_BYTES where Linux allows it (F_SETPIPE_SZ); elsewhere the default."""
+    try:
+        import fcntl
+
+        fcntl.fcntl(pipe, getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
+    except OSError:
+        pass

@@ -1,0 +1,204 @@
+"""The trace's writer: a process of its own (`python -m teleop.trace_writer`) that reads the
+recorder's chunks from a pipe and writes them to the .rrd with rerun.
+
+Why a process: turning a 0.25 s chunk of the peel's 22 channels into rerun chunks costs about
+1.5-2.5 ms of CPU (arrow arrays, `Chunk.from_record_batch`, the flush), 6-10 us a tick. Done in
+the loop, that is over the trace's budget; done on a thread of the loop's process, the thread's
+many short holds of the interpreter lock slowed the loop by as much (measured: docs/traces.md).
+In a process of its own it runs on the other core, and the loop's part is one copy of its rings
+into the pipe.
+
+It also makes the file outlive the run: when the run's process ends in any way (SIGKILL
+included), the pipe reaches its end, and the writer writes what it was sent and closes the file
+with its footer. It ignores SIGINT, SIGTERM and SIGHUP, which the run handles (a Ctrl-C reaches
+the whole process group).
+
+The pipe carries messages, each a header (kind, length) and a payload:
+- OPEN (first, once, as the run is built): JSON with the file, the session name and the tick (s);
+  the writer starts the file (its header, the blueprint, the session's name) while the run's
+  world is built;
+- LAYOUT (once, before the first chunk): JSON with the rings' widths and each channel's
+  (entity, ring, first column, width);
+- CHUNK: the first tick and the row count, JSON with the events and series names, then each
+  ring's rows as float64 bytes;
+- ARROW: an arrow IPC stream of rerun-tagged record batches, forwarded as they are (static data
+  written once, such as a scene).
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import struct
+import sys
+import uuid
+from dataclasses import dataclass
+from typing import BinaryIO
+
+import numpy as np
+
+HEADER = struct.Struct("<BQ")  # kind, payload length (bytes)
+CHUNK_HEAD = struct.Struct("<qqQ")  # first tick, rows, JSON length (bytes)
+OPEN, LAYOUT, CHUNK, ARROW = 0, 1, 2, 3
+APPLICATION = "vfteleop"
+SESSION_ENTITY = "session/name"
+
+
+@dataclass(frozen=True)
+class Column:
+    """Where a channel lives: columns `start .. start + width` of ring `ring`."""
+
+    entity: str
+    ring: int
+    start: int
+    width: int
+
+
+class Writer:
+    """The child's side: a rerun recording to the file, fed one message at a time."""
+
+    def __init__(self, opening: dict) -> None:
+        import pyarrow as pa
+        import rerun as rr
+
+        from teleop.blueprint import force_analysis_blueprint
+
+        self.rr, self.pa = rr, pa
+        self.dt = float(opening["dt"])
+        self.widths: list[int] = []
+        self.columns: list[Column] = []
+        self.fields: list = []
+        recording = rr.RecordingStream(APPLICATION, recording_id=str(uuid.uuid4()), send_properties=False)
+        recording.set_log_time_enabled(False)
+        recording.save(opening["path"], default_blueprint=force_analysis_blueprint())
+        if opening.get("session") is not None:
+            recording.log(SESSION_ENTITY, rr.TextDocument(opening["session"]), static=True)
+        recording.flush()
+        self.recording = recording
+        scalars = next(iter(rr.Scalars.columns(scalars=np.zeros((1, 1))))).component_descriptor()
+        index = {"rerun:kind": "index"}
+        self.tick_field = pa.field("tick", pa.int64(), metadata={**index, "rerun:index_name": "tick"})
+        self.time_field = pa.field(
+            "sim_time", pa.duration("ns"), metadata={**index, "rerun:index_name": "sim_time"}
+        )
+        self.scalars = scalars
+        self.offsets: dict[tuple[int, int], object] = {}
+
+    def layout(self, payload: bytes) -> None:
+        layout = json.loads(payload)
+        self.widths = [int(width) for width in layout["ring_widths"]]
+        self.columns = [Column(str(e), int(r), int(s), int(w)) for e, r, s, w in layout["columns"]]
+        self.fields = [self._field(column.entity, self.scalars) for column in self.columns]
+
+    def _field(self, entity: str, scalars):
+        metadata = {
+            "rerun:kind": "data",
+            "rerun:entity_path": f"/{entity}",
+            "rerun:archetype": scalars.archetype,
+            "rerun:component": scalars.component,
+            "rerun:component_type": scalars.component_type,
+        }
+        column_type = self.pa.list_(self.pa.float64())
+        return self.pa.field(f"/{entity}:{scalars.component}", column_type, metadata=metadata)
+
+    def chunk(self, payload: bytes) -> None:
+        from rerun.chunk import Chunk
+
+        start, rows, length = CHUNK_HEAD.unpack_from(payload)
+        extra = json.loads(payload[CHUNK_HEAD.size : CHUNK_HEAD.size + length])
+        rr, recording = self.rr, self.recording
+        for entity, names in extra["names"]:
+            recording.log(entity, rr.SeriesLines(names=names), static=True)
+        if rows > 0:
+            rings, offset = [], CHUNK_HEAD.size + length
+            for width in self.widths:
+                size = rows * width * 8
+                rings.append(np.frombuffer(payload, np.float64, rows * width, offset).reshape(rows, width))
+                offset += size
+            recording.send_chunks(Chunk.from_record_batch(self.batch(rings, start, rows)))
+        for tick, level, text in extra["events"]:
+            recording.set_time("tick", sequence=tick)
+            recording.set_time("sim_time", duration=tick * self.dt)
+            recording.log("events", rr.TextLog(text, level=level))
+        recording.flush()  # on disk before the next message is read
+
+    def batch(self, rings: list[np.ndarray], start: int, rows: int):
+        """Every channel's rows in one arrow batch, a column each (rerun splits it into a chunk
+        per entity): one call into rerun a chunk instead of one a channel (about 50 us each).
+        The times are those `rr.TimeColumn` makes."""
+        pa = self.pa
+        index = np.arange(start, start + rows)
+        sim_time = ((index * self.dt) * 1e9).astype("timedelta64[ns]")
+        arrays = [pa.array(index), pa.array(sim_time, pa.duration("ns"))]
+        for column in self.columns:
+            key = (column.width, rows)
+            if key not in self.offsets:
+                self.offsets[key] = pa.array(np.arange(rows + 1, dtype=np.int32) * column.width)
+            block = rings[column.ring][:, column.start : column.start + column.width]
+            arrays.append(pa.ListArray.from_arrays(self.offsets[key], pa.array(block.flatten())))
+        schema = pa.schema([self.tick_field, self.time_field, *self.fields])
+        return pa.RecordBatch.from_arrays(arrays, schema=schema)
+
+    def arrow(self, payload: bytes) -> None:
+        from rerun.chunk import Chunk
+
+        with self.pa.ipc.open_stream(payload) as reader:
+            for batch in reader:
+                static = not any(b"rerun:index_name" in (f.metadata or {}) for f in batch.schema)
+                self.recording.send_chunks(
+                    Chunk.from_record_batch(batch, **({"index": None} if static else {}))
+                )
+        self.recording.flush()
+
+    def close(self) -> None:
+        self.recording.flush()
+        self.recording.disconnect()
+
+
+def _read_exact(stream: BinaryIO, size: int) -> bytes | None:
+    """`size` bytes, or None at the end of the pipe (a message cut short is dropped whole)."""
+    data = stream.read(size)
+    return data if data is not None and len(data) == size else None
+
+
+def serve(stream: BinaryIO) -> None:
+    """Write every message of `stream` until it ends; then close the file with its footer."""
+    head = _read_exact(stream, HEADER.size)
+    if head is None:
+        return
+    kind, length = HEADER.unpack(head)
+    if kind != OPEN:
+        raise ValueError(f"trace writer: first message of kind {kind}, expected the opening ({OPEN})")
+    writer = Writer(json.loads(_read_exact(stream, length) or b"{}"))
+    try:
+        while (head := _read_exact(stream, HEADER.size)) is not None:
+            kind, length = HEADER.unpack(head)
+            payload = _read_exact(stream, length)
+            if payload is None:
+                break
+            if kind == CHUNK:
+                writer.chunk(payload)
+            elif kind == LAYOUT:
+                writer.layout(payload)
+            elif kind == ARROW:
+                writer.arrow(payload)
+            else:
+                raise ValueError(f"trace writer: message of unknown kind {kind}")
+    finally:
+        writer.close()
+
+
+def main() -> int:
+    for name in ("SIGINT", "SIGTERM", "SIGHUP"):  # the run handles them; the pipe's end stops us
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+    try:
+        serve(sys.stdin.buffer)
+    except Exception as exc:  # reported to the recorder, which raises TraceWriteError
+        print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
