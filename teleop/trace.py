@@ -179,12 +179,12 @@ class TraceRecorder:
 
     def _send(self, ticks: int) -> None:
         """The rows of ticks `count .. ticks - 1` and the events logged since the last chunk.
-        rerun's writer thread puts them in the file while the loop goes on: the non-blocking
-        flush after the send hands the chunk over, and the loop never waits for the disk (a
-        blocking flush per chunk cost about 0.6 ms, 2.4 us a tick). A chunk is in the file about
-        a millisecond after its send (the kill tests read it back); `close` waits for all."""
+        rerun's writer thread puts them in the file while the loop goes on: waiting for it here
+        (about 1 ms a chunk, 4 us a tick) is what the wait for the previous chunk, done by now,
+        replaces. So every chunk but the one just sent is surely in the file; `close` waits."""
         ticks = min(ticks, self.count + self.chunk_ticks)  # a ring holds one chunk
         rows, start, recording = ticks - self.count, self.count, self.recording
+        recording.flush()  # the previous chunk: in the file when this returns
         for derive in self._derive:
             derive(rows)
         for entity in self.names.keys() - self._named:
