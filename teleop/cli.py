@@ -16,14 +16,13 @@ from compliance.config import read_yaml
 from compliance.errors import ConfigError
 from teleop import shipped
 from teleop.session import SessionConfigError, SessionErrors, load_session, run_session
-from teleop.session.interrupt import Interrupt, SessionInterruptedError
 from teleop.trace import TraceWriteError
 
 EXIT_OK = 0
 EXIT_INVALID = 1  # a bad file or argument, a refused configuration, a failed run
 EXIT_USAGE = 2
 EXIT_SAFETY = 3  # the run finished with a safety violation (docs/safety.md)
-EXIT_INTERRUPTED = 130  # the shell's code for SIGINT; SIGTERM and SIGHUP: 128 + their number
+EXIT_INTERRUPTED = 130  # the shell's code for SIGINT
 
 
 def _check_file(path: Path) -> list[Exception]:
@@ -139,23 +138,18 @@ def command_run(arguments: argparse.Namespace) -> int:
         return EXIT_USAGE
     trace = Path(arguments.trace) if arguments.trace else Path("out") / f"{config.name}.rrd"
     try:
-        with Interrupt() as interrupt:  # SIGTERM, SIGHUP, SIGINT: the run stops at the end of a tick
-            summary = run_session(
-                config,
-                trace,
-                seed=arguments.seed,
-                duration=arguments.duration,
-                realtime=arguments.realtime,
-                progress=None if arguments.json else _progress,
-                interrupt=interrupt,
-            )
+        summary = run_session(
+            config,
+            trace,
+            seed=arguments.seed,
+            duration=arguments.duration,
+            realtime=arguments.realtime,
+            progress=None if arguments.json else _progress,
+        )
     except TraceWriteError as exc:
         print(f"ERROR {exc.path}: {exc}", file=sys.stderr)
         return EXIT_INVALID
-    except SessionInterruptedError as exc:
-        print(f"\n{exc}: the trace of the ticks run is in {trace}", file=sys.stderr)
-        return 128 + exc.signum
-    except KeyboardInterrupt:  # before the handlers are in place
+    except KeyboardInterrupt:
         print(f"\ninterrupted: the trace of the ticks run is in {trace}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as exc:  # a failure inside the simulation: say what, and where the trace is
@@ -189,12 +183,6 @@ def command_report(arguments: argparse.Namespace) -> int:
     except (OSError, ValueError) as exc:
         print(f"ERROR {trace}: not a readable vfteleop trace ({exc})", file=sys.stderr)
         return EXIT_INVALID
-    if loaded.cut:
-        print(
-            f"WARNING {trace}: the trace was cut short (its run was killed, or the file truncated);"
-            f" the report is of the {loaded.ticks} ticks of its complete chunks",
-            file=sys.stderr,
-        )
     summary = report.summary_of(loaded)
     try:
         files = report.plot(loaded, Path(arguments.out) if arguments.out else trace.with_suffix(""))

@@ -34,15 +34,13 @@ Figures = dict[str, float | int | None]
 @dataclass(frozen=True)
 class Trace:
     """A trace read back: entity path -> (ticks, values (N, k)), the events, the tick (s) and
-    the name of the session that wrote it (None when the trace does not record one); `cut`: the
-    file was cut short (its run killed, or the file truncated): these are its complete chunks."""
+    the name of the session that wrote it (None when the trace does not record one)."""
 
     path: Path
     channels: dict[str, tuple[np.ndarray, np.ndarray]]
     events: list[tuple[int, str]]
     dt: float = TICK_S
     session: str | None = None
-    cut: bool = False
 
     def values(self, entity: str) -> np.ndarray:
         return self.channels[entity][1]
@@ -63,7 +61,7 @@ def load(path: str | Path, dt: float = TICK_S) -> Trace:
     channels, events = read_trace(path), read_events(path)
     if not channels and not events:
         raise TraceReadError(path, "no channels and no events")
-    return Trace(path, channels, events, dt, read_session_name(path), channels.cut)
+    return Trace(path, channels, events, dt, read_session_name(path))
 
 
 def _finite(values: np.ndarray) -> np.ndarray:
@@ -434,12 +432,7 @@ def panels_of(trace: Trace) -> list[Panel]:
 
 
 def summary_of(trace: Trace) -> dict:
-    summary: dict = {
-        "trace": str(trace.path),
-        "ticks": trace.ticks,
-        "events": len(trace.events),
-        "cut": trace.cut,
-    }
+    summary: dict = {"trace": str(trace.path), "ticks": trace.ticks, "events": len(trace.events)}
     for panel in panels_of(trace):
         summary.update(panel.figures(trace))
     return summary

@@ -142,16 +142,12 @@ def test_cli_run_json_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert main(["check", str(broken)]) == 1
     assert main(["report", str(tmp_path / "missing.rrd")]) == 1
     capsys.readouterr()
-    # A file rerun cannot decode: a clear error, not a traceback. A trace cut short: the report
-    # of its complete chunks, said to be cut (tests/test_trace_streaming.py checks the values).
+    # A file rerun cannot decode, and a trace cut short: a clear error, not a traceback.
     (tmp_path / "junk.rrd").write_text("not a recording")
-    assert main(["report", str(tmp_path / "junk.rrd")]) == 1
-    assert f"{tmp_path / 'junk.rrd'}: not a readable vfteleop trace" in capsys.readouterr().err
     (tmp_path / "cut.rrd").write_bytes(trace.read_bytes()[: trace.stat().st_size // 2])
-    assert main(["report", str(tmp_path / "cut.rrd"), "--json"]) == 0
-    captured = capsys.readouterr()
-    assert f"WARNING {tmp_path / 'cut.rrd'}: the trace was cut short" in captured.err
-    assert json.loads(captured.out.strip().splitlines()[-1])["cut"] is True
+    for bad in ("junk.rrd", "cut.rrd"):
+        assert main(["report", str(tmp_path / bad)]) == 1
+        assert f"{tmp_path / bad}: not a readable vfteleop trace" in capsys.readouterr().err
     assert main(["list"]) == 0
     # A trace path that cannot be written fails before the session runs; a bad seed is usage.
     assert main(["run", str(PEEL), "--trace", str(tmp_path), "--duration", "0.1"]) == 1

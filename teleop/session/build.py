@@ -14,11 +14,8 @@ from teleop.admission import Admission
 from teleop.fault_schedule import FaultSchedule
 from teleop.session.channels import frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
-from teleop.session.derived import ChunkDerivation
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
-
-CHUNK_S = 0.25  # s of simulated time: the trace is written (and flushed) at least this often
 
 
 def build_session(
@@ -29,13 +26,11 @@ def build_session(
     ticks: int,
     admission: Admission,
     watched: LimitParams | None,
-    keep: bool = False,
 ) -> Session:
     """Everything a run of `ticks` ticks of the admitted `config` is made of, with `seed`;
     `watched`: the tip-force limit the supervisor holds the run to (the file's, also when the
-    run is without limiting); `keep`: the trace also keeps every channel of the whole run."""
-    limit = None if watched is None else watched.f_max
-    return Session(config, trace_path, seed, ticks, admission, limit, keep)
+    run is without limiting)."""
+    return Session(config, trace_path, seed, ticks, admission, None if watched is None else watched.f_max)
 
 
 class Session:
@@ -53,21 +48,15 @@ class Session:
         ticks: int,
         admission: Admission,
         watched_limit: float | None,
-        keep: bool = False,
     ) -> None:
         """`watched_limit` (N): the limit the supervisor holds the run to (the file's, also when
         the run is without limiting)."""
         self.config, self.seed, self.ticks, self.admission = config, seed, ticks, admission
         sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
-        chunk = max(1, round(CHUNK_S / TICK_S))
-        # first: checks the path (and replaces a stale file)
-        self.trace = TraceRecorder(
-            trace_path, ticks, TICK_S, session=config.name, chunk_ticks=chunk, keep=keep
-        )
+        self.trace = TraceRecorder(trace_path, ticks, TICK_S, session=config.name)  # first: checks the path
         self.supervisor = Supervisor(watched_limit, TICK_S, config.mode)
         self.schedule = FaultSchedule(config.faults, TICK_S)
         self.slave = None
-        self.ticks_run = 0  # the ticks run to their end (the runner counts them)
         try:
             self._build(config, sim, seed, admission)
         except BaseException as exc:
@@ -80,11 +69,6 @@ class Session:
         self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries)))
         widths = {"scaling/force_limit": 1, **({"task/path_distance": 1} if self.paths else {})}
         self.channels = {name: self.trace.channel(name, width) for name, width in widths.items()}
-        limit = config.scaling.limit
-        self.derived = ChunkDerivation(
-            self.trace, limit.f_max if limit else None, self.paths, self.supervisor
-        )
-        self.trace.on_chunk(self.derived)
 
     def operator_from(self, start: np.ndarray) -> ScriptedOperator:
         """The scripted hand, its script placed at `start` (m, world): where the hand holds."""

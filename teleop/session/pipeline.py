@@ -52,7 +52,6 @@ class Pipeline:
         self.boundaries = session.boundaries
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
         self._target = Targets(tip=self.target_tip)  # the tip target updated in place
-        self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -130,7 +129,7 @@ class Pipeline:
                 session.trace.event(k, tissue.fault_text(), "ERROR")
         status, solution, slave = self.scaler.status, self.solution, self.slave
         exact = slave.tip_wrench
-        session.frame[k % self.rows] = (
+        session.frame[k] = (
             *hand,
             *slave.tip_force_sensed,
             *status.filtered_force,

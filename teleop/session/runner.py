@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import signal
 import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from core.polyline import distance_to_polyline
 from teleop.admission import Admission, admit, force_loop, loop_period
 from teleop.session.build import Session, build_session
 from teleop.session.config import TICK_S, SessionConfig, SessionConfigError
 from teleop.session.cooperative import CooperativePipeline
-from teleop.session.interrupt import Interrupt, NoInterrupt, SessionInterruptedError
 from teleop.session.pipeline import Pipeline
-from teleop.session.stopwatch import TRACE
 from teleop.session.summary import summary
 from teleop.session.teleoperated import TeleopPipeline
 
@@ -34,7 +34,6 @@ def run_session(
     limit: bool = True,
     record: dict | None = None,
     unchecked: bool = False,
-    interrupt: Interrupt | NoInterrupt | None = None,
 ) -> dict[str, Any]:
     """Run a session; returns its summary. The trace is written even if the run raises.
 
@@ -42,10 +41,7 @@ def run_session(
     raises SessionConfigError before anything starts. `limit=False` runs the same session
     without tip-force limiting (for comparisons); `unchecked=True` runs a configuration the
     admission refuses (to show why it is refused; the command line never does); `record`,
-    when given, receives every channel of the whole run (entity -> (ticks, k) array; the trace
-    keeps a copy for it). The trace is written a chunk at a time as the run goes. `interrupt`
-    (an entered `Interrupt`): a signal ends the run at the end of its tick, the trace is closed
-    with the event "interrupted by SIGxxx", and SessionInterruptedError is raised."""
+    when given, receives the in-memory channels (entity -> (ticks, k) array)."""
     seed = config.seed if seed is None else seed
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed: got {seed!r}, expected an integer >= 0")
@@ -56,50 +52,26 @@ def run_session(
         config = dataclasses.replace(config, scaling=dataclasses.replace(config.scaling, limit=None))
     admission = _admission(config, unchecked)
     ticks = round((duration or config.duration) / TICK_S)
-    session = build_session(
-        config,
-        trace_path,
-        seed=seed,
-        ticks=ticks,
-        admission=admission,
-        watched=watched,
-        keep=record is not None,
-    )
-    stop = NoInterrupt() if interrupt is None else interrupt
+    session = build_session(config, trace_path, seed=seed, ticks=ticks, admission=admission, watched=watched)
+    tick = 0
     wall_start = time.perf_counter()
     try:
         pipeline = _start(session)
-        _loop(session, pipeline, stop, progress, realtime, wall_start)
+        if record is not None:
+            record.update(session.trace.channels)
+        for tick in range(ticks):
+            pipeline.tick(tick)
+            if progress is not None and tick % 500 == 0:
+                progress(tick, ticks)
+            if realtime:
+                lag = (tick + 1) * TICK_S - (time.perf_counter() - wall_start)
+                if lag > 0:
+                    time.sleep(lag)
+        tick = ticks
     finally:
         wall = time.perf_counter() - wall_start
-        _finish(session, session.ticks_run, stop.signum)
-        if record is not None:
-            record.update(session.trace.kept)
-    if stop.signum:
-        raise SessionInterruptedError(stop.signum, session.ticks_run)
-    return summary(session, pipeline, session.ticks_run, wall)
-
-
-def _loop(session: Session, pipeline: Pipeline, stop, progress, realtime: bool, wall_start: float) -> None:
-    """The ticks, each chunk of the trace sent when full, until the last tick or a signal;
-    `session.ticks_run` counts the ticks run to their end (not one whose progress or pacing
-    raises)."""
-    trace, watch, chunk, ticks = session.trace, pipeline.watch, session.trace.chunk_ticks, session.ticks
-    for tick in range(ticks):
-        pipeline.tick(tick)
-        if not (tick + 1) % chunk:  # a full chunk: to the file, charged to the trace stage
-            trace.advance(tick + 1)
-            watch.lap(TRACE)
-        if stop.signum:
-            session.ticks_run = tick + 1
-            return
-        if progress is not None and tick % 500 == 0:
-            progress(tick, ticks)
-        if realtime:
-            lag = (tick + 1) * TICK_S - (time.perf_counter() - wall_start)
-            if lag > 0:
-                time.sleep(lag)
-        session.ticks_run = tick + 1
+        _finish(session, tick)
+    return summary(session, pipeline, tick, wall)
 
 
 def _start(session: Session) -> Pipeline:
@@ -131,13 +103,18 @@ def _admission(config: SessionConfig, unchecked: bool) -> Admission:
     return Admission(loop_period(config), speed, None)
 
 
-def _finish(session: Session, tick: int, signum: int) -> None:
-    """The interruption's event (`signum` > 0), the last chunk (its derived channels and the
-    episodes' events are added by `session.derived`) and the trace file's end; the PyBullet client
+def _finish(session: Session, tick: int) -> None:
+    """Constant and derived channels, the episodes' events, the trace file; the PyBullet client
     closed, whatever fails on the way."""
     try:
-        if signum:
-            session.trace.event(tick, f"interrupted by {signal.Signals(signum).name}", "WARN")
+        limit = session.config.scaling.limit
+        session.channels["scaling/force_limit"][:tick] = limit.f_max if limit else np.nan  # written once
+        if session.paths:  # the tip's distance to the nearest guided path, from its positions
+            tips = session.trace.channels["tip/position"][:tick]
+            distances = np.min([distance_to_polyline(tips, path) for path in session.paths], axis=0)
+            session.channels["task/path_distance"][:tick, 0] = distances
+        for event in session.supervisor.log.events:
+            session.trace.event(event.tick, event.text, event.level)
     finally:
         try:
             session.trace.close(tick)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from teleop.session.build import Session
 from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
@@ -14,7 +16,8 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
     tissue force, the limit and how close the sensed force came to it, the faults, the safety
     events and violations, the tissue's own figures, the wall time per stage."""
     config, supervisor, tissue = session.config, session.supervisor, session.tissue
-    peak = float(session.derived.peak_force) if tick else 0.0  # over every chunk written
+    forces = session.trace.channels["tissue/force"][:tick]
+    peak = float(np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()) if tick else 0.0
     limit, watched, margin = config.scaling.limit, supervisor.f_max, session.admission.gain_margin
     log = supervisor.log
     return {

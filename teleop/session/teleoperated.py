@@ -180,8 +180,7 @@ class TeleopPipeline(Pipeline):
     def record_master(self, k: int, master_position, master_rotation, desired_position, tip_xyz) -> None:
         """The tick's row of teleoperation's every-tick channels (`channels.TELEOP_FRAME`)."""
         loop, mapping, passivity = self.loop, self.mapping, self.passivity
-        row = k % self.rows
-        self.frame[row] = (
+        self.frame[k] = (
             *master_position,
             *loop.command_before_safety,
             *self.command,
@@ -199,7 +198,7 @@ class TeleopPipeline(Pipeline):
         )
         if self.fixture_count:
             fixtures, ch = self.fixtures, self.channels
-            ch["fixtures/remaining_cycles"][row] = [
+            ch["fixtures/remaining_cycles"][k] = [
                 np.nan if f.remaining_cycles is None else f.remaining_cycles for f in fixtures
             ]
-            ch["fixtures/enabled"][row] = [fixtures.is_enabled(name) for name in fixtures.names]
+            ch["fixtures/enabled"][k] = [fixtures.is_enabled(name) for name in fixtures.names]
