@@ -9,7 +9,9 @@ process; one JSON line.
   wall time, start-up and set-up included.
 
 The peak is the child's own maximum resident set size (`ru_maxrss` of `os.wait4`, what
-`/usr/bin/time -v` reports), in MB of 2^20 bytes.
+`/usr/bin/time -v` reports), in MB of 2^20 bytes. The trace's writer is a process of the run's
+own (teleop/trace_writer.py): its peak is the summary's `trace_writer.peak_rss_mb`, given apart
+(`*_writer_rss_mb`): the run needs both at once, at most their sum.
 """
 
 from __future__ import annotations
@@ -25,14 +27,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run_child(session: str, duration: float | None, folder: Path) -> tuple[float, float]:
-    """Run `session` in a fresh `teleop` process: (its peak RSS in MB, its wall time in s)."""
-    command = [sys.executable, "-m", "teleop.cli", "run", session, "--trace", str(folder / f"{session}.rrd")]
+def run_child(session: str, duration: float | None, folder: Path) -> tuple[float, float, float]:
+    """Run `session` in a fresh `teleop` process: (its peak RSS in MB, its writer's, its wall
+    time in s)."""
+    trace = str(folder / f"{session}.rrd")
+    command = [sys.executable, "-m", "teleop.cli", "run", session, "--trace", trace, "--json"]
     if duration is not None:
         command += ["--duration", str(duration)]
     with open(folder / "stderr.txt", "w+b") as stderr:
         start = time.perf_counter()
-        process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=stderr)
+        process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=stderr)
+        output = process.stdout.read()
         # wait4 gives this one child's rusage; RUSAGE_CHILDREN would give the largest child so far.
         _, status, usage = os.wait4(process.pid, 0)
         elapsed = time.perf_counter() - start
@@ -41,22 +46,27 @@ def run_child(session: str, duration: float | None, folder: Path) -> tuple[float
             stderr.seek(0)
             tail = stderr.read().decode(errors="replace")[-2000:]
             raise SystemExit(f"bench_memory: `{' '.join(command)}` exited {process.returncode}:\n{tail}")
-    return usage.ru_maxrss / 1024.0, elapsed  # ru_maxrss is in KiB on Linux
+    writer = json.loads(output.decode().strip().splitlines()[-1])["trace_writer"]["peak_rss_mb"]
+    return usage.ru_maxrss / 1024.0, writer, elapsed  # ru_maxrss is in KiB on Linux
 
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
-        peel_10, _ = run_child("membrane_peel", 10.0, folder)
-        peel_600, _ = run_child("membrane_peel", 600.0, folder)
-        sinus, sinus_s = run_child("sinus_forbidden_region", None, folder)
+        peel_10, writer_10, _ = run_child("membrane_peel", 10.0, folder)
+        peel_600, writer_600, _ = run_child("membrane_peel", 600.0, folder)
+        sinus, sinus_writer, sinus_s = run_child("sinus_forbidden_region", None, folder)
     print(
         json.dumps(
             {
                 "peel_rss_mb_10s": round(peel_10, 1),
                 "peel_rss_mb_600s": round(peel_600, 1),
                 "rss_ratio_600_10": round(peel_600 / peel_10, 3),
+                "peel_writer_rss_mb_10s": round(writer_10, 1),
+                "peel_writer_rss_mb_600s": round(writer_600, 1),
+                "writer_rss_ratio_600_10": round(writer_600 / writer_10, 3),
                 "sinus_peak_rss_mb": round(sinus, 1),
+                "sinus_writer_rss_mb": round(sinus_writer, 1),
                 "sinus_process_s": round(sinus_s, 2),
             }
         )

@@ -86,6 +86,7 @@ class TraceRecorder:
         self._events_sent = 0
         self._columns: list[Column] = []  # where each channel lives in the rings
         self.writer_cpu_s = 0.0  # the writer's CPU time (s), once closed
+        self.writer_peak_rss_mb = 0.0  # and its peak resident memory (MB)
         self._open()
         self.writer = WriterProcess(self.path, session, dt)  # it starts the file while the run is built
         self._laid_out = False
@@ -177,6 +178,7 @@ class TraceRecorder:
                 raise TraceWriteError(self.path, str(exc)) from exc
             finally:
                 self.writer_cpu_s = self.writer.cpu_s
+                self.writer_peak_rss_mb = self.writer.peak_rss_mb
         return self.path
 
 

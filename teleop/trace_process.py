@@ -30,19 +30,20 @@ class WriterFailedError(OSError):
 
 
 class WriterProcess:
-    """A running writer; `cpu_s`, after `close`: the CPU time it used (s), the trace's cost off
-    the loop."""
+    """A running writer; after `close`, `cpu_s`: the CPU time it used (s), the trace's cost off
+    the loop, and `peak_rss_mb`: its peak resident memory (MB of 2^20 bytes)."""
 
     def __init__(self, path: Path, session: str | None, dt: float) -> None:
         # the writer imports this tree's code, whatever the interpreter's path says
         root = str(Path(__file__).resolve().parents[1])
         search = os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))
         environment = {**os.environ, "PYTHONPATH": search}
-        self.errors = tempfile.TemporaryFile()  # noqa: SIM115 (closed in close())  # a file, not a pipe: the writer never waits on it
+        self.errors = tempfile.TemporaryFile()  # noqa: SIM115 (closed in close())
+        self.report = tempfile.TemporaryFile()  # noqa: SIM115 (the writer's figures, read in close())  # a file, not a pipe: the writer never waits on it
         self.process = subprocess.Popen(
             [sys.executable, "-m", "teleop.trace_writer"],
             stdin=subprocess.PIPE,
-            stdout=subprocess.DEVNULL,
+            stdout=self.report,
             stderr=self.errors,
             env=environment,
         )
@@ -50,6 +51,7 @@ class WriterProcess:
         _widen(self.pipe)
         self.failure: str | None = None
         self.cpu_s = 0.0
+        self.peak_rss_mb = 0.0
         self._send(OPEN, [json.dumps({"path": str(path), "session": session, "dt": dt}).encode()])
 
     def layout(self, rings: Sequence[np.ndarray], columns: Sequence[Column]) -> None:
@@ -91,6 +93,10 @@ class WriterProcess:
             _, status, usage = os.wait4(self.process.pid, 0)
             self.process.returncode = os.waitstatus_to_exitcode(status)
             self.cpu_s = usage.ru_utime + usage.ru_stime
+        self.report.seek(0)
+        with contextlib.suppress(ValueError, IndexError, TypeError):
+            self.peak_rss_mb = json.loads(self.report.read().splitlines()[-1])["peak_rss_kb"] / 1024.0
+        self.report.close()
         self.errors.seek(0)
         message = self.errors.read().decode(errors="replace").strip()
         self.errors.close()

@@ -197,7 +197,22 @@ def main() -> int:
     except Exception as exc:  # reported to the recorder, which raises TraceWriteError
         print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
+    finally:
+        print(json.dumps({"peak_rss_kb": _peak_rss_kb()}), flush=True)
     return 0
+
+
+def _peak_rss_kb() -> int | None:
+    """This program's own peak resident memory (VmHWM, KiB): ru_maxrss would also count the
+    run's process it was forked from, before the exec."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return None
 
 
 if __name__ == "__main__":

@@ -41,4 +41,9 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "safety_violations": supervisor.violations(tick),
         "trace": str(session.trace.path),
         "split_us": pipeline.watch.per_tick_us(tick),
+        # the trace's cost off the loop: its writer process (teleop/trace_writer.py)
+        "trace_writer": {
+            "cpu_s": round(session.trace.writer_cpu_s, 3),
+            "peak_rss_mb": round(session.trace.writer_peak_rss_mb, 1),
+        },
     }
