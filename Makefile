@@ -4,7 +4,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint schemas clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,12 @@ test: $(STAMP)
 
 bench: $(BENCH_STAMP)
 	@for script in benchmarks/bench_*.py; do $(BIN)/python $$script; done
+
+# The config files' JSON Schemas, generated from the readers (tests/test_schema.py checks that
+# the committed files are what `teleop schema` prints).
+schemas: $(STAMP)
+	$(BIN)/teleop schema session > docs/schemas/session.schema.json
+	$(BIN)/teleop schema fixtures > docs/schemas/fixtures.schema.json
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

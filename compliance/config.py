@@ -19,6 +19,7 @@ from compliance.mesh import MeshSurface
 from compliance.region_fixture import Region, RegionFixture
 from compliance.surface_fixture import SurfaceFixture
 from compliance.surfaces import Plane, Sphere
+from core import schema as js
 from core.config import DEFAULT_RATES, ConfigError, Kinds, Rates, Reader, read_yaml
 from core.mesh import TriangleMesh
 
@@ -181,21 +182,126 @@ def _orientation(reader: Reader, table: dict, key: str, name: str, cycles: int |
     )
 
 
-# kind -> builder(reader, table, key, name, timeout cycles), required keys, optional keys
-# beyond the common ones.
-FIXTURES = Kinds("fixture", ("name", "kind"), ("timeout", "enabled"))
+def _gains(unit: str) -> js.Schema:
+    """`_signed_gains`: signed per-axis gains, one for q_i <= 0 and one for q_i > 0."""
+    side = js.vector(3, unit=unit)
+    note = "Signed per-axis gains (slide 104): negative is passive; zeros by default."
+    return js.mapping({"negative": side, "positive": side}, note=note)
+
+
+_GAIN_UNITS = ("N/m", "N s/m", "N", "N m/rad", "N m s/rad", "N m")  # of _GAIN_KEYS, in order
+# Positive stiffness and damping gains are active: refused unless allow_active is true.
+_PASSIVE = {
+    "if": {"properties": {"allow_active": {"const": True}}, "required": ["allow_active"]},
+    "else": {
+        "properties": {
+            gain: {"properties": {side: {"items": {"maximum": 0}} for side in ("negative", "positive")}}
+            for gain in ("stiffness", "damping", "orientation_stiffness", "orientation_damping")
+        }
+    },
+}
+_ORIENTATION_FRAME = js.mapping({"rotation": js.rotation()}, note="The orientation error's frame.")
+_FRAMED = {
+    "position_frame": js.frame("The position error's frame: its origin and rotation (world)."),
+    "orientation_frame": _ORIENTATION_FRAME,
+    "allow_active": js.boolean("Accept active (positive) gains."),
+}
+_STIFFNESS = js.number(minimum=0.0, unit="N/m")
+_DAMPING = js.number(minimum=0.0, unit="N s/m")
+_SURFACES = {
+    "plane": js.mapping({"point": js.vector(unit="m"), "normal": js.direction()}, ("point", "normal")),
+    "sphere": js.mapping(
+        {"center": js.vector(unit="m"), "radius": js.number(positive=True, unit="m")}, ("center", "radius")
+    ),
+    "mesh": js.mapping({"file": js.path("A triangle mesh.")}, ("file",)),
+}
+_HALFSPACE = js.mapping(
+    {"normal": js.vector(6), "offset": js.number()}, ("normal", "offset"), note="normal . x <= offset."
+)
+_REGION = js.mapping(
+    {
+        "stiffness": js.matrix(6, unit="[N/m, N/rad; N m/m, N m/rad]"),
+        "damping": js.matrix(6, unit="per m/s and rad/s"),
+        "bias": js.vector(6, unit="N, N m"),
+        "signs": {**js.vector(6), "items": {"enum": [-1, 0, 1]}, "description": "-1: x_i <= 0, +1: > 0"},
+        "halfspaces": {"type": "array", "items": _HALFSPACE},
+    },
+    ("stiffness",),
+)
+
+# kind -> builder(reader, table, key, name, timeout cycles), the keys' schemas (optional keys:
+# those not required) beyond the common ones.
+FIXTURES = Kinds(
+    "fixture",
+    ("name", "kind"),
+    ("timeout", "enabled"),
+    {
+        "name": js.string("Unique in the file."),
+        "timeout": js.cycles("Disarmed when not updated for this long (master-loop cycles)."),
+        "enabled": js.boolean("Armed at the start (default true)."),
+    },
+)
 FIXTURES.add(
     "compliance",
     _compliance,
-    (),
-    ("position_frame", "orientation_frame", "deadband", "orientation_deadband", "allow_active", *_GAIN_KEYS),
+    fields={  # in the order an unknown key's message lists them
+        "position_frame": _FRAMED["position_frame"],
+        "orientation_frame": _ORIENTATION_FRAME,
+        "deadband": js.vector(3, unit="m", minimum=0.0),
+        "orientation_deadband": js.vector(3, unit="rad", minimum=0.0),
+        "allow_active": _FRAMED["allow_active"],
+        **{g: _gains(unit) for g, unit in zip(_GAIN_KEYS, _GAIN_UNITS, strict=True)},
+    },
+    also=_PASSIVE,
 )
-FIXTURES.add("surface", _surface, ("surface", "stiffness"), ("bias", "damping"))
-FIXTURES.add("region", _region, ("regions",), ("position_frame", "orientation_frame", "allow_active"))
-FIXTURES.add("point", _point, ("point", "stiffness"), ("damping",))
-FIXTURES.add("line", _line, ("point", "direction", "stiffness"), ("damping",))
-FIXTURES.add("plane", _plane, ("point", "normal", "stiffness"), ("damping",))
-FIXTURES.add("orientation", _orientation, ("axis", "stiffness"), ("damping",))
+FIXTURES.add(
+    "surface",
+    _surface,
+    ("surface", "stiffness"),
+    fields={
+        "surface": js.one_key(_SURFACES),
+        "stiffness": _STIFFNESS,
+        "bias": js.number(minimum=0.0, unit="N"),
+        "damping": _DAMPING,
+    },
+)
+FIXTURES.add(
+    "region",
+    _region,
+    ("regions",),
+    fields={"regions": {"type": "array", "items": _REGION, "minItems": 1}, **_FRAMED},
+)
+_MAGNITUDES = {"stiffness": _STIFFNESS, "damping": _DAMPING}
+FIXTURES.add("point", _point, ("point", "stiffness"), fields={"point": js.vector(unit="m"), **_MAGNITUDES})
+FIXTURES.add(
+    "line",
+    _line,
+    ("point", "direction", "stiffness"),
+    fields={"point": js.vector(unit="m"), "direction": js.direction(), **_MAGNITUDES},
+)
+FIXTURES.add(
+    "plane",
+    _plane,
+    ("point", "normal", "stiffness"),
+    fields={"point": js.vector(unit="m"), "normal": js.direction("The allowed side."), **_MAGNITUDES},
+)
+FIXTURES.add(
+    "orientation",
+    _orientation,
+    ("axis", "stiffness"),
+    fields={
+        "axis": js.direction(),
+        "stiffness": js.number(minimum=0.0, unit="N m/rad"),
+        "damping": js.number(minimum=0.0, unit="N m s/rad"),
+    },
+)
+
+
+def schema() -> js.Schema:
+    """The JSON Schema of a fixture file. Not described: names used twice, a mesh file that is
+    not a triangle mesh, a compliance fixture's frames and gains that break a constructor."""
+    entries = {"type": "array", "items": FIXTURES.schema(), "minItems": 1}
+    return js.mapping({"fixtures": entries}, ("fixtures",))
 
 
 def _fixture(reader: Reader, entry: object, key: str, rates: Rates) -> tuple[Fixture, bool]:

@@ -4,7 +4,10 @@ was expected and what it got."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from dataclasses import dataclass
+from typing import Any
 
 
 def expected_number(low: float = -math.inf, high: float = math.inf, strict: bool = False) -> str:
@@ -56,3 +59,52 @@ def check_fields(
         check_number(
             getattr(params, name), f"{section}.{name}", low=low, high=high, strict=strict, error=error
         )
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A parameter field's declared range and unit: the one statement both its constructor's
+    check (`check_bounds`) and the config schema (`core.schema.params`) read. `integer`: an
+    integer >= low (never a bool)."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    strict: bool = False
+    unit: str = ""
+    integer: bool = False
+
+
+def bounded(
+    default: object,
+    *,
+    low: float = -math.inf,
+    high: float = math.inf,
+    strict: bool = False,
+    unit: str = "",
+    integer: bool = False,
+) -> Any:
+    """A dataclass field with `default` and its `Bound` (low < value when `strict`)."""
+    bound = Bound(low, high, strict, unit, integer)
+    return dataclasses.field(default=default, metadata={"bound": bound})
+
+
+def field_bound(field: dataclasses.Field) -> Bound | None:
+    return field.metadata.get("bound")
+
+
+def check_bounds(
+    params: object, section: str, names: tuple[str, ...] | None = None, *, error: type[Exception] = ValueError
+) -> None:
+    """`check_number` (or `check_integer`) on each bounded field of `params` (the `names` given,
+    in their order; else all, in declaration order), reported as `section.name` (`name` when
+    `section` is empty); a null value of a field whose default is null is left alone."""
+    fields = {f.name: f for f in dataclasses.fields(params)}  # type: ignore[arg-type]
+    for name in names if names is not None else tuple(fields):
+        bound, value = field_bound(fields[name]), getattr(params, name)
+        if bound is None or (value is None and fields[name].default is None):
+            continue
+        what = f"{section}.{name}" if section else name
+        if bound.integer:
+            check_integer(value, what, low=int(bound.low), error=error)
+        else:
+            check_number(value, what, low=bound.low, high=bound.high, strict=bound.strict, error=error)

@@ -16,7 +16,7 @@ import dataclasses
 import math
 import re
 import reprlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +24,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import yaml
+
+from core import schema
+from core.schema import Schema
 
 MAX_FILE_BYTES = 4 * 1024 * 1024  # a config is a few kB; a mesh lives in its own file
 MAX_NUMBER_CHARS = 100  # no SI quantity needs more digits; int() of 5,000 digits fails
@@ -434,12 +437,15 @@ def _join(key: str, name: object) -> str:
 
 @dataclass(frozen=True)
 class Kind:
-    """One entry of a `Kinds` registry: `build(reader, table, key, *context)` and the keys the
-    kind requires and allows beyond the registry's common ones."""
+    """One entry of a `Kinds` registry: `build(reader, table, key, *context)`, the keys the
+    kind requires and allows beyond the registry's common ones, and the JSON Schema of each of
+    those keys (`core.schema`; see `Kinds.schema`)."""
 
     build: Callable[..., Any]
     required: tuple[str, ...] = ()
     optional: tuple[str, ...] = ()
+    fields: Mapping[str, Schema] = dataclasses.field(default_factory=dict)
+    also: Mapping[str, Any] = dataclasses.field(default_factory=dict)  # checks across the keys
 
 
 class Kinds:
@@ -448,10 +454,19 @@ class Kinds:
 
     `read` dispatches on the entry's `kind:` key; `read_keyed` on which of the kinds' names is a
     key of the entry (`{hold: 1.0}`), its value being the kind's main argument. The keys of each
-    kind are checked before its constructor runs."""
+    kind are checked before its constructor runs. `fields` (the registry's, for its common keys,
+    and each kind's) declare each key's schema: a kind's optional keys, when not given, are its
+    fields that are not required, so the keys are written once for the reader and the schema."""
 
-    def __init__(self, what: str, required: tuple[str, ...] = ("kind",), optional: tuple[str, ...] = ()):
+    def __init__(
+        self,
+        what: str,
+        required: tuple[str, ...] = ("kind",),
+        optional: tuple[str, ...] = (),
+        fields: Mapping[str, Schema] | None = None,
+    ):
         self.what, self.required, self.optional = what, required, optional
+        self.fields: Mapping[str, Schema] = dict(fields or {})
         self.kinds: dict[str, Kind] = {}
 
     def __contains__(self, name: object) -> bool:
@@ -460,17 +475,41 @@ class Kinds:
     def __iter__(self):
         return iter(self.kinds)
 
-    def add(self, name: str, build: Callable[..., Any], required=(), optional=()) -> None:
-        self.kinds[name] = Kind(build, tuple(required), tuple(optional))
+    def add(
+        self, name: str, build: Callable[..., Any], required=(), optional=(), fields=None, also=None
+    ) -> None:
+        """`also`: schema the kind's entries meet besides their keys' (a check across keys)."""
+        fields = dict(fields or {})
+        if not optional:
+            optional = tuple(f for f in fields if f not in required and f != name)
+        self.kinds[name] = Kind(build, tuple(required), tuple(optional), fields, dict(also or {}))
 
-    def register(self, name: str, required=(), optional=()) -> Callable[[Callable], Callable]:
+    def register(self, name: str, required=(), optional=(), fields=None) -> Callable[[Callable], Callable]:
         """Decorator form of `add`."""
 
         def decorate(build: Callable) -> Callable:
-            self.add(name, build, required, optional)
+            self.add(name, build, required, optional, fields)
             return build
 
         return decorate
+
+    def schema(self, *, keyed: bool = False) -> Schema:
+        """The JSON Schema of an entry: `oneOf` the kinds, each told by `kind: {const: name}`
+        (`keyed`: by its name as the entry's key, as `read_keyed` reads it). A key without a
+        declared schema is an error here (a test builds every schema), not a silent gap."""
+        options = []
+        for name, kind in self.kinds.items():
+            common = () if keyed else (*self.required, *self.optional)  # read_keyed has none
+            keys = (*([name] if keyed else []), *common, *kind.required, *kind.optional)
+            declared = {**self.fields, **kind.fields}
+            if not keyed:
+                declared["kind"] = {"const": name}
+            mismatch = sorted(set(keys) ^ set(declared))  # a key without a schema, or the reverse
+            if mismatch:
+                raise ValueError(f"{self.what} {name}: the keys and their schemas differ at {mismatch}")
+            required = (name, *kind.required) if keyed else (*self.required, *kind.required)
+            options.append({**schema.mapping({k: declared[k] for k in keys}, required), **kind.also})
+        return {"oneOf": options}
 
     def read(self, reader: Reader, entry: object, key: str, *context: Any) -> Any:
         """The entry built by its kind's constructor, `build(reader, table, key, *context)`."""

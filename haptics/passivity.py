@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from core.checks import bounded
 from scaling.params import check_number
 
 
@@ -32,8 +33,8 @@ class PassivityParams:
     share of the device's max damping; min_velocity (m/s): the floor of |v| in alpha."""
 
     enabled: bool = True
-    damping_share: float = 0.9
-    min_velocity: float = 0.01
+    damping_share: float = bounded(0.9, low=0.0, strict=True, high=1.0)
+    min_velocity: float = bounded(0.01, low=0.0, strict=True, unit="m/s")
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):

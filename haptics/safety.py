@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core import EpisodeEvent, EpisodeLog
-from core.checks import check_fields, check_integer, check_number
+from core.checks import bounded, check_bounds
 from haptics.device import DeviceSpec
 
 
@@ -26,21 +26,18 @@ class SafetyParams:
     renders zero. max_force_step (N per cycle): the force-impulse limit, the largest change of
     the rendered force from one cycle to the next."""
 
-    startup_force: float = 0.2
-    startup_cycles: int = 3
-    ramp_time: float = 2.0
-    startup_timeout: float = 1.0
-    brake_velocity: float = 1.0
-    brake_damping_share: float = 0.9
-    watchdog_cycles: int = 10
-    max_force_step: float = 0.5
+    startup_force: float = bounded(0.2, low=0.0, strict=True, unit="N")
+    startup_cycles: int = bounded(3, low=1, integer=True, unit="master-loop cycles")
+    ramp_time: float = bounded(2.0, low=0.0, strict=True, unit="s")
+    startup_timeout: float = bounded(1.0, low=0.0, strict=True, unit="s")
+    brake_velocity: float = bounded(1.0, low=0.0, strict=True, unit="m/s")
+    brake_damping_share: float = bounded(0.9, low=0.0, strict=True, high=1.0)
+    watchdog_cycles: int = bounded(10, low=1, integer=True, unit="master-loop cycles")
+    max_force_step: float = bounded(0.5, low=0.0, strict=True, unit="N per cycle")
 
     def __post_init__(self) -> None:
         positive = ("startup_force", "ramp_time", "startup_timeout", "brake_velocity", "max_force_step")
-        check_fields(self, "safety", positive, low=0.0, strict=True)
-        for name in ("startup_cycles", "watchdog_cycles"):
-            check_integer(getattr(self, name), f"safety.{name}", low=1)
-        check_number(self.brake_damping_share, "safety.brake_damping_share", low=0.0, high=1.0, strict=True)
+        check_bounds(self, "safety", (*positive, "startup_cycles", "watchdog_cycles", "brake_damping_share"))
 
 
 _KINDS = {

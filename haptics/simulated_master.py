@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from core.checks import bounded
 from haptics.device import Buttons, DeviceSpec, OperatingState
 
 
@@ -17,12 +18,12 @@ class MasterDynamics:
     the device's own feel; the workspace stop is a spring (N/m) and damper (N s/m) beyond the
     spec's workspace radius, as a mechanical end stop is."""
 
-    mass: float = 0.2
-    inertia: float = 2e-4
-    damping: float = 0.5
-    angular_damping: float = 2e-3
-    stop_stiffness: float = 5000.0
-    stop_damping: float = 20.0
+    mass: float = bounded(0.2, low=0.0, strict=True, unit="kg")
+    inertia: float = bounded(2e-4, low=0.0, strict=True, unit="kg m^2")
+    damping: float = bounded(0.5, low=0.0, unit="N s/m")
+    angular_damping: float = bounded(2e-3, low=0.0, unit="N m s/rad")
+    stop_stiffness: float = bounded(5000.0, low=0.0, unit="N/m")
+    stop_damping: float = bounded(20.0, low=0.0, unit="N s/m")
 
     def __post_init__(self) -> None:
         for name in ("mass", "inertia", "damping", "angular_damping", "stop_stiffness", "stop_damping"):

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scaling.params import check_number
+from core.checks import bounded, check_bounds
+from scaling.errors import ScalingError
 
 
 @dataclass(frozen=True)
@@ -19,12 +20,11 @@ class AdmittanceParams:
     its orientation (the controller's orientation objective holds it).
     """
 
-    alpha: float = 0.005
-    gamma: float = 500.0
+    alpha: float = bounded(0.005, low=0.0, strict=True, unit="m/(s N)")
+    gamma: float = bounded(500.0, low=0.0)
 
     def __post_init__(self) -> None:
-        check_number(self.alpha, "alpha", positive=True)
-        check_number(self.gamma, "gamma", minimum=0.0)
+        check_bounds(self, "", error=ScalingError)
 
 
 def cooperative_velocity(handle_force: np.ndarray, alpha: float) -> np.ndarray:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from core import schema as js
 from core.config import DEFAULT_RATES, Rates, Reader
 from scaling.admittance import AdmittanceParams
 from scaling.feedback import FeedbackParams
@@ -94,3 +95,27 @@ def parse_scaling(
         if lateral is None
         else reader.params(LateralParams, lateral, f"{key}.local_minimization"),
     )
+
+
+def schema() -> js.Schema:
+    """The JSON Schema of a `scaling:` section (null: the defaults). The filters' `rate_hz` is
+    the session's tick rate unless the file gives one."""
+    section = js.mapping(
+        {
+            "mode": js.enum(MODES, "The session's mode (default cooperative)."),
+            "admittance": js.params(AdmittanceParams),
+            "limit": js.params(LimitParams, note="Null or absent: no limiting."),
+            "local_minimization": js.params(LateralParams, note="Cooperative mode only."),
+            "feedback": js.params(FeedbackParams),
+            "filter": js.params(FilterParams, note="The limit's tip-force estimate."),
+            "feedback_filter": js.params(
+                FilterParams,
+                defaults={"process_noise": FEEDBACK_FILTER.process_noise},
+                note="The smoother estimate the operator feels.",
+            ),
+        },
+        null=True,
+    )
+    teleop = {"properties": {"mode": {"const": "teleop"}}, "required": ["mode"]}
+    section["if"], section["then"] = teleop, {"properties": {"local_minimization": {"type": "null"}}}
+    return section

@@ -6,19 +6,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scaling.params import check_number
+from core.checks import bounded, check_bounds
+from scaling.errors import ScalingError
 
 
 @dataclass(frozen=True)
 class FeedbackParams:
     """F_m = -gamma R_master_slave F_t, saturated at `max_force` (N), the device's peak."""
 
-    gamma: float = 500.0
-    max_force: float = 3.3
+    gamma: float = bounded(500.0, low=0.0)
+    max_force: float = bounded(3.3, low=0.0, strict=True, unit="N")
 
     def __post_init__(self) -> None:
-        check_number(self.gamma, "gamma", minimum=0.0)
-        check_number(self.max_force, "max_force", positive=True)
+        check_bounds(self, "", error=ScalingError)
 
 
 def saturation_scale(fx: float, fy: float, fz: float, max_norm: float) -> float:

@@ -15,8 +15,8 @@ import numpy as np
 from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import KalmanFilter
 
+from core.checks import bounded, check_bounds
 from scaling.errors import ScalingError
-from scaling.params import check_number
 
 
 @dataclass(frozen=True)
@@ -33,22 +33,15 @@ class FilterParams:
     max_rejections: consecutive rejected readings after which the filter accepts a real step
     (contact onset) and restarts from the reading."""
 
-    rate_hz: float = 1000.0
-    measurement_noise: float = 0.00025
-    process_noise: float = 1.0
-    gate_sigma: float = 6.0
-    max_misses: int = 10
-    max_rejections: int = 5
+    rate_hz: float = bounded(1000.0, low=0.0, strict=True, unit="Hz")
+    measurement_noise: float = bounded(0.00025, low=0.0, strict=True, unit="N")
+    process_noise: float = bounded(1.0, low=0.0, strict=True, unit="N^2/s^3")
+    gate_sigma: float = bounded(6.0, low=0.0, strict=True, unit="innovation SDs")
+    max_misses: int = bounded(10, low=1, integer=True, unit="readings")
+    max_rejections: int = bounded(5, low=1, integer=True, unit="readings")
 
     def __post_init__(self) -> None:
-        check_number(self.rate_hz, "rate_hz", positive=True)
-        check_number(self.measurement_noise, "measurement_noise", positive=True)
-        check_number(self.process_noise, "process_noise", positive=True)
-        check_number(self.gate_sigma, "gate_sigma", positive=True)
-        for name in ("max_misses", "max_rejections"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ScalingError(f"{name}: expected an integer >= 1, got {value!r}")
+        check_bounds(self, "", error=ScalingError)
 
 
 @dataclass(frozen=True)

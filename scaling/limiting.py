@@ -45,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.checks import bounded, check_bounds
 from scaling.errors import ScalingError
 from scaling.params import check_number
 
@@ -62,21 +63,17 @@ class LimitParams:
     cooperative mode, m/s of intent in teleoperation), None for the mode's default;
     allow_below_noise: accept an f_max under 4 sensor noise SDs."""
 
-    f_max: float = 0.0075
-    f_spring: float = 0.0015
-    spring_speed: float | None = None
-    intent_floor: float | None = None
+    f_max: float = bounded(0.0075, low=0.0, strict=True, unit="N")
+    f_spring: float = bounded(0.0015, low=0.0, strict=True, unit="N; at most f_max")
+    spring_speed: float | None = bounded(None, low=0.0, strict=True, unit="m/s; null: the session's")
+    intent_floor: float | None = bounded(None, low=0.0, unit="N or m/s, the intent's; null: the mode's")
     allow_below_noise: bool = False
 
     def __post_init__(self) -> None:
-        check_number(self.f_max, "f_max", positive=True)
-        check_number(self.f_spring, "f_spring", positive=True)
+        check_bounds(self, "", ("f_max", "f_spring"), error=ScalingError)
         if self.f_spring > self.f_max:
             raise ScalingError(f"f_spring: expected at most f_max = {self.f_max}, got {self.f_spring}")
-        if self.spring_speed is not None:
-            check_number(self.spring_speed, "spring_speed", positive=True)
-        if self.intent_floor is not None:
-            check_number(self.intent_floor, "intent_floor", minimum=0.0)
+        check_bounds(self, "", ("spring_speed", "intent_floor"), error=ScalingError)
         if not isinstance(self.allow_below_noise, bool):
             raise ScalingError(f"allow_below_noise: expected true or false, got {self.allow_below_noise!r}")
 

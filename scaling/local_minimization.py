@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.checks import bounded
 from scaling.errors import ScalingError
 from scaling.params import check_number
 
@@ -26,8 +27,8 @@ _NO_INTENT = 1e-12
 
 @dataclass(frozen=True)
 class LateralParams:
-    gamma_lateral: float = 5000.0
-    sensitivity: float = 0.0
+    gamma_lateral: float = bounded(5000.0, low=0.0)
+    sensitivity: float = bounded(0.0, low=0.0, high=1.0)
 
     def __post_init__(self) -> None:
         check_number(self.gamma_lateral, "gamma_lateral", minimum=0.0)

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core import schema as js
 from core.config import Kinds, Reader
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimConfigError, SimError
@@ -155,10 +156,44 @@ def _membrane(reader: Reader, table: dict, key: str) -> MembraneSpec:
     return MembraneSpec(path, grasp, params)
 
 
+def _fields(cls: type) -> dict[str, js.Schema]:
+    """The schemas of a parameter dataclass's fields (keys of a tissue entry)."""
+    return js.params(cls)["properties"]
+
+
+_PATH = {"line": js.direction("The front peels along it."), "circle": js.vector(unit="m; the center")}
 TISSUES = Kinds("tissue")
-TISSUES.add("slab", _slab, ("point", "normal"), _CONTACT)
-TISSUES.add("sphere", _sphere, ("center", "radius"), _CONTACT)
-TISSUES.add("membrane", _membrane, ("front", "path"), ("grasp", *_MEMBRANE))
+TISSUES.add(
+    "slab",
+    _slab,
+    ("point", "normal"),
+    fields={
+        "point": js.vector(unit="m", note="A point on the surface."),
+        "normal": js.direction("Outward."),
+        **_fields(HuntCrossleyParams),
+    },
+)
+TISSUES.add(
+    "sphere",
+    _sphere,
+    ("center", "radius"),
+    fields={
+        "center": js.vector(unit="m"),
+        "radius": js.number(positive=True, unit="m"),
+        **_fields(HuntCrossleyParams),
+    },
+)
+TISSUES.add(
+    "membrane",
+    _membrane,
+    ("front", "path"),
+    fields={
+        "front": js.vector(unit="m"),
+        "path": js.one_key(_PATH, "The front's path: along a line, or about a center (off the front)."),
+        "grasp": js.vector(unit="m", note="Default: the tip at start."),
+        **_fields(MembraneParams),  # not described: tensile_strength above both adhesions
+    },
+)
 
 
 def _phantom(reader: Reader, table: dict, key: str) -> PhantomSpec:
@@ -170,9 +205,14 @@ def _phantom(reader: Reader, table: dict, key: str) -> PhantomSpec:
     )
 
 
+_PHANTOM = {
+    "seed": js.integer(minimum=0),
+    "position": js.vector(unit="m", note="The phantom's offset (world)."),
+    "collide": js.boolean("Loaded into the physics (default true)."),
+}
 PHANTOMS = Kinds("phantom")
-PHANTOMS.add("sinus", _phantom, (), ("seed", "position", "collide"))
-PHANTOMS.add("skull", _phantom, (), ("seed", "position", "collide"))
+PHANTOMS.add("sinus", _phantom, fields=_PHANTOM)
+PHANTOMS.add("skull", _phantom, fields=_PHANTOM)
 
 
 @dataclass(frozen=True)
@@ -293,6 +333,48 @@ def _tip_speeds(
             )
         bounds.append(value)
     return bounds[0], bounds[1]
+
+
+def _robot_schema() -> js.Schema:
+    """`sim.robot`; the length of `q` follows the kind (if/then), the tip speed bounds' upper
+    limit (what the joints reach at the start) is the loader's alone."""
+    speed = "> 0; default by kind; at most what the joint speed limits reach at the start."
+    robot = js.mapping(
+        {
+            "kind": js.enum(tuple(ROBOTS), "Default: steady_hand."),
+            "q": {"type": ["array", "null"], "items": {"type": "number"}, "description": "Start (m / rad)."},
+            "tool": js.params(ToolParams),
+            "max_tip_speed": js.number(positive=True, unit="m/s", note=speed),
+            "max_tip_angular_speed": js.number(positive=True, unit="rad/s", note=speed),
+        }
+    )
+    robot["allOf"] = [
+        {
+            "if": {
+                "properties": {"kind": {"const": kind}},
+                **({} if kind == "steady_hand" else {"required": ["kind"]}),
+            },
+            "then": {"properties": {"q": {"minItems": len(home), "maxItems": len(home)}}},
+        }
+        for kind, home in _HOMES.items()
+    ]
+    return robot
+
+
+def schema() -> js.Schema:
+    """The JSON Schema of a `sim:` section (null: the defaults)."""
+    return js.mapping(
+        {
+            "seed": js.integer(minimum=0, note="Sensor noise streams."),
+            "world": js.params(WorldParams),
+            "robot": _robot_schema(),
+            "tip_sensor": js.params(SensorParams),
+            "handle_sensor": js.params(SensorParams, defaults={"range": HANDLE_RANGE}),
+            "tissue": js.nullable(TISSUES.schema()),
+            "phantom": js.nullable(PHANTOMS.schema()),
+        },
+        null=True,
+    )
 
 
 __all__ = [

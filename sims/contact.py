@@ -14,7 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from sims.errors import SimError, check_fields
+from core.checks import bounded, check_bounds
+from sims.errors import SimError
 from sims.tissue import Tissue, Vec3
 
 
@@ -25,13 +26,12 @@ class HuntCrossleyParams:
     Defaults: 10 mN at 1 mm depth; the damping term equals the spring term at an indentation
     rate of 1/alpha = 0.5 m/s."""
 
-    stiffness: float = 316.227766
-    exponent: float = 1.5
-    damping: float = 2.0
+    stiffness: float = bounded(316.227766, low=0.0, unit="N/m^n")
+    exponent: float = bounded(1.5, low=1.0)
+    damping: float = bounded(2.0, low=0.0, unit="s/m")
 
     def __post_init__(self) -> None:
-        check_fields(self, "tissue", ("stiffness", "damping"))
-        check_fields(self, "tissue", ("exponent",), low=1.0)
+        check_bounds(self, "tissue", ("stiffness", "damping", "exponent"), error=SimError)
 
     def depth_at(self, force: float) -> float:
         """The static depth (m) at which the spring term reaches `force` (N)."""

@@ -23,7 +23,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from sims.errors import SimError, check_fields
+from core.checks import bounded, check_bounds
+from sims.errors import SimError
 from sims.tissue import Tissue, Vec3
 
 _NO_FORCE = (0.0, 0.0, 0.0)
@@ -31,15 +32,17 @@ _NO_FORCE = (0.0, 0.0, 0.0)
 
 @dataclass(frozen=True)
 class MembraneParams:
-    toe_tension: float = 0.002  # N at the end of the toe
-    toe_stretch: float = 0.0005  # m
-    toe_curvature: float = 8000.0  # 1/m
-    adhesion_hard: float = 0.004  # N
-    adhesion_soft: float = 0.004  # N; lower than hard for an anisotropic membrane
+    toe_tension: float = bounded(0.002, low=0.0, strict=True, unit="N")  # at the end of the toe
+    toe_stretch: float = bounded(0.0005, low=0.0, strict=True, unit="m")
+    toe_curvature: float = bounded(8000.0, low=0.0, strict=True, unit="1/m")
+    adhesion_hard: float = bounded(0.004, low=0.0, strict=True, unit="N")
+    # lower than hard for an anisotropic membrane
+    adhesion_soft: float = bounded(0.004, low=0.0, strict=True, unit="N")
     soft_direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    tensile_strength: float = 0.009  # N
-    peel_viscosity: float = 1.0  # N s/m: 1 mN over the adhesion peels 1 mm/s
-    width: float = 0.002  # m, for the peeled area
+    tensile_strength: float = bounded(0.009, low=0.0, strict=True, unit="N")
+    # 1 mN over the adhesion peels 1 mm/s
+    peel_viscosity: float = bounded(1.0, low=0.0, strict=True, unit="N s/m")
+    width: float = bounded(0.002, low=0.0, strict=True, unit="m")  # for the peeled area
 
     def __post_init__(self) -> None:
         names = (
@@ -52,7 +55,7 @@ class MembraneParams:
             "peel_viscosity",
             "width",
         )
-        check_fields(self, "tissue", names, strict=True)
+        check_bounds(self, "tissue", names, error=SimError)
         if self.tensile_strength <= max(self.adhesion_hard, self.adhesion_soft):
             raise SimError(
                 "tissue.tensile_strength: expected above the adhesion strengths, or it could never peel"

@@ -16,8 +16,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from ruckig import InputParameter, OutputParameter, Result, Ruckig
 
+from core import schema as js
+from core.checks import bounded, check_bounds
 from core.config import Kinds, Reader
-from sims.errors import SimError, check_fields
+from sims.errors import SimError
 
 Vec3 = tuple[float, float, float]
 _NO_WRENCH = (0.0,) * 6
@@ -37,25 +39,18 @@ class HandParams:
     per axis, RMS) in the 8-12 Hz band; reaction_delay (s); jerk-limited target motion:
     max_velocity (m/s), max_acceleration (m/s^2), max_jerk (m/s^3)."""
 
-    stiffness: float = 200.0
-    damping: float = 5.0
-    tremor_amplitude: float = 2e-5
-    reaction_delay: float = 0.05
-    max_velocity: float = 0.005
-    max_acceleration: float = 0.05
-    max_jerk: float = 1.0
+    stiffness: float = bounded(200.0, low=0.0, high=1e4, unit="N/m")
+    damping: float = bounded(5.0, low=0.0, high=1e3, unit="N s/m")
+    tremor_amplitude: float = bounded(2e-5, low=0.0, high=1e-3, unit="m")
+    reaction_delay: float = bounded(0.05, low=0.0, high=2.0, unit="s")
+    max_velocity: float = bounded(0.005, low=0.0, strict=True, high=SPEED_M_S, unit="m/s")
+    max_acceleration: float = bounded(0.05, low=0.0, strict=True, high=1e3, unit="m/s^2")
+    max_jerk: float = bounded(1.0, low=0.0, strict=True, high=1e6, unit="m/s^3")
 
     def __post_init__(self) -> None:
         # Upper bounds an order of magnitude past any human hand (docs/safety.md, "Input
         # bounds"): beyond them a number is a typo, and 1e308 N/m overflows the spring to NaN.
-        hand = "operator.hand"
-        check_fields(self, hand, ("stiffness",), high=1e4)
-        check_fields(self, hand, ("damping",), high=1e3)
-        check_fields(self, hand, ("tremor_amplitude",), high=1e-3)
-        check_fields(self, hand, ("reaction_delay",), high=2.0)
-        check_fields(self, hand, ("max_velocity",), strict=True, high=SPEED_M_S)
-        check_fields(self, hand, ("max_acceleration",), strict=True, high=1e3)
-        check_fields(self, hand, ("max_jerk",), strict=True, high=1e6)
+        check_bounds(self, "operator.hand", error=SimError)
 
 
 @dataclass(frozen=True)
@@ -285,14 +280,54 @@ def _move(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
     return ScriptStep(kind, speed=speed, vector=direction, distance=distance)
 
 
+def _within(bound: float, unit: str, note: str = "") -> js.Schema:
+    """`_bounded`: 3 numbers within +-bound."""
+    return {
+        **js.vector(3, unit=unit, note=note),
+        "items": {"type": "number", "minimum": -bound, "maximum": bound},
+    }
+
+
+_DURATION = js.number(minimum=0.0, maximum=SEGMENT_S, unit="s")
+_SPEED = {
+    **js.number(positive=True, maximum=SPEED_M_S, unit="m/s", note="Null: the hand's max_velocity."),
+    "type": ["number", "null"],
+}
 SEGMENTS = Kinds("segment")
 for _name in ("hold", "release", "clutch"):
-    SEGMENTS.add(_name, _timed)
-SEGMENTS.add("move_by", _move, (), ("speed",))
-SEGMENTS.add("move_to", _move, (), ("speed",))
-SEGMENTS.add("follow", _move, (), ("speed",))
-SEGMENTS.add("peel", _move, (), ("distance", "speed"))
-SEGMENTS.add("push", _push, (), ("duration",))
+    SEGMENTS.add(_name, _timed, fields={_name: _DURATION})
+SEGMENTS.add("move_by", _move, fields={"move_by": _within(REACH_M, "m", "A displacement."), "speed": _SPEED})
+SEGMENTS.add(
+    "move_to", _move, fields={"move_to": _within(REACH_M, "m", "A target (world)."), "speed": _SPEED}
+)
+SEGMENTS.add(
+    "follow",
+    _move,
+    fields={"follow": {"type": "array", "items": _within(REACH_M, "m"), "minItems": 1}, "speed": _SPEED},
+)
+SEGMENTS.add(
+    "peel",
+    _move,
+    fields={
+        "peel": js.direction("Pull along it."),
+        "distance": js.number(minimum=0.0, maximum=REACH_M, unit="m", note="How far to peel."),
+        "speed": _SPEED,
+    },
+    also={"required": ["peel", "distance"]},  # `_move` requires it
+)
+SEGMENTS.add(
+    "push",
+    _push,
+    fields={
+        "push": _within(PUSH_N, "N", "A force added while holding."),
+        "duration": {**_DURATION, "default": 1.0},
+    },
+)
+
+
+def script_schema() -> js.Schema:
+    """The JSON Schema of `operator.script`: a non-empty list of segments, each told by its key."""
+    return {"type": "array", "items": SEGMENTS.schema(keyed=True), "minItems": 1}
 
 
 def read_script(reader: Reader, data: object, key: str = "operator.script") -> Script:

@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sims.errors import check_fields
+from core.checks import bounded, check_bounds
+from sims.errors import SimError
 
 TIP_RANGE = 0.025  # N: an FBG micro-force tool's range (docs/safety.md)
 HANDLE_RANGE = 12.0  # N: an ATI Nano17's Fx/Fy range (docs/safety.md)
@@ -26,18 +27,18 @@ class SensorParams:
     (`SensorModel.take_clipped`), as a calibrated F/T sensor's out-of-range bit (docs/safety.md: 25 mN for the
     tip's FBG tool, 12 N for the handle's Nano17)."""
 
-    noise: float = 0.00025
-    bias_drift: float = 0.0
-    quantization: float = 0.0
-    dropout_probability: float = 0.0
-    spike_probability: float = 0.0
-    spike_magnitude: float = 0.005
-    range: float = TIP_RANGE
+    noise: float = bounded(0.00025, low=0.0, unit="N")
+    bias_drift: float = bounded(0.0, low=0.0, unit="N/sqrt(s)")
+    quantization: float = bounded(0.0, low=0.0, unit="N")
+    dropout_probability: float = bounded(0.0, low=0.0, high=1.0)
+    spike_probability: float = bounded(0.0, low=0.0, high=1.0)
+    spike_magnitude: float = bounded(0.005, low=0.0, unit="N")
+    range: float = bounded(TIP_RANGE, low=0.0, strict=True, unit="N")
 
     def __post_init__(self) -> None:
-        check_fields(self, "sensor", ("noise", "bias_drift", "quantization", "spike_magnitude"))
-        check_fields(self, "sensor", ("dropout_probability", "spike_probability"), high=1.0)
-        check_fields(self, "sensor", ("range",), strict=True)
+        # The order of the checks (and so of a message when several are wrong) predates `Bound`.
+        order = ("noise", "bias_drift", "quantization", "spike_magnitude", "dropout_probability")
+        check_bounds(self, "sensor", (*order, "spike_probability", "range"), error=SimError)
 
 
 _BLOCK = 1024  # readings drawn per call to the generator

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sims.errors import check_fields
+from core.checks import bounded, check_bounds
+from sims.errors import SimError
 
 
 @dataclass(frozen=True)
@@ -23,13 +24,13 @@ class ToolParams:
     Default shaft: 20 G (0.9 mm diameter), 30 mm long; tip: a 0.1 g bead (0.98 mN of weight,
     tared away by the sensor model)."""
 
-    shaft_length: float = 0.03
-    shaft_diameter: float = 0.0009
-    handle_length: float = 0.08
-    handle_diameter: float = 0.012
-    handle_mass: float = 0.05
-    shaft_mass: float = 0.001
-    tip_mass: float = 0.0001
+    shaft_length: float = bounded(0.03, low=0.0, strict=True, unit="m")
+    shaft_diameter: float = bounded(0.0009, low=0.0, strict=True, unit="m")
+    handle_length: float = bounded(0.08, low=0.0, strict=True, unit="m")
+    handle_diameter: float = bounded(0.012, low=0.0, strict=True, unit="m")
+    handle_mass: float = bounded(0.05, low=0.0, strict=True, unit="kg")
+    shaft_mass: float = bounded(0.001, low=0.0, strict=True, unit="kg")
+    tip_mass: float = bounded(0.0001, low=0.0, strict=True, unit="kg")
 
     def __post_init__(self) -> None:
         names = (
@@ -41,7 +42,7 @@ class ToolParams:
             "shaft_mass",
             "tip_mass",
         )
-        check_fields(self, "tool", names, strict=True)
+        check_bounds(self, "tool", names, error=SimError)
 
 
 DEFAULT_TOOL = ToolParams()

@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from types import ModuleType
 
+from core.checks import bounded
 from sims.errors import SimError
 
 pybullet: ModuleType  # imported by the first World: reading configs needs no physics (nor its banner)
@@ -28,9 +29,9 @@ class WorldParams:
     1e-5 leaves 10 um, 1e-6 leaves 1 um: docs/references.md, "PyBullet"); friction: lateral
     coefficient given to phantoms (coefficients multiply between bodies, so the tool's is 1)."""
 
-    timestep: float = 0.001
-    solver_iterations: int = 100
-    contact_slop: float = 1e-6
+    timestep: float = bounded(0.001, low=0.0, strict=True, high=0.01, unit="s")
+    solver_iterations: int = bounded(100, low=1, integer=True)
+    contact_slop: float = bounded(1e-6, low=0.0, unit="m")
     friction: float = 0.3
     gui: bool = False
 

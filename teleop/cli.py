@@ -205,15 +205,25 @@ def command_list(arguments: argparse.Namespace) -> int:
 
 
 def _first_sentence(path: Path) -> str:
-    """The first sentence of the file's leading comment block (it may span lines)."""
+    """The first sentence of the file's leading comment block (it may span lines), past the
+    editor's `# yaml-language-server: $schema=...` line."""
     lines = []
     for line in path.read_text().splitlines():
         if not line.startswith("#"):
             break
-        lines.append(line.lstrip("#").strip())
+        if not line.startswith("# yaml-language-server:"):
+            lines.append(line.lstrip("#").strip())
     text = " ".join(lines)
     end = text.find(". ")
     return text if end < 0 else text[: end + 1]
+
+
+def command_schema(arguments: argparse.Namespace) -> int:
+    """Print the JSON Schema of a config file kind (docs/schemas/ holds them)."""
+    from teleop import schema  # only this command needs the schemas built
+
+    sys.stdout.write(schema.text(arguments.kind))
+    return EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -246,6 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
     report.set_defaults(run=command_report)
     listing = commands.add_parser("list", help="list the shipped configs")
     listing.set_defaults(run=command_list)
+    schemas = commands.add_parser("schema", help="print the JSON Schema of a config file kind")
+    schemas.add_argument("kind", choices=("session", "fixtures"))
+    schemas.set_defaults(run=command_schema)
     return parser
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from core import schema as js
 from core.config import Reader
 
 KINDS = (
@@ -96,6 +97,23 @@ def _bias(reader: Reader, table: dict, kind: str, where: str) -> tuple[float, fl
         raise reader.fail(f"{where}.bias", None, "a bias for tip_sensor_bias: [x, y, z] (N)")
     x, y, z = reader.vector(table["bias"], f"{where}.bias", unit="N").tolist()
     return x, y, z
+
+
+def schema() -> js.Schema:
+    """The JSON Schema of the `faults:` section (null: none). The kinds a mode allows and a
+    start before the session's end are checked with the session (`teleop.session.config`)."""
+    window = js.mapping(
+        {
+            "kind": js.enum(KINDS),
+            "start": js.seconds(),
+            "end": js.seconds(note="After the start."),
+            "bias": js.vector(unit="N", note="Added to each tip reading (world axes): tip_sensor_bias only."),
+        },
+        ("kind", "start", "end"),
+    )
+    biased = {"properties": {"kind": {"const": "tip_sensor_bias"}}, "required": ["kind"]}
+    window.update({"if": biased, "then": {"required": ["bias"]}, "else": {"not": {"required": ["bias"]}}})
+    return {"type": ["array", "null"], "items": window}
 
 
 class FaultSchedule:

@@ -28,8 +28,9 @@ from enum import Enum
 import numpy as np
 import pinocchio as pin
 
+from core.checks import bounded, check_bounds
+from scaling.errors import ScalingError
 from scaling.feedback import saturation_scale
-from scaling.params import check_number
 
 _HOLD = (0.0,) * 6
 
@@ -47,23 +48,15 @@ class MappingParams:
     orientation_error_limit (rad): past either the slave holds until the next clutch
     (defaults and sources: docs/safety.md)."""
 
-    scale: float = 0.2
-    correction_rate: float = 20.0
-    correction_speed: float = 0.005
-    correction_angular_speed: float = 0.5
-    tracking_error_limit: float = 0.005
-    orientation_error_limit: float = 0.5
+    scale: float = bounded(0.2, low=0.0, strict=True, unit="slave m per master m")
+    correction_rate: float = bounded(20.0, low=0.0, strict=True, unit="1/s")
+    correction_speed: float = bounded(0.005, low=0.0, strict=True, unit="m/s")
+    correction_angular_speed: float = bounded(0.5, low=0.0, strict=True, unit="rad/s")
+    tracking_error_limit: float = bounded(0.005, low=0.0, strict=True, unit="m")
+    orientation_error_limit: float = bounded(0.5, low=0.0, strict=True, unit="rad")
 
     def __post_init__(self) -> None:
-        for name in (
-            "scale",
-            "correction_rate",
-            "correction_speed",
-            "correction_angular_speed",
-            "tracking_error_limit",
-            "orientation_error_limit",
-        ):
-            check_number(getattr(self, name), f"mapping.{name}", positive=True)
+        check_bounds(self, "mapping", error=ScalingError)
 
 
 class TeleopMapping:

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 import qpsolvers
 
+from core import schema as js
 from core.config import ConfigError, Kinds, Reader
 from teleop.controller.constraints import (
     BoundaryPlanes,
@@ -170,19 +171,103 @@ def _rcm(reader: Reader, table: dict, key: str, name: str, soft: Softness | None
     )
 
 
-# kind -> builder(reader, table, key, name, soft), required and optional keys beyond the common.
-CONSTRAINTS = Kinds("constraint", ("kind", "name"), ("soft",))
-CONSTRAINTS.add("boundary_planes", _boundary_planes, ("points", "normals"), ("margin", "shaft_points"))
-CONSTRAINTS.add("sphere", _sphere, ("center", "radius"), ("latitudes", "longitudes"))
-CONSTRAINTS.add("point", _point, ("point",), ("tolerance",))
-CONSTRAINTS.add("line", _line, ("point", "direction"), ("tolerance",))
-CONSTRAINTS.add("curve", _curve, ("points",), ("tolerance",))
-CONSTRAINTS.add("plane", _plane, ("point", "normal"), ("tolerance",))
-CONSTRAINTS.add("rotation_axis", _rotation_axis, ("axis",), ("tolerance",))
-CONSTRAINTS.add("rcm", _rcm, ("port", "tolerance", "shaft_length"), ())
+def _tolerance_schema(unit: str = "m") -> js.Schema:
+    return {**js.number(minimum=0.0, unit=unit), "default": 1e-6}
+
+
+_POINT = js.vector(unit="m")
+_SOFT = js.nullable(
+    js.mapping(
+        {"cost": js.number(positive=True), "slack_limit": js.number(positive=True, note="Default: none.")},
+        ("cost",),
+        note="A soft constraint: its violation costs `cost` per unit, up to `slack_limit`.",
+    )
+)
+# kind -> builder(reader, table, key, name, soft), the keys' schemas (optional keys: those not
+# required) beyond the common ones.
+CONSTRAINTS = Kinds("constraint", ("kind", "name"), ("soft",), {"name": js.string("Unique."), "soft": _SOFT})
+CONSTRAINTS.add(
+    "boundary_planes",
+    _boundary_planes,
+    ("points", "normals"),
+    fields={
+        "points": js.points(note="A point of each plane."),
+        "normals": js.points(unit="", note="Each plane's allowed side, as many as the points, non-zero."),
+        "margin": js.number(unit="m"),
+        "shaft_points": {
+            "type": "array",
+            "items": js.number(minimum=0.0),
+            "minItems": 1,
+            "description": "Distances behind the tip kept inside (m).",
+        },
+    },
+)
+CONSTRAINTS.add(
+    "sphere",
+    _sphere,
+    ("center", "radius"),
+    fields={
+        "center": _POINT,
+        "radius": js.number(positive=True, unit="m"),
+        "latitudes": js.integer(minimum=2),
+        "longitudes": js.integer(minimum=2),
+    },
+)
+CONSTRAINTS.add("point", _point, ("point",), fields={"point": _POINT, "tolerance": _tolerance_schema()})
+CONSTRAINTS.add(
+    "line",
+    _line,
+    ("point", "direction"),
+    fields={"point": _POINT, "direction": js.direction(), "tolerance": _tolerance_schema()},
+)
+CONSTRAINTS.add(
+    "curve",
+    _curve,
+    ("points",),
+    fields={"points": js.points(min_items=2), "tolerance": _tolerance_schema()},
+)
+CONSTRAINTS.add(
+    "plane",
+    _plane,
+    ("point", "normal"),
+    fields={"point": _POINT, "normal": js.direction(), "tolerance": _tolerance_schema()},
+)
+CONSTRAINTS.add(
+    "rotation_axis",
+    _rotation_axis,
+    ("axis",),
+    fields={"axis": js.direction(), "tolerance": _tolerance_schema("rad")},
+)
+CONSTRAINTS.add(
+    "rcm",
+    _rcm,
+    ("port", "tolerance", "shaft_length"),
+    fields={
+        "port": _POINT,
+        "tolerance": js.number(positive=True, unit="m"),
+        "shaft_length": js.number(positive=True, unit="m"),
+    },
+)
 # Geometry from the session's phantom (resolved when the session builds the controller):
-CONSTRAINTS.add("phantom_wire", _phantom_wire, (), ("tolerance", "offset"))
-CONSTRAINTS.add("phantom_boundary", _phantom_boundary, ("shaft_length",), ("threshold", "margin", "max_rows"))
+CONSTRAINTS.add(
+    "phantom_wire",
+    _phantom_wire,
+    fields={
+        "tolerance": _tolerance_schema(),
+        "offset": {**js.number(unit="m", note="Outside the skull's wire."), "default": 0.003},
+    },
+)
+CONSTRAINTS.add(
+    "phantom_boundary",
+    _phantom_boundary,
+    ("shaft_length",),
+    fields={
+        "shaft_length": js.number(positive=True, unit="m"),
+        "threshold": {**js.number(positive=True, unit="m"), "default": 0.002},
+        "margin": {**js.number(minimum=0.0, unit="m"), "default": 0.0005},
+        "max_rows": {**js.integer(minimum=1), "default": 32},
+    },
+)
 
 
 def _constraint(reader: Reader, entry: object, key: str) -> Constraint | PhantomConstraint:
@@ -305,3 +390,38 @@ def _objectives(reader: Reader, data: object, key: str) -> dict[str, dict[str, A
                 values[field] = reader.number(fields[field], f"{where}.{field}", minimum=0.0)
         objectives[name] = values
     return objectives
+
+
+def _objectives_schema() -> js.Schema:
+    """`controller.objectives`: each optional, its weights numbers >= 0."""
+    objectives = {}
+    for name, fields in OBJECTIVE_KEYS.items():
+        properties = {
+            field: js.direction("Normalised when read.")
+            if field == "direction"
+            else {**js.number(minimum=0.0), "default": default}
+            for field, default in fields.items()
+        }
+        required = ("direction",) if name == "keep_tool_direction" else ()
+        objectives[name] = js.mapping(properties, required, null=True)
+    note = "Default: tip_tracking and joint_motion, with their default weights."
+    return js.mapping(objectives, note=note, null=True)
+
+
+def schema() -> js.Schema:
+    """The JSON Schema of a `controller:` section (null: the defaults). Loose: `solver` is any
+    name (the loader takes the solvers installed on the machine, which a schema shipped with
+    the files cannot know), `solver_settings` any mapping (the solver's own), and constraint
+    names used twice or normals fewer than the points are the loader's to refuse."""
+    return js.mapping(
+        {
+            "solver": js.string("An installed qpsolvers solver: daqp (default), quadprog, osqp..."),
+            "solver_settings": {"type": ["object", "null"], "description": "Passed to the solver."},
+            "limit_gain": js.number(
+                positive=True, maximum=1.0, note="Share of the distance to a joint limit one cycle may cover."
+            ),
+            "objectives": _objectives_schema(),
+            "constraints": {"type": "array", "items": CONSTRAINTS.schema()},
+        },
+        null=True,
+    )

@@ -16,12 +16,17 @@ from pathlib import Path
 
 import compliance
 from compliance import FixtureSet
+from core import schema as js
 from core.config import DEFAULT_RATES, TICK_S, ConfigError, Rates, Reader, read_yaml
 from haptics import DEVICE_SPECS, DeviceSpec, MasterDynamics, PassivityParams, SafetyParams, device_spec
 from scaling import ScalingConfig, parse_scaling
+from scaling.config import schema as scaling_schema
 from sims.config import SimConfig, parse_sim
-from sims.operator import HandParams, Script, read_script
+from sims.config import schema as sim_schema
+from sims.operator import HandParams, Script, read_script, script_schema
 from sims.world import WorldParams
+from teleop import fault_schedule
+from teleop.controller import config as controller_config
 from teleop.controller.config import ControllerConfig, parse_controller
 from teleop.fault_schedule import FaultWindow, parse_faults
 from teleop.mapping import MappingParams
@@ -292,6 +297,90 @@ def _read_session(path: str | Path) -> SessionConfig:
         faults=parse_faults(reader, document.get("faults"), mode, duration),
         rates=rates,
     )
+
+
+def _rate_schema(note: str) -> js.Schema:
+    return {**js.number(positive=True, unit="Hz", note=note), "type": ["number", "null"]}
+
+
+def _head_schema() -> js.Schema:
+    """`session:`, as `_head`, `_name` and `_rates` read it."""
+    divisor = "1000 Hz (the tick rate) divided by a whole number: 1000, 500...; null: the tick rate."
+    name = js.string("Names the trace file (out/<name>.rrd); default: the file's stem.")
+    return js.mapping(
+        {
+            "name": {**name, "pattern": f"^{_NAME.pattern}$"},
+            "mode": js.enum(("cooperative", "teleop"), "Default: cooperative."),
+            "duration": {**js.seconds(positive=True, note="Default 10."), "maximum": MAX_DURATION_S},
+            "seed": js.integer(minimum=0),
+            "physics_rate_hz": _rate_schema("A whole multiple of 1000 Hz; null: 1 / sim.world.timestep."),
+            "master_loop_rate_hz": _rate_schema(divisor),
+            "controller_rate_hz": _rate_schema(divisor),
+        },
+        null=True,
+    )
+
+
+def _teleop_schemas() -> dict[str, js.Schema]:
+    """The sections of teleoperation: `master`, `mapping`, `fixtures`."""
+    master = {
+        "device": js.enum(tuple(DEVICE_SPECS), "Default: Touch."),
+        "dynamics": js.params(MasterDynamics),
+        "safety": js.params(SafetyParams),
+        "passivity": js.params(PassivityParams),
+    }
+    fixtures = {
+        "file": js.path("A fixture file (its own schema: fixtures.schema.json)."),
+        "kept_updated": js.strings("Fixtures of the file an updater keeps armed."),
+        "updater_stall": js.nullable(js.interval("The window in which that updater stalls.")),
+    }
+    return {
+        "master": js.mapping(master, null=True),
+        "mapping": js.params(MappingParams),
+        "fixtures": js.mapping(fixtures, ("file",), null=True),
+    }
+
+
+def _mode_rules() -> js.Schema:
+    """What the session's mode decides: teleoperation's sections (refused in cooperative mode,
+    even null), the scaling's mode (the session's) and the fault kinds the mode has."""
+
+    def mode_is(mode: str) -> js.Schema:
+        return {"properties": {"mode": {"const": mode}}}
+
+    def faults_of(mode: str) -> js.Schema:
+        return {"items": {"properties": {"kind": {"enum": list(fault_schedule.MODE_KINDS[mode])}}}}
+
+    teleop = {"type": "object", **mode_is("teleop"), "required": ["mode"]}
+    return {
+        "if": {"properties": {"session": teleop}, "required": ["session"]},
+        "then": {"properties": {"scaling": teleop, "faults": faults_of("teleop")}, "required": ["scaling"]},
+        "else": {
+            "properties": {
+                **{key: {"not": {}, "description": "Teleoperation's section only."} for key in _TELEOP_ONLY},
+                "scaling": mode_is("cooperative"),
+                "faults": faults_of("cooperative"),
+            }
+        },
+    }
+
+
+def schema() -> js.Schema:
+    """The JSON Schema of a session file. Not described (the loader's alone): a fault window
+    starting after the session's end, constraints needing a phantom the sim lacks, rates that
+    are not whole multiples or divisors of the tick, the fixture file's contents, and what the
+    admission (`teleop.admission`) refuses as beyond what a run can honour."""
+    sections = {
+        "session": _head_schema(),
+        "sim": sim_schema(),
+        "scaling": scaling_schema(),
+        "controller": controller_config.schema(),
+        "operator": js.mapping({"script": script_schema(), "hand": js.params(HandParams)}, ("script",)),
+        **_teleop_schemas(),
+        "faults": fault_schedule.schema(),
+    }
+    body = js.mapping({name: sections[name] for name in _SECTIONS}, ("operator",))
+    return {**body, **_mode_rules()}
 
 
 __all__ = [
