@@ -33,8 +33,8 @@ bench: $(BENCH_STAMP)
 # The config files' JSON Schemas, generated from the readers (tests/test_schema.py checks that
 # the committed files are what `teleop schema` prints).
 schemas: $(STAMP)
-	$(BIN)/teleop schema session > docs/schemas/session.schema.json
-	$(BIN)/teleop schema fixtures > docs/schemas/fixtures.schema.json
+	$(BIN)/teleop schema session > configs/schemas/session.schema.json
+	$(BIN)/teleop schema fixtures > configs/schemas/fixtures.schema.json
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -231,7 +231,7 @@ def _first_sentence(path: Path) -> str:
 
 
 def command_schema(arguments: argparse.Namespace) -> int:
-    """Print the JSON Schema of a config file kind (docs/schemas/ holds them)."""
+    """Print the JSON Schema of a config file kind (configs/schemas/ holds them)."""
     from teleop import schema  # only this command needs the schemas built
 
     sys.stdout.write(schema.text(arguments.kind))

@@ -1,5 +1,5 @@
 """The JSON Schemas (draft 2020-12) of the config files, generated from their readers'
-declarations (`core.schema`): `teleop schema session|fixtures` prints them; docs/schemas/ holds
+declarations (`core.schema`): `teleop schema session|fixtures` prints them; configs/schemas/ holds
 them for editors (the shipped files name theirs in a `# yaml-language-server: $schema=` line).
 """
 
@@ -26,7 +26,7 @@ def schema(kind: str) -> js.Schema:
 
 
 def text(kind: str) -> str:
-    """`schema(kind)` as the JSON text `teleop schema` prints and docs/schemas/ holds."""
+    """`schema(kind)` as the JSON text `teleop schema` prints and configs/schemas/ holds."""
     return json.dumps(schema(kind), indent=2) + "\n"
 
 

@@ -101,7 +101,7 @@ def test_the_committed_schema_is_what_teleop_schema_prints(kind: str) -> None:
     out = io.StringIO()
     with redirect_stdout(out):
         assert main(["schema", kind]) == 0
-    assert (ROOT / "docs" / "schemas" / f"{kind}.schema.json").read_text() == out.getvalue()
+    assert (ROOT / "configs" / "schemas" / f"{kind}.schema.json").read_text() == out.getvalue()
 
 
 @pytest.mark.parametrize("kind", list(FOLDERS))
@@ -114,10 +114,10 @@ def test_the_schema_is_a_valid_draft_2020_12_schema(kind: str) -> None:
 @pytest.mark.parametrize(("kind", "path"), SHIPPED, ids=IDS)
 def test_every_shipped_file_names_and_meets_its_schema(kind: str, path: Path) -> None:
     first = path.read_text().splitlines()[0]
-    assert first == f"# yaml-language-server: $schema=../../docs/schemas/{kind}.schema.json"
+    assert first == f"# yaml-language-server: $schema=../schemas/{kind}.schema.json"
     assert (
         path.parent / first.split("=", 1)[1]
-    ).resolve() == ROOT / "docs" / "schemas" / f"{kind}.schema.json"
+    ).resolve() == ROOT / "configs" / "schemas" / f"{kind}.schema.json"
     assert list(validator(kind).iter_errors(read_yaml(path))) == []
 
 

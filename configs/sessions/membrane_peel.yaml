@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../docs/schemas/session.schema.json
+# yaml-language-server: $schema=../schemas/session.schema.json
 # Cooperative membrane peel on the steady-hand robot, with uForce scaling and tip-force limiting.
 # SI units. The operator pulls the grasped flap back and up; the limit keeps the tension under
 # 7 mN, above the 4 mN adhesion (it peels) and below the 9 mN tensile strength (it does not tear).

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../docs/schemas/session.schema.json
+# yaml-language-server: $schema=../schemas/session.schema.json
 # Steady-hand work inside the sinus-like cavity (327,680 triangles): anatomy boundary
 # constraints (seed slides 49-54) keep the whole shaft 0.5 mm off the walls while the operator
 # pushes down and sideways into them. The mesh constrains the controller only (no PyBullet

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../docs/schemas/session.schema.json
+# yaml-language-server: $schema=../schemas/session.schema.json
 # Steady-hand path tracing over the skull phantom: the operator pushes roughly along +x and a
 # guidance constraint (seed slide 62, move along a curve) keeps the tip 3 mm above the
 # embedded path wire, so the tool follows the curve wherever the hand leans.

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../docs/schemas/session.schema.json
+# yaml-language-server: $schema=../schemas/session.schema.json
 # Teleoperated surface following: a Touch master drives the 7-DOF arm over a compliant slab;
 # a surface fixture on the master holds the hand on the slab's surface, the tip force comes
 # back scaled by 100 (norm-saturated at the Touch's 3.3 N).
