@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from core.config import ConfigError
 from teleop.session import load_session, run_session
-from teleop.session.build import CHUNK_S
-from teleop.session.config import TICK_S
+from teleop.session.config import TICK_S, TRACE_CHUNK_S
 from teleop.trace import TraceReadError, TraceRecorder, TraceWriteError, read_events, read_trace
 from teleop.trace_file import complete_prefix
 
 ROOT = Path(__file__).resolve().parents[1]
 PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
-CHUNK = round(CHUNK_S / TICK_S)  # ticks
+CHUNK = round(TRACE_CHUNK_S / TICK_S)  # ticks (the default)
 WALL_CLOCK = {"controller/solve_us"}  # differs run to run: not compared
 CHUNKS_BEFORE_SIGNAL = 3
 
@@ -228,3 +228,28 @@ def _wait_for_ticks(trace: Path, entity: str, ticks: int, timeout: float = 30.0)
         if time.monotonic() > deadline:
             pytest.fail(f"{trace}: fewer than {ticks} ticks of {entity} after {timeout} s")
         time.sleep(0.05)
+
+
+def _peel_with(tmp_path: Path, chunk: object) -> Path:
+    text = PEEL.read_text().replace("session:\n", f"session:\n  trace_chunk_s: {chunk}\n", 1)
+    path = tmp_path / "peel.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_the_chunk_period_is_a_session_key(tmp_path: Path) -> None:
+    config = load_session(_peel_with(tmp_path, 0.1))
+    assert config.trace_chunk_ticks == 100
+    trace = tmp_path / "peel.rrd"
+    run_session(config, trace, duration=0.45)
+    rows = [
+        c.num_rows for c in RrdReader(trace).stream() if c.entity_path == "/tissue/force" and not c.is_static
+    ]
+    assert rows == [100, 100, 100, 100, 50]
+
+
+@pytest.mark.parametrize("chunk", [0, -0.25, 0.0005, 10.5, "'fast'", ".inf"])
+def test_a_bad_chunk_period_is_refused(tmp_path: Path, chunk) -> None:
+    with pytest.raises(ConfigError) as error:
+        load_session(_peel_with(tmp_path, chunk))
+    assert error.value.key == "session.trace_chunk_s" and str(tmp_path) in str(error.value)

@@ -18,8 +18,6 @@ from teleop.session.derived import ChunkDerivation
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
 
-CHUNK_S = 0.25  # s of simulated time: the trace is written (and flushed) at least this often
-
 
 def build_session(
     config: SessionConfig,
@@ -59,10 +57,9 @@ class Session:
         the run is without limiting)."""
         self.config, self.seed, self.ticks, self.admission = config, seed, ticks, admission
         sim = config.sim if seed == config.sim.seed else dataclasses.replace(config.sim, seed=seed)
-        chunk = max(1, round(CHUNK_S / TICK_S))
         # first: checks the path (and replaces a stale file)
         self.trace = TraceRecorder(
-            trace_path, ticks, TICK_S, session=config.name, chunk_ticks=chunk, keep=keep
+            trace_path, ticks, TICK_S, session=config.name, chunk_ticks=config.trace_chunk_ticks, keep=keep
         )
         self.supervisor = Supervisor(watched_limit, TICK_S, config.mode)
         self.schedule = FaultSchedule(config.faults, TICK_S)

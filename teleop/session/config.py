@@ -43,12 +43,17 @@ _SESSION_KEYS = (
     "physics_rate_hz",
     "master_loop_rate_hz",
     "controller_rate_hz",
+    "trace_chunk_s",
 )
 _SECTIONS = ("session", "sim", "scaling", "controller", "operator", "master", "mapping", "fixtures", "faults")
 _TELEOP_ONLY = ("master", "mapping", "fixtures")
-# The longest run a session may ask for (s): one day. Traces are held in memory until the end
-# (about 1.4 MB per simulated second for the peel), so longer runs cannot be written today.
+# The longest run a session may ask for (s): one day. Memory does not grow with the duration
+# (the trace is written a chunk at a time); the bound keeps a typo (a duration in ms) from
+# starting a run of years, and the trace file of a day's peel is about 50 GB.
 MAX_DURATION_S = 86400.0
+# The trace is written at least this often (s of simulated time); a session may ask for less.
+TRACE_CHUNK_S = 0.25
+MAX_TRACE_CHUNK_S = 10.0  # the rings hold a chunk: 10 s of the peel's channels is about 15 MB
 # A session's name names its default trace file (out/<name>.rrd): letters, digits, - _ . only.
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 
@@ -78,6 +83,7 @@ class SessionConfig:
     hand: HandParams
     script: Script  # parsed once; placed at the start point when the session is built
     teleop: TeleopSections | None = None
+    trace_chunk_ticks: int = round(TRACE_CHUNK_S / TICK_S)  # ticks between trace writes
     control_every: int = 1  # ticks per controller cycle
     master_every: int = 1  # ticks per master-loop (and scaling) cycle
     physics_substeps: int = 1  # physics steps per tick
@@ -258,6 +264,21 @@ def _rates(reader: Reader, head: dict, sim: SimConfig) -> tuple[Rates, int, int,
     return rates, master_every, control_every, substeps
 
 
+def _trace_chunk(reader: Reader, head: dict) -> int:
+    """`session.trace_chunk_s`: the simulated time between two writes of the trace, in whole
+    ticks (a chunk is what a killed run can lose, and what the rings hold)."""
+    seconds = reader.seconds(head.get("trace_chunk_s", TRACE_CHUNK_S), "session.trace_chunk_s", positive=True)
+    ticks = seconds / TICK_S
+    if seconds > MAX_TRACE_CHUNK_S or abs(ticks - round(ticks)) > 1e-9 * max(ticks, 1.0):
+        raise reader.fail(
+            "session.trace_chunk_s",
+            seconds,
+            f"a whole number of {TICK_S:g} s ticks, at most {MAX_TRACE_CHUNK_S:g} s"
+            f" (default {TRACE_CHUNK_S:g})",
+        )
+    return round(ticks)
+
+
 def _has_head(document: object) -> bool:
     return isinstance(document, dict) and isinstance(document.get("session"), dict)
 
@@ -296,6 +317,7 @@ def _read_session(path: str | Path) -> SessionConfig:
         script=read_script(reader, operator["script"]),
         faults=parse_faults(reader, document.get("faults"), mode, duration),
         rates=rates,
+        trace_chunk_ticks=_trace_chunk(reader, head),
     )
 
 
@@ -316,6 +338,10 @@ def _head_schema() -> js.Schema:
             "physics_rate_hz": _rate_schema("A whole multiple of 1000 Hz; null: 1 / sim.world.timestep."),
             "master_loop_rate_hz": _rate_schema(divisor),
             "controller_rate_hz": _rate_schema(divisor),
+            "trace_chunk_s": {
+                **js.seconds(positive=True, note=f"Whole ticks; default {TRACE_CHUNK_S:g}."),
+                "maximum": MAX_TRACE_CHUNK_S,
+            },
         },
         null=True,
     )
