@@ -25,7 +25,13 @@ from rerun.chunk import RrdReader
 
 from teleop.trace_file import STREAM_HEADER, complete_prefix
 from teleop.trace_process import WriterFailedError, WriterProcess
-from teleop.trace_writer import SESSION_ENTITY, Column
+from teleop.trace_writer import CLOSED_ENTITY, SESSION_ENTITY, Column
+
+# A run of at most this many chunks ends its file with a footer (rerun's manifest of every
+# chunk, kept in the writer's memory until the end: about 330 bytes a chunk, 22 chunks a write
+# for the peel); a longer one does without, so that the writer's memory stays bounded too
+# (docs/traces.md, "Memory").
+FOOTER_MAX_WRITES = 2400
 
 
 class TraceWriteError(OSError):
@@ -88,7 +94,9 @@ class TraceRecorder:
         self.writer_cpu_s = 0.0  # the writer's CPU time (s), once closed
         self.writer_peak_rss_mb = 0.0  # and its peak resident memory (MB)
         self._open()
-        self.writer = WriterProcess(self.path, session, dt)  # it starts the file while the run is built
+        self.footer = -(-max(capacity, 1) // self.chunk_ticks) <= FOOTER_MAX_WRITES
+        # the writer starts the file while the run is built
+        self.writer = WriterProcess(self.path, session, dt, footer=self.footer)
         self._laid_out = False
 
     def _open(self) -> None:
@@ -203,7 +211,8 @@ def _chunks(path: str | Path) -> tuple[list, bool]:
     path = Path(path)
     prefix = complete_prefix(path)
     try:
-        return _read(path), not prefix.finished
+        chunks = _read(path)
+        return chunks, not (prefix.finished or _closed(chunks))
     except (RuntimeError, ValueError) as exc:  # rerun: undecodable data, no recording in it
         if prefix.finished or prefix.end <= STREAM_HEADER:
             raise TraceReadError(path, str(exc)) from exc
@@ -220,8 +229,14 @@ def _chunks(path: str | Path) -> tuple[list, bool]:
 
 def _read(path: Path) -> list:
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", "RRD file has no footer")  # a cut file: reported as cut
+        # a cut file (reported as cut), or a long run's, written without one
+        warnings.filterwarnings("ignore", "RRD file has no footer")
         return list(RrdReader(path).stream())
+
+
+def _closed(chunks: list) -> bool:
+    """The writer closed the file (its last message: a long run's file has no footer)."""
+    return any(chunk.entity_path == f"/{CLOSED_ENTITY}" and chunk.is_static for chunk in chunks)
 
 
 def read_trace(path: str | Path) -> TraceChannels:

@@ -33,7 +33,7 @@ class WriterProcess:
     """A running writer; after `close`, `cpu_s`: the CPU time it used (s), the trace's cost off
     the loop, and `peak_rss_mb`: its peak resident memory (MB of 2^20 bytes)."""
 
-    def __init__(self, path: Path, session: str | None, dt: float) -> None:
+    def __init__(self, path: Path, session: str | None, dt: float, footer: bool = True) -> None:
         # the writer imports this tree's code, whatever the interpreter's path says
         root = str(Path(__file__).resolve().parents[1])
         search = os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))
@@ -52,7 +52,8 @@ class WriterProcess:
         self.failure: str | None = None
         self.cpu_s = 0.0
         self.peak_rss_mb = 0.0
-        self._send(OPEN, [json.dumps({"path": str(path), "session": session, "dt": dt}).encode()])
+        opening = {"path": str(path), "session": session, "dt": dt, "footer": footer}
+        self._send(OPEN, [json.dumps(opening).encode()])
 
     def layout(self, rings: Sequence[np.ndarray], columns: Sequence[Column]) -> None:
         """The rings' widths and where each channel lives in them: once, before the first chunk."""

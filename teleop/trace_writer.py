@@ -14,7 +14,8 @@ with its footer. It ignores SIGINT, SIGTERM and SIGHUP, which the run handles (a
 the whole process group).
 
 The pipe carries messages, each a header (kind, length) and a payload:
-- OPEN (first, once, as the run is built): JSON with the file, the session name and the tick (s);
+- OPEN (first, once, as the run is built): JSON with the file, the session name, the tick (s)
+  and whether to end the file with a footer (docs/traces.md, "Memory");
   the writer starts the file (its header, the blueprint, the session's name) while the run's
   world is built;
 - LAYOUT (once, before the first chunk): JSON with the rings' widths and each channel's
@@ -42,6 +43,7 @@ CHUNK_HEAD = struct.Struct("<qqQ")  # first tick, rows, JSON length (bytes)
 OPEN, LAYOUT, CHUNK, ARROW = 0, 1, 2, 3
 APPLICATION = "vfteleop"
 SESSION_ENTITY = "session/name"
+CLOSED_ENTITY = "session/closed"  # static, written last: the writer closed the file
 
 
 @dataclass(frozen=True)
@@ -70,7 +72,10 @@ class Writer:
         self.fields: list = []
         recording = rr.RecordingStream(APPLICATION, recording_id=str(uuid.uuid4()), send_properties=False)
         recording.set_log_time_enabled(False)
-        recording.save(opening["path"], default_blueprint=force_analysis_blueprint())
+        # A footer's manifest holds every chunk's metadata in memory until the end (about 330
+        # bytes a chunk): the recorder asks for one only when the run is short enough.
+        footer = bool(opening.get("footer", True))
+        recording.save(opening["path"], default_blueprint=force_analysis_blueprint(), write_footer=footer)
         if opening.get("session") is not None:
             recording.log(SESSION_ENTITY, rr.TextDocument(opening["session"]), static=True)
         recording.flush()
@@ -151,6 +156,7 @@ class Writer:
         self.recording.flush()
 
     def close(self) -> None:
+        self.recording.log(CLOSED_ENTITY, self.rr.TextDocument("closed"), static=True)
         self.recording.flush()
         self.recording.disconnect()
 

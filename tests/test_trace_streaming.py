@@ -19,7 +19,14 @@ from rerun.chunk import RrdReader
 from core.config import ConfigError
 from teleop.session import load_session, run_session
 from teleop.session.config import TICK_S, TRACE_CHUNK_S
-from teleop.trace import TraceReadError, TraceRecorder, TraceWriteError, read_events, read_trace
+from teleop.trace import (
+    FOOTER_MAX_WRITES,
+    TraceReadError,
+    TraceRecorder,
+    TraceWriteError,
+    read_events,
+    read_trace,
+)
 from teleop.trace_file import complete_prefix
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -253,3 +260,30 @@ def test_a_bad_chunk_period_is_refused(tmp_path: Path, chunk) -> None:
     with pytest.raises(ConfigError) as error:
         load_session(_peel_with(tmp_path, chunk))
     assert error.value.key == "session.trace_chunk_s" and str(tmp_path) in str(error.value)
+
+
+def test_a_long_run_is_written_without_a_footer_and_still_reads_as_closed(tmp_path: Path) -> None:
+    """Past FOOTER_MAX_WRITES chunks the file has no footer (rerun's manifest would grow the
+    writer's memory with every chunk); the writer's last message says it closed the file, and
+    a cut copy still reads as cut."""
+    trace = tmp_path / "long.rrd"
+    writes = FOOTER_MAX_WRITES + 1
+    recorder = TraceRecorder(trace, writes * 2, TICK_S, chunk_ticks=2)
+    assert not recorder.footer
+    ring = recorder.channel("a", 1)
+    for k in range(600):
+        ring[k % 2] = k
+        recorder.advance(k + 1)
+    recorder.close(600)
+    assert not complete_prefix(trace).finished  # no End message and footer
+    channels = read_trace(trace)
+    assert not channels.cut
+    np.testing.assert_array_equal(channels["a"][1][:, 0], np.arange(600))
+    cut = tmp_path / "cut.rrd"
+    cut.write_bytes(trace.read_bytes()[: trace.stat().st_size // 2])
+    channels = read_trace(cut)
+    assert channels.cut and 0 < len(channels["a"][0]) < 600
+    np.testing.assert_array_equal(channels["a"][1][:, 0], np.arange(len(channels["a"][0])))
+    short = TraceRecorder(tmp_path / "short.rrd", FOOTER_MAX_WRITES * 2, TICK_S, chunk_ticks=2)
+    assert short.footer
+    short.close(0)
