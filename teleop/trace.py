@@ -81,6 +81,8 @@ class TraceRecorder:
         self.count = 0  # the ticks written to the file
         self.closed = False
         self._buffers: list[np.ndarray] = []  # the rings, reset to NaN once sent
+        self._every: list[int] = []  # each ring's rate: a row every `every` ticks
+        self._scene: list = []  # the scene's time-varying entities (teleop.scene.moving.Moving)
         self._derive: list[Callable[[int], None]] = []
         self._named: set[str] = set()
         self._events_sent = 0
@@ -99,10 +101,19 @@ class TraceRecorder:
         except OSError as exc:
             raise TraceWriteError(self.path, exc.strerror or str(exc)) from exc
 
-    def channel(self, entity: str, width: int) -> np.ndarray:
-        """The ring of a channel; write row `tick % chunk_ticks` each tick."""
-        buffer = np.full((self.chunk_ticks, width), np.nan)
+    def channel(self, entity: str, width: int, every: int = 1) -> np.ndarray:
+        """The ring of a channel; write row `tick % chunk_ticks` each tick. A channel at the
+        scene's rate (`every` > 1 ticks, a divisor of the chunk) has `chunk_ticks // every`
+        rows: write row `(tick % chunk_ticks) // every` on the ticks that `every` divides. It
+        feeds the 3D scene only (`scene`): the file's Scalars all have a row every tick."""
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1 or self.chunk_ticks % every:
+            raise ValueError(
+                f"trace channel {entity!r}: every {every!r}: expected a divisor of the chunk's"
+                f" {self.chunk_ticks} ticks"
+            )
+        buffer = np.full((self.chunk_ticks // every, width), np.nan)
         self._buffers.append(buffer)
+        self._every.append(every)
         self._add(entity, buffer, 0)
         return buffer
 
@@ -112,6 +123,7 @@ class TraceRecorder:
         them with one row assignment per tick instead of one per channel (about 0.5 us each)."""
         buffer = np.full((self.chunk_ticks, sum(width for _, width in layout)), np.nan)
         self._buffers.append(buffer)
+        self._every.append(1)
         start = 0
         for entity, width in layout:
             self._add(entity, buffer, start, width)
@@ -125,8 +137,29 @@ class TraceRecorder:
         ring = buffer[:, start : start + width]
         self.channels[entity] = ring
         self._columns.append(Column(entity, len(self._buffers) - 1, start, width))
-        if self.kept is not None:
+        if self.kept is not None and self._every[-1] == 1:  # the file's channels (Scalars)
             self.kept[entity] = np.full((self.capacity, ring.shape[1]), np.nan)
+
+    def scene(self, static: bytes | None, moving: Sequence = ()) -> None:
+        """The 3D scene (teleop/scene/): `static`, an arrow IPC stream of its static entities,
+        goes to the writer now (encoded once, as the session is set up); `moving`, its
+        time-varying entities (`teleop.scene.moving.Moving`), each read from channels at its
+        rate, go with the layout. Before the first chunk."""
+        if self._laid_out:
+            raise RuntimeError("trace scene: declared after the first chunk was written")
+        known = dict(
+            zip((c.entity for c in self._columns), (self._every[c.ring] for c in self._columns), strict=True)
+        )
+        for entity in moving:
+            for source in entity.sources:
+                if source not in known or entity.every % known[source]:
+                    raise ValueError(
+                        f"trace scene {entity.entity!r}: source {source!r}: expected a channel"
+                        f" whose rate divides {entity.every} ticks"
+                    )
+        if static:
+            self.writer.arrow(static)
+        self._scene.extend(moving)
 
     def on_chunk(self, derive: Callable[[int], None]) -> None:
         """`derive(rows)` fills derived channels' first `rows` rows of the ring before a chunk
@@ -150,16 +183,17 @@ class TraceRecorder:
         for derive in self._derive:
             derive(rows)
         if not self._laid_out:  # the channels are all known once the first chunk is sent
-            self.writer.layout(self._buffers, self._columns)
+            self.writer.layout(self._buffers, self._every, self._columns, self._scene)
             self._laid_out = True
         new = sorted(e for e in self.names.keys() - self._named if e in self.channels)
         names = [(entity, tuple(self.names[entity])) for entity in new]
         self._named.update(entity for entity, _ in names)
-        self.writer.chunk(self._buffers, start, rows, self.events[self._events_sent :], names)
+        counts = [-(-rows // every) for every in self._every]  # a ring's rows of this chunk
+        self.writer.chunk(self._buffers, counts, start, rows, self.events[self._events_sent :], names)
         self._events_sent = len(self.events)
         if self.kept is not None:
-            for entity, ring in self.channels.items():
-                self.kept[entity][start:ticks] = ring[:rows]
+            for entity, kept in self.kept.items():
+                kept[start:ticks] = self.channels[entity][:rows]
         self.count = ticks
         for buffer in self._buffers:
             buffer.fill(np.nan)  # a row a tick does not write stays NaN, as in one long buffer

@@ -54,19 +54,34 @@ class WriterProcess:
         self.peak_rss_mb = 0.0
         self._send(OPEN, [json.dumps({"path": str(path), "session": session, "dt": dt}).encode()])
 
-    def layout(self, rings: Sequence[np.ndarray], columns: Sequence[Column]) -> None:
-        """The rings' widths and where each channel lives in them: once, before the first chunk."""
+    def layout(
+        self,
+        rings: Sequence[np.ndarray],
+        every: Sequence[int],
+        columns: Sequence[Column],
+        scene: Sequence = (),
+    ) -> None:
+        """The rings' widths and rates, where each channel lives in them and the scene's
+        time-varying entities (`teleop.scene.moving.Moving`): once, before the first chunk."""
         layout = {
             "ring_widths": [ring.shape[1] for ring in rings],
+            "ring_every": list(every),
             "columns": [[c.entity, c.ring, c.start, c.width] for c in columns],
+            "scene": [moving.to_json() for moving in scene],
         }
         self._send(LAYOUT, [json.dumps(layout).encode()])
 
-    def chunk(self, rings: Sequence[np.ndarray], start: int, rows: int, events, names) -> None:
-        """The first `rows` rows of each ring (ticks `start ..`), the events and series names."""
+    def chunk(
+        self, rings: Sequence[np.ndarray], counts: Sequence[int], start: int, rows: int, events, names
+    ) -> None:
+        """The first `counts[i]` rows of each ring i (ticks `start .. start + rows - 1`), the
+        events and series names."""
         extra = json.dumps({"events": list(events), "names": [[e, list(n)] for e, n in names]}).encode()
         parts = [CHUNK_HEAD.pack(start, rows, len(extra)), extra]
-        parts += [np.ascontiguousarray(ring[:rows]).reshape(-1).view(np.uint8) for ring in rings]
+        parts += [
+            np.ascontiguousarray(ring[:count]).reshape(-1).view(np.uint8)
+            for ring, count in zip(rings, counts, strict=True)
+        ]
         self._send(CHUNK, parts)
 
     def arrow(self, payload: bytes) -> None:

@@ -17,10 +17,12 @@ The pipe carries messages, each a header (kind, length) and a payload:
 - OPEN (first, once, as the run is built): JSON with the file, the session name and the tick (s);
   the writer starts the file (its header, the blueprint, the session's name) while the run's
   world is built;
-- LAYOUT (once, before the first chunk): JSON with the rings' widths and each channel's
-  (entity, ring, first column, width);
+- LAYOUT (once, before the first chunk): JSON with the rings' widths and rates (a ring of the
+  scene's rate holds a row every `every` ticks, and is read by the scene only; the others are
+  written as Scalars), each channel's (entity, ring, first column, width) and the scene's
+  time-varying entities (`teleop.scene.moving`);
 - CHUNK: the first tick and the row count, JSON with the events and series names, then each
-  ring's rows as float64 bytes;
+  ring's rows as float64 bytes (a ring at a rate of `every` ticks: ceil(rows / every) rows);
 - ARROW: an arrow IPC stream of rerun-tagged record batches, forwarded as they are (static data
   written once, such as a scene).
 """
@@ -66,8 +68,11 @@ class Writer:
         self.rr, self.pa = rr, pa
         self.dt = float(opening["dt"])
         self.widths: list[int] = []
+        self.every: list[int] = []  # each ring's rate: a row every `every` ticks
         self.columns: list[Column] = []
         self.fields: list = []
+        self.scene = None  # teleop.scene.moving.Columns, with the scene's entities
+        self.moving: list = []
         recording = rr.RecordingStream(APPLICATION, recording_id=str(uuid.uuid4()), send_properties=False)
         recording.set_log_time_enabled(False)
         recording.save(opening["path"], default_blueprint=force_analysis_blueprint())
@@ -85,10 +90,17 @@ class Writer:
         self.offsets: dict[tuple[int, int], object] = {}
 
     def layout(self, payload: bytes) -> None:
+        from teleop.scene.moving import Columns, Moving
+
         layout = json.loads(payload)
         self.widths = [int(width) for width in layout["ring_widths"]]
+        self.every = [int(every) for every in layout.get("ring_every", [1] * len(self.widths))]
         self.columns = [Column(str(e), int(r), int(s), int(w)) for e, r, s, w in layout["columns"]]
-        self.fields = [self._field(column.entity, self.scalars) for column in self.columns]
+        self.tick_columns = [c for c in self.columns if self.every[c.ring] == 1]  # the Scalars
+        self.fields = [self._field(column.entity, self.scalars) for column in self.tick_columns]
+        self.moving = [Moving.from_json(value) for value in layout.get("scene", [])]
+        self.scene = Columns(self.moving, self.recording) if self.moving else None
+        self.recording.flush()
 
     def _field(self, entity: str, scalars):
         metadata = {
@@ -111,18 +123,25 @@ class Writer:
             recording.log(entity, rr.SeriesLines(names=names), static=True)
         if rows > 0:
             rings, offset = [], CHUNK_HEAD.size + length
-            for width in self.widths:
-                size = rows * width * 8
-                rings.append(np.frombuffer(payload, np.float64, rows * width, offset).reshape(rows, width))
-                offset += size
-            recording.send_chunks(Chunk.from_record_batch(self.batch(rings, start, rows)))
+            for width, every in zip(self.widths, self.every, strict=True):
+                count = -(-rows // every)
+                rings.append(np.frombuffer(payload, np.float64, count * width, offset).reshape(count, width))
+                offset += count * width * 8
+            if self.tick_columns:
+                batch = self.batch(rings, start, rows, self.tick_columns, self.fields)
+                recording.send_chunks(Chunk.from_record_batch(batch))
+            if self.scene is not None:
+                self.moving_rows(rings, start, rows)
         for tick, level, text in extra["events"]:
             recording.set_time("tick", sequence=tick)
             recording.set_time("sim_time", duration=tick * self.dt)
             recording.log("events", rr.TextLog(text, level=level))
         recording.flush()  # on disk before the next message is read
 
-    def batch(self, rings: list[np.ndarray], start: int, rows: int):
+    def block(self, rings: list[np.ndarray], column: Column) -> np.ndarray:
+        return rings[column.ring][:, column.start : column.start + column.width]
+
+    def batch(self, rings, start: int, rows: int, columns: list[Column], fields: list):
         """Every channel's rows in one arrow batch, a column each (rerun splits it into a chunk
         per entity): one call into rerun a chunk instead of one a channel (about 50 us each).
         The times are those `rr.TimeColumn` makes."""
@@ -130,14 +149,36 @@ class Writer:
         index = np.arange(start, start + rows)
         sim_time = ((index * self.dt) * 1e9).astype("timedelta64[ns]")
         arrays = [pa.array(index), pa.array(sim_time, pa.duration("ns"))]
-        for column in self.columns:
-            key = (column.width, rows)
+        count = len(index)
+        for column in columns:
+            key = (column.width, count)
             if key not in self.offsets:
-                self.offsets[key] = pa.array(np.arange(rows + 1, dtype=np.int32) * column.width)
-            block = rings[column.ring][:, column.start : column.start + column.width]
+                self.offsets[key] = pa.array(np.arange(count + 1, dtype=np.int32) * column.width)
+            block = self.block(rings, column)
             arrays.append(pa.ListArray.from_arrays(self.offsets[key], pa.array(block.flatten())))
-        schema = pa.schema([self.tick_field, self.time_field, *self.fields])
+        schema = pa.schema([self.tick_field, self.time_field, *fields])
         return pa.RecordBatch.from_arrays(arrays, schema=schema)
+
+    def moving_rows(self, rings, start: int, rows: int) -> None:
+        """Each scene entity's rows of this chunk, its sources read at its ticks."""
+        rr = self.rr
+        by_entity = {c.entity: c for c in self.columns}
+        for moving in self.moving:
+            samples = []
+            for source in moving.sources:
+                column = by_entity[source]
+                step = moving.every // self.every[column.ring]
+                samples.append(self.block(rings, column)[::step])
+            index = np.arange(start, start + rows, moving.every)
+            duration = ((index * self.dt) * 1e9).astype("timedelta64[ns]")
+            times = [rr.TimeColumn("tick", sequence=index), rr.TimeColumn("sim_time", duration=duration)]
+            entity, columns, per_tick = self.scene.of(moving, samples)
+            if per_tick > 1:
+                times = [
+                    rr.TimeColumn("tick", sequence=np.repeat(index, per_tick)),
+                    rr.TimeColumn("sim_time", duration=np.repeat(duration, per_tick)),
+                ]
+            self.recording.send_columns(entity, indexes=times, columns=columns)
 
     def arrow(self, payload: bytes) -> None:
         from rerun.chunk import Chunk

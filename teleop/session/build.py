@@ -12,6 +12,7 @@ from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
 from teleop.fault_schedule import FaultSchedule
+from teleop.scene.session import SessionScene
 from teleop.session.channels import frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.derived import ChunkDerivation
@@ -85,6 +86,7 @@ class Session:
             self.trace, limit.f_max if limit else None, self.paths, self.supervisor
         )
         self.trace.on_chunk(self.derived)
+        self.scene = SessionScene(self)  # the 3D scene: its static part goes to the writer now
 
     def operator_from(self, start: np.ndarray) -> ScriptedOperator:
         """The scripted hand, its script placed at `start` (m, world): where the hand holds."""
@@ -96,11 +98,12 @@ class Session:
         self.robot, self.world = self.slave.robot, self.slave.world
         kinematics = self.robot.kinematics()
         self.control_dt = TICK_S * config.control_every
+        self.phantom = sim.phantom_geometry()  # once: the controller's and the trace scene's
         self.controller = config.controller.build(
             kinematics.model,
             kinematics.tip_frame,
             self.control_dt,
-            sim.phantom_geometry() if config.controller.needs_phantom() else None,
+            self.phantom if config.controller.needs_phantom() else None,
         )
         constraints = self.controller.constraints
         self.boundaries = tuple(c for c in constraints if c.measures_clearance)

@@ -27,6 +27,7 @@ import pinocchio as pin
 from compliance import FixtureSet
 from haptics import Buttons, MasterLoop, PassivityController, SafetyLayer, SimulatedMaster
 from teleop.mapping import MappingState, TeleopMapping
+from teleop.scene.session import MasterScene
 from teleop.session.build import Session
 from teleop.session.channels import TELEOP_FRAME
 from teleop.session.config import TICK_S, SessionConfig
@@ -74,6 +75,7 @@ class TeleopPipeline(Pipeline):
         self.holding = False  # a fault holds the slave: re-anchor when it clears
         self.fresh = False  # a valid tip sample came since the last master cycle
         self.frame = session.trace.frame(TELEOP_FRAME)
+        self.scene = MasterScene(session.trace, session.scene.every, self.fixtures)
         self.fixture_count = len(self.fixtures) if config.teleop.fixtures is not None else 0
         self.channels = self._fixture_channels(session) if self.fixture_count else {}
 
@@ -197,6 +199,7 @@ class TeleopPipeline(Pipeline):
             *desired_position,
             *mapping.slave_in_master(tip_xyz),
         )
+        self.scene.record(k, row, mapping)
         if self.fixture_count:
             fixtures, ch = self.fixtures, self.channels
             ch["fixtures/remaining_cycles"][row] = [
