@@ -9,7 +9,7 @@ Fixed entity paths for tools that read traces: `tissue/force` (true force on the
 and `tip/force_sensed` (the sensor reading, N), on the `sim_time` (duration) and `tick`
 (sequence) timelines; `session/name` (static text, when the recorder was given one) names the
 session that wrote the trace. The readers recover the complete chunks of a file cut short
-(`read_trace(...).cut`).
+(`read_trace(...).cut`). The 3D scene lives under `world/` (docs/traces.md, "Scene").
 """
 
 from __future__ import annotations
@@ -45,8 +45,9 @@ class TraceRecorder:
     run (the rings and the pipe hold a chunk each), and a run killed at any time, SIGKILL
     included, leaves every chunk it sent (the writer reads the pipe to its end and closes the
     file). Callbacks given to `on_chunk` fill derived channels of a chunk before
-    it is sent. `keep=True` also keeps a copy of every channel for
+    it is sent. `keep=True` also keeps a copy of every channel written every tick for
     the whole run (`kept`: entity -> (capacity, width) array, NaN past the ticks run) for tests.
+    `scene` adds the 3D scene (teleop/scene/), fed by those channels and by channels at its rate.
 
     The constructor replaces any file at `path` (a stale trace is never read as this run's) and
     fails before a session runs if it cannot be written (TraceWriteError). `session`, the name of

@@ -275,3 +275,17 @@ def test_the_urdf_rpy_quaternion() -> None:
     np.testing.assert_allclose(rotate(q, np.array([[1.0, 0.0, 0.0]]))[0], [0, 1, 0], atol=1e-12)
     identity = multiply(q, q * np.array([-1, -1, -1, 1]))[0]
     np.testing.assert_allclose(identity, [0, 0, 0, 1], atol=1e-12)
+
+
+def test_a_sphere_constraint_is_drawn_as_its_polyhedron() -> None:
+    from teleop.controller.constraints import StayWithinSphere
+    from teleop.scene.static import constraint_items
+
+    sphere = StayWithinSphere("ball", np.array([0.0, 0.0, 0.1]), 0.01)  # 4 x 4 + 2 faces
+    ((entity, (mesh, outline)),) = constraint_items([sphere], None)
+    assert entity == "world/constraints/ball"
+    corners = np.array(mesh.vertex_positions.as_arrow_array().to_pylist())
+    reach = (corners - [0.0, 0.0, 0.1]) @ sphere.directions.T
+    assert reach.max() <= 0.01 + 1e-7  # within every face's half-space (float32 corners)
+    assert np.linalg.norm(corners - [0.0, 0.0, 0.1], axis=1).min() >= 0.01 - 1e-7  # circumscribed
+    assert len(outline.strips.as_arrow_array()) == len(sphere.directions)  # a face a direction

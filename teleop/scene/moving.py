@@ -34,6 +34,7 @@ SCENE_EVERY = 10  # ticks between the scene's rows: 100 Hz at the 1 kHz tick
 TRAIL_LENGTH = 50  # scene rows in the tip's trail: 0.5 s at 100 Hz
 PEELED_POINTS = 16  # points of the peeled track (a fixed count: a circle's arc needs several)
 FORCE_SCALE = 1.0  # m per N of the force arrow: 1 mm per mN
+KINDS = ("pose", "placement", "trail", "arrow", "flap", "peeled", "joints")
 TORN = (220, 40, 40)
 FLAP = (255, 140, 60)
 
@@ -48,6 +49,10 @@ class Moving:
     sources: tuple[str, ...]
     every: int = SCENE_EVERY
     params: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"scene entity {self.entity!r}: kind {self.kind!r}: expected one of {KINDS}")
 
     def to_json(self) -> list:
         return [self.entity, self.kind, list(self.sources), self.every, self.params]

@@ -12,7 +12,7 @@ from teleop.scene import static
 from teleop.scene.encode import ipc_stream, static_batch
 from teleop.scene.moving import SCENE_EVERY, Moving, front_params
 
-JOINTS = "scene/joint_positions"  # the robot's measured joint positions (m, rad), at the scene's rate
+JOINTS = "scene/joint_positions"  # the robot's commanded joint positions (m, rad), at the scene's rate
 MASTER_ROTATION = "scene/master_rotation"  # the master's rotation mapped to the slave's, row-major
 MASTER_MAP = "scene/master_map"  # master -> world: translation (m) and scale
 
@@ -65,11 +65,12 @@ class SessionScene:
             entities.append(Moving("world/tissue/membrane/peeled", "peeled", (tissue.channel,), every, path))
         return entities
 
-    def record(self, k: int, row: int, robot) -> None:
-        """On the scene's ticks: the robot's measured joint positions (`row`: the tick's row of a
-        every-tick ring)."""
+    def record(self, k: int, row: int, q: np.ndarray) -> None:
+        """On the scene's ticks: the robot's commanded joint positions `q`, the servos' setpoint
+        (`row`: the tick's row of an every-tick ring). Reading the measured ones from PyBullet
+        costs 6 us (0.6 us a tick on average), for a robot drawn within micrometres of them."""
         if k % self.every == 0:
-            self.joints[row // self.every] = robot.measured_jp()
+            self.joints[row // self.every] = q
 
 
 class MasterScene:

@@ -47,7 +47,7 @@ def segment(point: np.ndarray, direction: np.ndarray, half: float) -> np.ndarray
     return np.array([point - half * direction, point + half * direction])
 
 
-MAX_FACES = 64  # a polyhedron of more half-spaces is drawn by its faces' outline only if under this
+MAX_FACES = 64  # half-spaces of a polyhedron drawn; a sphere constraint of more is drawn as its sphere
 
 
 def polyhedron(normals: np.ndarray, offsets: np.ndarray, tolerance: float = 1e-9) -> list[np.ndarray]:

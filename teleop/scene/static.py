@@ -121,6 +121,8 @@ def _constraint(constraint, phantom) -> Iterator:
             constraint.normal if isinstance(constraint, c.StayOnPlane) else constraint.normals
         )
         yield from _planes(points, normals, CONSTRAINT)
+    elif isinstance(constraint, c.StayWithinSphere) and len(constraint.directions) > shapes.MAX_FACES:
+        yield rr.Ellipsoids3D(centers=[constraint.center], half_sizes=[[constraint.radius] * 3])
     elif isinstance(constraint, c.StayWithinSphere):
         offsets = constraint.directions @ np.asarray(constraint.center, dtype=float) + constraint.radius
         faces = shapes.polyhedron(constraint.directions, offsets)

@@ -150,7 +150,7 @@ class Pipeline:
             *self.tissue_state,
             *self.clearance_row,
         )
-        session.scene.record(k, k % self.rows, self.robot)
+        session.scene.record(k, k % self.rows, self.q)
 
     def set_target(self, twist: Sequence[float]) -> None:
         """The controller's tip target: the twist (6 values, m/s and rad/s) over one controller
