@@ -61,8 +61,6 @@ class Writer:
         import pyarrow as pa
         import rerun as rr
 
-        from teleop.blueprint import force_analysis_blueprint
-
         self.rr, self.pa = rr, pa
         self.dt = float(opening["dt"])
         self.widths: list[int] = []
@@ -70,7 +68,7 @@ class Writer:
         self.fields: list = []
         recording = rr.RecordingStream(APPLICATION, recording_id=str(uuid.uuid4()), send_properties=False)
         recording.set_log_time_enabled(False)
-        recording.save(opening["path"], default_blueprint=force_analysis_blueprint())
+        recording.save(opening["path"])  # the blueprint comes with the layout: it needs the channels
         if opening.get("session") is not None:
             recording.log(SESSION_ENTITY, rr.TextDocument(opening["session"]), static=True)
         recording.flush()
@@ -89,6 +87,9 @@ class Writer:
         self.widths = [int(width) for width in layout["ring_widths"]]
         self.columns = [Column(str(e), int(r), int(s), int(w)) for e, r, s, w in layout["columns"]]
         self.fields = [self._field(column.entity, self.scalars) for column in self.columns]
+        from teleop.blueprint import force_analysis_blueprint  # the session's kind is in its channels
+
+        self.recording.send_blueprint(force_analysis_blueprint(column.entity for column in self.columns))
 
     def _field(self, entity: str, scalars):
         metadata = {

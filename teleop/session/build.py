@@ -12,6 +12,7 @@ from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
 from teleop.fault_schedule import FaultSchedule
+from teleop.plot_channels import PlotDerivation, plot_channels
 from teleop.session.channels import frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.derived import ChunkDerivation
@@ -85,6 +86,16 @@ class Session:
             self.trace, limit.f_max if limit else None, self.paths, self.supervisor
         )
         self.trace.on_chunk(self.derived)
+        self._plot_channels(config)
+
+    def _plot_channels(self, config: SessionConfig) -> None:
+        """The layout's plot channels (teleop/plot_channels.py), in a ring of their own, derived
+        after the force limit and the path distance they read."""
+        tissue = None if self.tissue is None else self.tissue.channel
+        plots = plot_channels(tissue, bool(self.paths), bool(self.boundaries), config.mode == "teleop")
+        self.trace.frame(tuple((plot.entity, plot.width) for plot in plots))
+        self.trace.names.update({plot.entity: list(plot.names) for plot in plots})
+        self.trace.on_chunk(PlotDerivation(plots, self.trace.channels))
 
     def operator_from(self, start: np.ndarray) -> ScriptedOperator:
         """The scripted hand, its script placed at `start` (m, world): where the hand holds."""
