@@ -4,7 +4,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: demo test bench lint schemas clean
+.PHONY: demo test bench lint schemas screenshot clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,18 @@ bench: $(BENCH_STAMP)
 schemas: $(STAMP)
 	$(BIN)/teleop schema session > docs/schemas/session.schema.json
 	$(BIN)/teleop schema fixtures > docs/schemas/fixtures.schema.json
+
+# A PNG of each shipped session's trace in rerun's web viewer, under headless Chromium (Debian's
+# `chromium` package; playwright drives it, no browser download). Not part of `make test`.
+SHOTS := membrane_peel skull_path_tracing surface_following sinus_forbidden_region
+screenshot: $(STAMP)
+	@test -x /usr/bin/chromium || { echo "needs Debian's chromium: apt-get install -y chromium"; exit 1; }
+	$(BIN)/pip install --quiet -e '.[dev,screenshot]'
+	@for session in $(SHOTS); do \
+		$(BIN)/teleop run configs/sessions/$$session.yaml --trace out/$$session.rrd > /dev/null && \
+		$(BIN)/python benchmarks/screenshot_trace.py out/$$session.rrd docs/images/$${session}_trace.png \
+		|| exit 1; \
+	done
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
