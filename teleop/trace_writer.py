@@ -65,8 +65,6 @@ class Writer:
         import pyarrow as pa
         import rerun as rr
 
-        from teleop.blueprint import force_analysis_blueprint
-
         self.rr, self.pa = rr, pa
         self.dt = float(opening["dt"])
         self.widths: list[int] = []
@@ -80,7 +78,7 @@ class Writer:
         # A footer's manifest holds every chunk's metadata in memory until the end (about 330
         # bytes a chunk): the recorder asks for one only when the run is short enough.
         footer = bool(opening.get("footer", True))
-        recording.save(opening["path"], default_blueprint=force_analysis_blueprint(), write_footer=footer)
+        recording.save(opening["path"], write_footer=footer)  # the blueprint comes with the layout
         if opening.get("session") is not None:
             recording.log(SESSION_ENTITY, rr.TextDocument(opening["session"]), static=True)
         recording.flush()
@@ -105,6 +103,9 @@ class Writer:
         self.fields = [self._field(column.entity, self.scalars) for column in self.tick_columns]
         self.moving = [Moving.from_json(value) for value in layout.get("scene", [])]
         self.scene = Columns(self.moving, self.recording) if self.moving else None
+        from teleop.blueprint import force_analysis_blueprint  # the session's kind is in its channels
+
+        self.recording.send_blueprint(force_analysis_blueprint(column.entity for column in self.columns))
         self.recording.flush()
 
     def _field(self, entity: str, scalars):
