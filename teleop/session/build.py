@@ -12,8 +12,8 @@ from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
 from teleop.fault_schedule import FaultSchedule
-from teleop.scene.session import SessionScene
 from teleop.plot_channels import PlotDerivation, plot_channels
+from teleop.scene.session import SessionScene
 from teleop.session.channels import frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.derived import ChunkDerivation
