@@ -36,7 +36,7 @@ def distance_to_polyline(points: np.ndarray, polyline: np.ndarray, chunk: int = 
     return result
 
 
-NEAREST = 8  # midpoints examined per point in one vectorized query
+NEAREST = 4  # midpoints examined per point in one vectorized query
 
 
 class PolylineDistance:
@@ -44,13 +44,13 @@ class PolylineDistance:
     against only the segments that can hold its nearest point (the readable form above is the
     reference; tests/test_polyline.py checks they agree).
 
-    Why it is exact: a vertex is a point of the curve, so the distance u to the nearest vertex
-    bounds the distance from above; a segment of midpoint m and half-length h is at least
-    |p - m| - h away, so only segments with |p - m| <= u + max h can be nearer. KD-trees
-    (scipy's cKDTree) over the vertices and the midpoints find both in O(log M) a point instead
-    of O(M): 250 points against the skull's 399-segment path cost about 7 ms brute force. The
-    NEAREST midpoints of every point are examined in one array; a point whose ball holds more
-    takes the whole ball."""
+    Why it is exact: the distance u to any one segment bounds the distance from above; a
+    segment of midpoint m and half-length h is at least |p - m| - h away, so only segments with
+    |p - m| <= u + max h can be nearer. A KD-tree (scipy's cKDTree) over the midpoints finds
+    them in O(log M) a point instead of O(M): 250 points against the skull's 399-segment path
+    cost about 7 ms brute force, 0.3 ms so. The NEAREST midpoints of every point are examined in
+    one array (u: the nearest of their segments); a point whose ball holds more takes the whole
+    ball."""
 
     def __init__(self, polyline: np.ndarray) -> None:
         from scipy.spatial import cKDTree
@@ -68,7 +68,6 @@ class PolylineDistance:
         self.starts, self.segments, self.squared = starts[keep], segments[keep], squared[keep]
         half = 0.5 * np.sqrt(self.squared)
         self.reach = float(half.max())
-        self.vertices = cKDTree(polyline)
         self.midpoints = cKDTree(self.starts + 0.5 * self.segments)
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
@@ -79,14 +78,14 @@ class PolylineDistance:
         if not finite.any():
             return result
         inside = points[finite]
-        bound, _ = self.vertices.query(inside)
-        radius = (bound + self.reach) * (1.0 + 1e-9) + 1e-12  # never short of a candidate by rounding
-        # the NEAREST midpoints first, in one array; a point with more candidates than that
-        # (its last nearest midpoint still within the radius) takes all of its ball
+        # the NEAREST midpoints first, in one array: the nearest of their segments bounds the
+        # distance from above (u); a point whose NEAREST-th midpoint is still within u + max h
+        # may have more candidates, and takes all of its ball
         k = min(NEAREST, len(self.segments))
         gaps, which = self.midpoints.query(inside, k=k)
         gaps, which = gaps.reshape(len(inside), k), which.reshape(len(inside), k)
         nearest = self._distances(inside[:, None, :], which).min(axis=1)
+        radius = (nearest + self.reach) * (1.0 + 1e-9) + 1e-12  # never short of a candidate by rounding
         more = np.flatnonzero(gaps[:, -1] <= radius) if k < len(self.segments) else []
         for i in more:
             ball = np.asarray(self.midpoints.query_ball_point(inside[i], radius[i]), dtype=np.intp)

@@ -207,6 +207,11 @@ class TraceRecorder:
         for buffer in self._buffers:
             buffer.fill(np.nan)  # a row a tick does not write stays NaN, as in one long buffer
 
+    def wait_until_ready(self) -> None:
+        """Return once the writer can take chunks (the end of a session's set-up): its start-up is
+        set-up time, not the loop's."""
+        self.writer.wait_until_ready()
+
     def close(self, ticks: int) -> Path:
         """Write the rows not yet sent (up to `ticks`) and the events; finalize the file."""
         if self.closed:

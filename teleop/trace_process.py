@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import select
 import subprocess
 import sys
 import tempfile
@@ -22,6 +23,7 @@ import numpy as np
 
 from teleop.trace_writer import ARROW, CHUNK, CHUNK_HEAD, HEADER, LAYOUT, OPEN, Column
 
+STARTUP_S = 60.0  # s: the longest the writer may take to start (imports, the file opened)
 PIPE_BYTES = 1 << 20  # a chunk of every shipped session fits: the write does not wait
 
 
@@ -39,11 +41,10 @@ class WriterProcess:
         search = os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))
         environment = {**os.environ, "PYTHONPATH": search}
         self.errors = tempfile.TemporaryFile()  # noqa: SIM115 (closed in close())
-        self.report = tempfile.TemporaryFile()  # noqa: SIM115 (the writer's figures, read in close())  # a file, not a pipe: the writer never waits on it
         self.process = subprocess.Popen(
             [sys.executable, "-m", "teleop.trace_writer"],
             stdin=subprocess.PIPE,
-            stdout=self.report,
+            stdout=subprocess.PIPE,  # "ready", then its figures at the end
             stderr=self.errors,
             env=environment,
         )
@@ -51,9 +52,25 @@ class WriterProcess:
         _widen(self.pipe)
         self.failure: str | None = None
         self.cpu_s = 0.0
+        self.ready = False
         self.peak_rss_mb = 0.0
         opening = {"path": str(path), "session": session, "dt": dt, "footer": footer}
         self._send(OPEN, [json.dumps(opening).encode()])
+
+    def wait_until_ready(self, timeout_s: float = STARTUP_S) -> None:
+        """Wait (at set-up) until the writer has started the file and can take chunks as fast as
+        they come: started later, its 0.6 s or so of imports would let ten chunks of the peel
+        fill the pipe, and the loop would wait on it. A writer that does not start in time is
+        a failure (raised at close)."""
+        if self.failure is not None or self.ready:
+            return
+        readable, _, _ = select.select([self.process.stdout], [], [], timeout_s)
+        line = self.process.stdout.readline() if readable else b""
+        if line.strip() == b"ready":
+            self.ready = True
+            return
+        self.failure = f"the writer process did not start within {timeout_s:g} s"
+        self.process.kill()
 
     def layout(
         self,
@@ -109,10 +126,9 @@ class WriterProcess:
             _, status, usage = os.wait4(self.process.pid, 0)
             self.process.returncode = os.waitstatus_to_exitcode(status)
             self.cpu_s = usage.ru_utime + usage.ru_stime
-        self.report.seek(0)
         with contextlib.suppress(ValueError, IndexError, TypeError):
-            self.peak_rss_mb = json.loads(self.report.read().splitlines()[-1])["peak_rss_kb"] / 1024.0
-        self.report.close()
+            self.peak_rss_mb = json.loads(self.process.stdout.read().splitlines()[-1])["peak_rss_kb"] / 1024.0
+        self.process.stdout.close()
         self.errors.seek(0)
         message = self.errors.read().decode(errors="replace").strip()
         self.errors.close()

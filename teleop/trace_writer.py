@@ -218,6 +218,11 @@ def serve(stream: BinaryIO) -> None:
     if kind != OPEN:
         raise ValueError(f"trace writer: first message of kind {kind}, expected the opening ({OPEN})")
     writer = Writer(json.loads(_read_exact(stream, length) or b"{}"))
+    # what the layout needs, imported before the run starts
+    import teleop.blueprint
+    import teleop.scene.moving  # noqa: F401
+
+    print("ready", flush=True)  # the recorder waits for this line before the loop starts
     try:
         while (head := _read_exact(stream, HEADER.size)) is not None:
             kind, length = HEADER.unpack(head)

@@ -86,6 +86,7 @@ class Session:
         self.trace.on_chunk(self.derived)
         self.scene = SessionScene(self)  # the 3D scene: its static part goes to the writer now
         self._plot_channels(config)
+        self.trace.wait_until_ready()  # the writer's start-up is set-up, not the loop's
 
     def _plot_channels(self, config: SessionConfig) -> None:
         """The layout's plot channels (teleop/plot_channels.py), in a ring of their own, derived
