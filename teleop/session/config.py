@@ -49,7 +49,7 @@ _SECTIONS = ("session", "sim", "scaling", "controller", "operator", "master", "m
 _TELEOP_ONLY = ("master", "mapping", "fixtures")
 # The longest run a session may ask for (s): one day. Memory does not grow with the duration
 # (the trace is written a chunk at a time); the bound keeps a typo (a duration in ms) from
-# starting a run of years, and the trace file of a day's peel is about 50 GB.
+# starting a run of years, and the trace file of a day's peel is about 70 GB.
 MAX_DURATION_S = 86400.0
 # The trace is written at least this often (s of simulated time); a session may ask for less.
 TRACE_CHUNK_S = 0.25
