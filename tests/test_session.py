@@ -72,6 +72,20 @@ def test_a_session_that_raises_leaves_a_readable_trace(tmp_path: Path) -> None:
     assert main(["report", str(trace)]) == 0
 
 
+def test_a_failure_setting_up_the_trace_scene_is_a_set_up_failure_with_its_event(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    class Broken:
+        def __init__(self, *args: object) -> None:
+            raise ValueError("no geometry")
+
+    monkeypatch.setattr("teleop.session.build.SessionScene", Broken)
+    trace = tmp_path / "scene.rrd"
+    with pytest.raises(ValueError, match="no geometry"):
+        run_session(load_session(PEEL), trace, duration=0.1)
+    assert read_events(trace) == [(0, "set-up failed: ValueError: no geometry")]
+
+
 def test_failures_in_the_set_up_and_in_the_loop_are_reported_with_their_trace(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:

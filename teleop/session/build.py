@@ -69,12 +69,18 @@ class Session:
         self.ticks_run = 0  # the ticks run to their end (the runner counts them)
         try:
             self._build(config, sim, seed, admission)
+            self._record(config)
         except BaseException as exc:
             self.trace.event(0, f"set-up failed: {type(exc).__name__}: {exc}", "ERROR")
             self.trace.close(0)
             if self.slave is not None:
                 self.slave.world.close()
             raise
+        self.trace.wait_until_ready()  # the writer's start-up is set-up, not the loop's
+
+    def _record(self, config: SessionConfig) -> None:
+        """The trace's channels, their derivations per chunk and the 3D scene (a failure here is
+        a set-up failure too, with its event in the trace)."""
         self.trace.names.update(series_names(self.tissue))
         self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries)))
         widths = {"scaling/force_limit": 1, **({"task/path_distance": 1} if self.paths else {})}
@@ -86,7 +92,6 @@ class Session:
         self.trace.on_chunk(self.derived)
         self.scene = SessionScene(self)  # the 3D scene: its static part goes to the writer now
         self._plot_channels(config)
-        self.trace.wait_until_ready()  # the writer's start-up is set-up, not the loop's
 
     def _plot_channels(self, config: SessionConfig) -> None:
         """The layout's plot channels (teleop/plot_channels.py), in a ring of their own, derived
