@@ -8,16 +8,16 @@ process; one JSON line.
   controller's anatomy boundary) over its shipped duration; `sinus_process_s` that process's
   wall time, start-up and set-up included.
 
-The peak is the child's own maximum resident set size (`ru_maxrss` of `os.wait4`, what
-`/usr/bin/time -v` reports), in MB of 2^20 bytes. The trace's writer is a process of the run's
-own (teleop/trace_writer.py): its peak is the summary's `trace_writer.peak_rss_mb`, given apart
+The peak is the run's process's own maximum resident set size (the summary's `peak_rss_mb`,
+its `ru_maxrss`), in MB of 2^20 bytes: `os.wait4`'s figure for the child would be the largest
+of it and its own children. The trace's writer is a process of the run's own
+(teleop/trace_writer.py): its peak is the summary's `trace_writer.peak_rss_mb`, given apart
 (`*_writer_rss_mb`): the run needs both at once, at most their sum.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -38,16 +38,14 @@ def run_child(session: str, duration: float | None, folder: Path) -> tuple[float
         start = time.perf_counter()
         process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=stderr)
         output = process.stdout.read()
-        # wait4 gives this one child's rusage; RUSAGE_CHILDREN would give the largest child so far.
-        _, status, usage = os.wait4(process.pid, 0)
+        process.wait()
         elapsed = time.perf_counter() - start
-        process.returncode = os.waitstatus_to_exitcode(status)
         if process.returncode != 0:
             stderr.seek(0)
             tail = stderr.read().decode(errors="replace")[-2000:]
             raise SystemExit(f"bench_memory: `{' '.join(command)}` exited {process.returncode}:\n{tail}")
-    writer = json.loads(output.decode().strip().splitlines()[-1])["trace_writer"]["peak_rss_mb"]
-    return usage.ru_maxrss / 1024.0, writer, elapsed  # ru_maxrss is in KiB on Linux
+    summary = json.loads(output.decode().strip().splitlines()[-1])
+    return summary["peak_rss_mb"], summary["trace_writer"]["peak_rss_mb"], elapsed
 
 
 def main() -> None:

@@ -28,10 +28,10 @@ from teleop.trace_process import WriterFailedError, WriterProcess
 from teleop.trace_writer import CLOSED_ENTITY, SESSION_ENTITY, Column
 
 # A run of at most this many chunks ends its file with a footer (rerun's manifest of every
-# chunk, kept in the writer's memory until the end: about 330 bytes a chunk, 22 chunks a write
-# for the peel); a longer one does without, so that the writer's memory stays bounded too
-# (docs/traces.md, "Memory").
-FOOTER_MAX_WRITES = 2400
+# chunk, kept in the writer's memory until the end: with the 3D scene and the plot channels,
+# about 0.4 MB a simulated second of the peel); a longer one does without, so that the
+# writer's memory stays bounded too (docs/traces.md, "Memory").
+FOOTER_MAX_WRITES = 240
 
 
 class TraceWriteError(OSError):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import resource
 from typing import Any
 
 from teleop.session.build import Session
@@ -41,6 +42,8 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "safety_violations": supervisor.violations(tick),
         "trace": str(session.trace.path),
         "split_us": pipeline.watch.per_tick_us(tick),
+        # this process's own peak resident memory so far (MB of 2^20 bytes; Linux: KiB)
+        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
         # the trace's cost off the loop: its writer process (teleop/trace_writer.py)
         "trace_writer": {
             "cpu_s": round(session.trace.writer_cpu_s, 3),
