@@ -3,7 +3,8 @@ in chunks as it goes, columnar (never `rr.log` per tick: 46-62 us a row against 
 docs/references.md, "Libraries"), with a force-analysis blueprint embedded. A chunk (0.25 s of a
 session) is encoded and written by a process of its own (teleop/trace_writer.py) a few
 milliseconds after its last tick, so a session that raises, is interrupted or is killed leaves
-its chunks readable; `close()` writes the last one and waits for the file, with its footer.
+its chunks readable; `close()` writes the last one and waits for the writer to close the file
+(with rerun's footer for a run of at most FOOTER_MAX_WRITES chunks; `session/closed` in every one).
 
 Fixed entity paths for tools that read traces: `tissue/force` (true force on the tissue, N)
 and `tip/force_sensed` (the sensor reading, N), on the `sim_time` (duration) and `tick`
