@@ -99,20 +99,20 @@ class TipForceFilter:
     estimate of a force that is not there. The first valid reading initialises the state
     (force = reading, rate = 0). `noise_floor` (N): DIRECTION_SIGMAS estimate SDs.
 
-    `guard_force` is what a force limit must see: the estimate, or, on an axis where a reading
-    was rejected within the last `max_rejections` + 1 readings (missing ones included), the
-    largest of those readings in magnitude when it exceeds the estimate (`_guard` says which
-    readings count). The gate cannot tell a
-    spike from a real fast rise in one sample; rejecting a rise would leave a limiter blind for
-    `max_rejections` readings while the tip drives into the tissue, and a limiter taking a spike
-    backs off briefly, which is safe. Rejected readings that are smaller, or of the other sign
-    (a tool's inertia read as force when it reverses), never lower what the guard holds.
+    `held` is what a force limit must add to the estimate: per axis, the largest reading in
+    magnitude that the gate rejected within the last `max_rejections` + 1 readings (missing ones
+    included), 0.0 where there is none. The gate cannot tell a spike from a real fast rise in
+    one sample; a limit that ignored a rejected rise would be blind for `max_rejections`
+    readings while the tip drives into the tissue, and a limit that takes a spike slows or
+    backs off briefly, which is safe. A rejected reading only ever adds to the force's size: its
+    sign never says which way is unloading (a spike against a rise once made the rise look like
+    an unloading motion, docs/safety.md), so the limit takes directions from the estimate.
     """
 
     def __init__(
         self, params: FilterParams, design: SteadyStateDesign | None = None, guard: bool = True
     ) -> None:
-        """`guard`: keep `guard_force` (a limit's filter); without it, it is not kept."""
+        """`guard`: keep `held` (a limit's filter); without it, it stays at zero."""
         self.params = params
         self._guarding = guard
         self.design = design or design_force_filter(params)
@@ -121,10 +121,9 @@ class TipForceFilter:
         self._gate = params.gate_sigma * self.design.innovation_sigma
         self.noise_floor = DIRECTION_SIGMAS * self.design.estimate_sigma
         self.force = [0.0, 0.0, 0.0]
-        self.guard_force = [0.0, 0.0, 0.0]
         self.rate = [0.0, 0.0, 0.0]
+        self.held = [0.0, 0.0, 0.0]  # the largest rejected reading of the window, per axis
         self._rejections = [0, 0, 0]
-        self._held = [0.0, 0.0, 0.0]  # the largest rejected reading of the window, per axis
         self._hold_left = [0, 0, 0]  # readings left in that window
         self._window = params.max_rejections + 1
         self.initialised = False
@@ -146,8 +145,8 @@ class TipForceFilter:
         if values is None:
             for axis in range(3):
                 force[axis] += dt * rate[axis]
-                if guarding:
-                    self._guard(axis, None)
+                if guarding and self._hold_left[axis]:
+                    self._hold(axis, None)
             self.consecutive_misses += 1
             if self.consecutive_misses >= self.params.max_misses:
                 # A dead sensor: the estimate holds (no rate to extrapolate over the outage)
@@ -156,6 +155,7 @@ class TipForceFilter:
                 self.initialised = False
                 rate[:] = (0.0, 0.0, 0.0)
                 self._hold_left[:] = (0, 0, 0)
+                self.held[:] = (0.0, 0.0, 0.0)
             return force
         self.consecutive_misses = 0
         self.sensor_fault = False
@@ -163,7 +163,6 @@ class TipForceFilter:
             force[:] = values
             rate[:] = (0.0, 0.0, 0.0)
             self._rejections[:] = (0, 0, 0)
-            self.guard_force[:] = values
             self.initialised = True
             return force
         for axis in range(3):
@@ -181,32 +180,25 @@ class TipForceFilter:
                 else:
                     force[axis] = predicted
                 if guarding:
-                    self._guard(axis, value)
+                    self._hold(axis, value)
                 continue
             self._rejections[axis] = 0
             force[axis] = predicted + self._k_force * innovation
             rate[axis] += self._k_rate * innovation
-            if guarding:
-                if self._hold_left[axis]:
-                    self._guard(axis, None)
-                else:  # no window open: the guard is the estimate (the common case, inlined)
-                    self.guard_force[axis] = force[axis]
+            if guarding and self._hold_left[axis]:
+                self._hold(axis, None)
         return force
 
-    def _guard(self, axis: int, rejected: float | None) -> None:
-        """`guard_force[axis]` after this reading; `rejected` the axis' reading if the gate
-        rejected it. A window opens on a rejected reading on the estimate's side (or either,
-        while the estimate is within its noise floor of zero); within it, readings on the side
-        of the one held count, and the other side's are passed over (a tool's inertia)."""
-        held, left, estimate = self._held, self._hold_left, self.force[axis]
-        if rejected is not None and left[axis] == 0:
-            if -self.noise_floor <= estimate <= self.noise_floor or rejected * estimate >= 0.0:
-                held[axis], left[axis] = rejected, self._window
-        elif rejected is not None and rejected * held[axis] >= 0.0:
-            if abs(rejected) > abs(held[axis]):
+    def _hold(self, axis: int, rejected: float | None) -> None:
+        """`held[axis]` after this reading; `rejected` the axis' reading if the gate rejected it.
+        A rejected reading opens (or extends) the window and is held if it is the largest in
+        magnitude so far, of either sign; each reading after it brings the window's end nearer."""
+        held, left = self.held, self._hold_left
+        if rejected is not None:
+            if left[axis] == 0 or abs(rejected) > abs(held[axis]):
                 held[axis] = rejected
             left[axis] = self._window
-        elif left[axis]:
-            left[axis] -= 1
-        value = held[axis]
-        self.guard_force[axis] = value if left[axis] and abs(value) > abs(estimate) else estimate
+            return
+        left[axis] -= 1
+        if left[axis] == 0:
+            held[axis] = 0.0

@@ -6,12 +6,14 @@
 
 The law acts per axis, in the world frame, on the velocity the operator intends (the uForce
 twist in cooperative mode, the mapped master velocity in teleoperation), with the filtered tip
-force F_t (the force the tip exerts ON the tissue). The filtered force is an estimate: its error
+force F_t (the force the tip exerts ON the tissue) and the reading H the filter's outlier gate
+last rejected on that axis (`TipForceFilter.held`, 0 where none): the margin is taken from the
+larger of |F_t| and |H|, every direction from F_t alone. The filtered force is an estimate: its error
 has a standard deviation sigma (the filter's, about 0.1 mN at 1 kHz with a 0.25 mN sensor). The
 true force may exceed f_max by the margin the safety layer allows (LIMIT_MARGIN, 10 %); where 4
 sigma is more than that margin, the limit is distributed from f_max - g, the guard g the rest,
 so that the true force stays within the margin although the estimate is what is held. Per axis,
-with the margin m = f_lim - |F_t|:
+with the margin m = f_lim - max(|F_t|, |H|):
 
 - A component LOADS the tip when it moves along the tip force on that axis, or when the axis
   carries no measurable force (|F_t| at most the noise floor: any motion may start loading it).
@@ -94,12 +96,20 @@ def distribute(
 
 
 def limit_axis(
-    velocity: float, force: float, limit: float, f_spring: float, spring_speed: float, noise_floor: float
+    velocity: float,
+    force: float,
+    held: float,
+    limit: float,
+    f_spring: float,
+    spring_speed: float,
+    noise_floor: float,
 ) -> tuple[float, float]:
     """One axis of the law in the module docstring: (limited velocity m/s, seed factor
     clip(margin / f_spring, -1, 1), or 1.0 where the law leaves the axis alone)."""
     measurable = force > noise_floor or force < -noise_floor
-    margin = limit - (force if force >= 0.0 else -force)
+    size = force if force >= 0.0 else -force
+    held_size = held if held >= 0.0 else -held
+    margin = limit - (size if size >= held_size else held_size)
     # Signs compared, not multiplied: the product of two tiny values underflows to 0.
     unloading = measurable and ((velocity < 0.0 < force) or (force < 0.0 < velocity))
     if margin >= 0.0:
@@ -123,11 +133,17 @@ def limit_axis(
 
 
 def limit_axis_reference(
-    velocity: float, force: float, limit: float, f_spring: float, spring_speed: float, noise_floor: float
+    velocity: float,
+    force: float,
+    held: float,
+    limit: float,
+    f_spring: float,
+    spring_speed: float,
+    noise_floor: float,
 ) -> float:
     """The same law written for reading (tests check the kernel against it)."""
     direction = math.copysign(1.0, force) if abs(force) > noise_floor else 0.0
-    margin = limit - abs(force)
+    margin = limit - max(abs(force), abs(held))
     loading = direction == 0.0 or velocity * direction >= 0.0
     if margin >= 0.0:
         if not loading:
@@ -188,14 +204,16 @@ class TipForceLimiter:
         velocity: tuple[float, float, float],
         force: tuple[float, float, float] | list[float],
         intent: tuple[float, float, float],
+        held: tuple[float, float, float] | list[float] = (0.0, 0.0, 0.0),
     ) -> tuple[float, float, float]:
-        """The limited velocity (m/s, world) for a velocity, the filtered tip force (N) and the
-        intent that distributes the limit (the handle force, or the velocity itself)."""
+        """The limited velocity (m/s, world) for a velocity, the filtered tip force (N), the
+        intent that distributes the limit (the handle force, or the velocity itself) and the
+        readings the filter's gate holds (N, `TipForceFilter.held`)."""
         limits = distribute(intent[0], intent[1], intent[2], self.f_max, self.intent_floor)
         spring, speed, floor = self.f_spring, self.spring_speed, self.noise_floor
-        vx, kx = limit_axis(velocity[0], force[0], limits[0], spring, speed, floor)
-        vy, ky = limit_axis(velocity[1], force[1], limits[1], spring, speed, floor)
-        vz, kz = limit_axis(velocity[2], force[2], limits[2], spring, speed, floor)
+        vx, kx = limit_axis(velocity[0], force[0], held[0], limits[0], spring, speed, floor)
+        vy, ky = limit_axis(velocity[1], force[1], held[1], limits[1], spring, speed, floor)
+        vz, kz = limit_axis(velocity[2], force[2], held[2], limits[2], spring, speed, floor)
         self.limits = limits
         self.factors = (kx, ky, kz)
         self.limited = kx < 1.0 or ky < 1.0 or kz < 1.0
@@ -222,16 +240,20 @@ def limit_velocity(
     noise_floor: float = 0.0,
     intent_floor: float = 0.0,
     guard: float = 0.0,
+    held: np.ndarray | None = None,
 ) -> np.ndarray:
     """The limited velocity (3,) by the law in the module docstring, for arrays: it runs the
-    readable reference, `limit_axis_reference`, not the loop's kernel (tests compare the two)."""
+    readable reference, `limit_axis_reference`, not the loop's kernel (tests compare the two).
+    `held`: the readings the filter's gate holds (N, 3), None for none."""
     limits = limit_distribution(intent, params.f_max - guard, intent_floor).tolist()
+    held_list = [0.0, 0.0, 0.0] if held is None else np.asarray(held, float).tolist()
     return np.array(
         [
-            limit_axis_reference(v, f, lim, params.f_spring, spring_speed, noise_floor)
-            for v, f, lim in zip(
+            limit_axis_reference(v, f, h, lim, params.f_spring, spring_speed, noise_floor)
+            for v, f, h, lim in zip(
                 np.asarray(velocity, float).tolist(),
                 np.asarray(tip_force, float).tolist(),
+                held_list,
                 limits,
                 strict=True,
             )

@@ -123,8 +123,10 @@ class _CommandStage:
         twist: tuple[float, float, float, float, float, float],
         force: Sequence[float],
         intent: tuple[float, float, float] | None,
+        held: Sequence[float],
     ) -> tuple[float, ...]:
-        """`intent` distributes the limit; None: the (bounded) velocity itself."""
+        """`force`: the limit's estimate, `held`: the readings its gate holds (N; the
+        filter's lists); `intent` distributes the limit, None: the (bounded) velocity itself."""
         status = self.status
         vx, vy, vz, wx, wy, wz = twist
         if not math.isfinite(vx + vy + vz + wx + wy + wz):
@@ -136,7 +138,7 @@ class _CommandStage:
             (vx, vy, vz, wx, wy, wz), saturated = self.speed.saturate(vx, vy, vz, wx, wy, wz)
         limiter = self.limiter
         if limiter is not None:
-            vx, vy, vz = limiter.limit((vx, vy, vz), force, (vx, vy, vz) if intent is None else intent)
+            vx, vy, vz = limiter.limit((vx, vy, vz), force, (vx, vy, vz) if intent is None else intent, held)
             status.limits, status.limit_factors = limiter.limits, limiter.factors
             status.limited, status.backing_off = limiter.limited, limiter.backing_off
             if self.speed is not None and limiter.backing_off:
@@ -205,7 +207,7 @@ class CooperativeScaler:
             status.speed_saturated = status.non_finite = False
             return np.array(self._stage.hold())
         if hold:
-            return np.array(self._stage.command(_HOLD, self.filter.guard_force, _ZERO3))
+            return np.array(self._stage.command(_HOLD, self.filter.force, _ZERO3, self.filter.held))
         if isinstance(handle_wrench, np.ndarray):
             handle_wrench = handle_wrench.tolist()
         hx, hy, hz = handle_wrench[:3]
@@ -214,7 +216,7 @@ class CooperativeScaler:
             hx, hy, hz, force[0], force[1], force[2], a.alpha, a.gamma, self._gamma_lateral
         )
         twist = (vx, vy, vz, 0.0, 0.0, 0.0)
-        return np.array(self._stage.command(twist, self.filter.guard_force, (hx, hy, hz)))
+        return np.array(self._stage.command(twist, self.filter.force, (hx, hy, hz), self.filter.held))
 
 
 class TeleopScaler:
@@ -248,7 +250,7 @@ class TeleopScaler:
         self.status = ScalerStatus()
         self.limiter = _make_limiter(limit, spring_speed, self.filter, TREMOR_INTENT * scale)
         self._stage = _CommandStage(self.limiter, speed, self.status)
-        self._force = self.filter.guard_force  # what the limit sees (TipForceFilter)
+        self._force, self._held = self.filter.force, self.filter.held  # what the limit sees
 
     def observe(self, tip_reading: np.ndarray | Sequence[float] | None) -> None:
         """One raw tip reading (3 values; None or NaN: a missed sample) into both filters."""
@@ -285,4 +287,4 @@ class TeleopScaler:
             self.status.speed_saturated = self.status.non_finite = False
             return self._stage.hold()
         vx, vy, vz, wx, wy, wz = intent_twist
-        return self._stage.command((vx, vy, vz, wx, wy, wz), self._force, None)
+        return self._stage.command((vx, vy, vz, wx, wy, wz), self._force, None, self._held)

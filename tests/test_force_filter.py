@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from scaling import FilterParams, ScalingError, TipForceFilter, design_force_filter
 from scaling.force_filter import FEEDBACK_FILTER, make_kalman_filter
+from scaling.limiting import LimitParams, TipForceLimiter
 
 NOISE = 0.00025
 TIME = np.arange(0.0, 3.0, 1e-3)
@@ -91,7 +94,7 @@ def test_the_estimate_restarts_after_a_dead_sensor() -> None:
     filter_.step(np.array([0.0, 0.0, 0.005]))
     assert not filter_.sensor_fault
     assert filter_.force[2] == pytest.approx(0.005) and filter_.rate[2] == 0.0
-    assert filter_.guard_force[2] == pytest.approx(0.005)
+    assert filter_.held == [0.0, 0.0, 0.0]
 
 
 def test_missing_readings_hold_the_prediction_and_raise_a_fault() -> None:
@@ -129,28 +132,52 @@ def test_the_guard_sees_a_fast_rise_the_gate_rejects(seed: int) -> None:
     filter_ = TipForceFilter(FilterParams(max_rejections=10))  # no restart within this test
     for _ in range(200):  # free space: the estimate dithers about zero, either side of it
         filter_.step(rng.normal(0.0, NOISE, 3))
-    # The force jumps by 4 mN in a tick and keeps rising: the gate rejects it, the guard does not.
+    # The force jumps by 4 mN in a tick and keeps rising: the gate rejects it, the hold does not.
     rising = [0.004 + 0.0005 * k for k in range(4)]
     for value in rising:
         before = filter_.force[2]
         filter_.step(np.array([0.0, 0.0, value]))
         assert abs(filter_.force[2] - before) < 1e-4  # held by the gate (the rate's drift only)
-        assert filter_.guard_force[2] == pytest.approx(value)  # seen by the limit at once
-    filter_.step(None)  # a missing reading does not lower what the guard holds
-    assert filter_.guard_force[2] == pytest.approx(rising[-1])
-    filter_.step(np.array([0.0, 0.0, -0.003]))  # nor does a rejected reading of the other sign
-    assert filter_.guard_force[2] == pytest.approx(rising[-1])
+        assert filter_.held[2] == pytest.approx(value)  # seen by the limit at once
+    filter_.step(None)  # a missing reading does not lower what is held
+    assert filter_.held[2] == pytest.approx(rising[-1])
+    filter_.step(np.array([0.0, 0.0, -0.003]))  # nor does a smaller rejected reading
+    assert filter_.held[2] == pytest.approx(rising[-1])
+    filter_.step(np.array([0.0, 0.0, -0.008]))  # a larger one of either sign is held
+    assert filter_.held[2] == pytest.approx(-0.008)
 
 
-def test_a_spike_lifts_the_guard_for_its_window_only() -> None:
+def test_a_spike_lifts_the_hold_for_its_window_only() -> None:
     params = FilterParams(max_rejections=5)
     filter_ = TipForceFilter(params)
     for _ in range(200):
         filter_.step(np.array([0.0, 0.0, 0.002]))
     filter_.step(np.array([0.0, 0.0, 0.009]))  # one 7 mN spike
-    assert filter_.guard_force[2] == pytest.approx(0.009)
-    guards = [filter_.step(np.array([0.0, 0.0, 0.002])) and filter_.guard_force[2] for _ in range(8)]
+    assert filter_.held[2] == pytest.approx(0.009)
+    held = [filter_.step(np.array([0.0, 0.0, 0.002])) and filter_.held[2] for _ in range(8)]
     window = params.max_rejections + 1
-    assert all(g == pytest.approx(0.009) for g in guards[: window - 1])  # held for the window
-    assert all(g == pytest.approx(0.002, abs=1e-5) for g in guards[window:])  # then the estimate
+    assert all(h == pytest.approx(0.009) for h in held[: window - 1])  # held for the window
+    assert all(h == 0.0 for h in held[window - 1 :])  # then nothing
     assert filter_.force[2] == pytest.approx(0.002, abs=1e-5)  # the estimate never took it
+    assert filter_.held[:2] == [0.0, 0.0]  # the other axes were never rejected
+
+
+def test_a_spike_against_a_rise_does_not_blind_the_limit() -> None:
+    # The soak's case (seed 13, session 771): the tip enters the tissue at 0.1 m/s (-z), the
+    # true force rising 1.2 mN a tick; a +2.5 mN spike comes while the estimate is still within
+    # its noise floor. Held as a signed force it made the descent an unloading motion, and the
+    # limiter let it through for the window: 7.95 mN against a 4.76 mN limit. Whatever is held,
+    # the limited descent stays within the spring's envelope of the margin the rise leaves.
+    params = LimitParams(f_max=0.0046, f_spring=0.00095)
+    filter_ = TipForceFilter(FilterParams())
+    limiter = TipForceLimiter(params, spring_speed=0.0099, noise_floor=filter_.noise_floor)
+    for _ in range(200):
+        filter_.step(np.zeros(3))
+    readings = [-0.0002, -0.0007, 0.0025, -0.0011, -0.0019, -0.0035, -0.0049, math.nan, -0.0075]
+    for z in readings:
+        filter_.step(np.array([0.0, 0.0, z]))
+        vz = limiter.limit((0.0, 0.0, -0.1), filter_.force, (0.0, 0.0, -0.1), filter_.held)[2]
+        size = max(abs(filter_.force[2]), abs(filter_.held[2]))
+        envelope = 0.0099 * max(limiter.limits[2] - size, 0.0) / 0.00095
+        assert -vz <= envelope * (1 + 1e-12)
+    assert vz >= 0.0  # past the limit: backing off (or held)

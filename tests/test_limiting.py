@@ -89,6 +89,7 @@ forces = st.floats(-0.05, 0.05, allow_subnormal=True)
 AXIS = {
     "velocity": floats,
     "force": forces,
+    "held": forces,
     "limit": st.floats(0.0, 0.03),
     "f_spring": st.floats(1e-5, 0.01),
     "spring_speed": st.floats(1e-4, 0.5),
@@ -101,25 +102,26 @@ AXIS = {
 @example(
     velocity=-4e-165,
     force=4.452872400602051e-163,
+    held=0.0,
     limit=0.0,
     f_spring=0.001,
     spring_speed=0.01,
     noise_floor=0.0,
 )
 def test_kernel_agrees_with_the_reference(
-    velocity, force, limit, f_spring, spring_speed, noise_floor
+    velocity, force, held, limit, f_spring, spring_speed, noise_floor
 ) -> None:
-    fast, _ = limit_axis(velocity, force, limit, f_spring, spring_speed, noise_floor)
-    slow = limit_axis_reference(velocity, force, limit, f_spring, spring_speed, noise_floor)
+    fast, _ = limit_axis(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
+    slow = limit_axis_reference(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
     assert fast == pytest.approx(slow, rel=1e-12, abs=1e-300)
 
 
 @given(**AXIS)
-def test_what_the_law_never_does(velocity, force, limit, f_spring, spring_speed, noise_floor) -> None:
-    out = limit_axis_reference(velocity, force, limit, f_spring, spring_speed, noise_floor)
+def test_what_the_law_never_does(velocity, force, held, limit, f_spring, spring_speed, noise_floor) -> None:
+    out = limit_axis_reference(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
     measurable = abs(force) > noise_floor
     loads = out * force > 0.0 or (not measurable and out != 0.0)
-    margin = limit - abs(force)
+    margin = limit - max(abs(force), abs(held))
     if loads:
         assert margin >= 0.0  # never loads an axis over its limit
         assert abs(out) <= abs(velocity)  # no gain above the operator's command
@@ -145,3 +147,29 @@ def test_the_three_axes_run_the_kernel(velocity, force, intent, f_max, share) ->
     slow = limit_velocity(velocity, force, intent, params, 0.01)
     np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-12)  # the shares round differently
     assert math.isclose(float(np.linalg.norm(limiter.limits)), f_max, rel_tol=1e-9)
+
+
+def _load(out: float, force: float, noise_floor: float) -> float:
+    """How fast `out` loads the tip as the estimate says (any motion, where it has no direction)."""
+    return out * math.copysign(1.0, force) if abs(force) > noise_floor else abs(out)
+
+
+@given(**AXIS)
+# The soak's case (seed 13, session 771): a +2.5 mN spike held while the estimate (-0.45 mN) was
+# within its noise floor; taken as a direction, it made the -z rise an unloading motion.
+@example(
+    velocity=-0.083,
+    force=-0.00045,
+    held=0.0025,
+    limit=0.0046,
+    f_spring=0.00095,
+    spring_speed=0.0099,
+    noise_floor=0.00047,
+)
+def test_a_held_reading_never_relaxes_the_limit(
+    velocity, force, held, limit, f_spring, spring_speed, noise_floor
+) -> None:
+    with_held = limit_axis_reference(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
+    without = limit_axis_reference(velocity, force, 0.0, limit, f_spring, spring_speed, noise_floor)
+    bound = _load(without, force, noise_floor)
+    assert _load(with_held, force, noise_floor) <= bound + 1e-12 * abs(bound) + 1e-300
