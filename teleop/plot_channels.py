@@ -10,7 +10,7 @@ channels (which keep their SI values: the reference traces pin them bit for bit)
 | `plots/peel/tension_mN` | `tissue/peel` column 2 | x 1e3 (mN) |
 | `plots/contact/depth_mm` | `tissue/contact` column 0 | x 1e3 (mm, > 0 inside) |
 | `plots/contact/force_mN` | `tissue/contact` column 1 | x 1e3 (mN) |
-| `plots/path/distance_mm` | `task/path_distance` | x 1e3 (mm) |
+| `plots/path/distance_mm` | `task/path_distance` | x 1e3 (mm; by the writer, `PATH_OUTPUTS`) |
 | `plots/clearance/shaft_mm` | `controller/clearance` | x 1e3 (mm) |
 | `plots/teleop/master_mm` | `master/position` | x 1e3 (mm, 3 columns) |
 | `plots/teleop/slave_in_master_mm` | `mapping/slave_in_master` | x 1e3 (mm, 3 columns) |
@@ -19,7 +19,9 @@ channels (which keep their SI values: the reference traces pin them bit for bit)
 The four force columns (drawn in this order: the noisy sensed norm under the others, the limit
 on top) share one entity: a channel's every row carries its own tick and time
 columns in the file, so one entity of four columns costs about half the bytes of four of one.
-A chunk's part is a few numpy operations on its rows (tens of microseconds for 250 rows).
+A chunk's part is a few numpy operations on its rows (tens of microseconds for 250 rows). The
+path distance and its plot are the writer process's (teleop/trace_derived.py): a KD-tree query a
+row is too costly for the loop.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+
+from teleop.trace_derived import Output
 
 MN, MM, UM = 1e3, 1e3, 1e6  # from N to mN, from m to mm and um
 
@@ -89,7 +93,12 @@ CONTACT = (
     PlotChannel("plots/contact/depth_mm", (Series("tissue/contact", 0),), MM, ("penetration depth [mm]",)),
     PlotChannel("plots/contact/force_mN", (Series("tissue/contact", 1),), MN, ("normal force [mN]",)),
 )
+# The tip's distance to a guided path, and its plot: derived by the writer (teleop/trace_derived.py).
 PATH = (PlotChannel("plots/path/distance_mm", (Series("task/path_distance"),), MM, ("tip to path [mm]",)),)
+PATH_OUTPUTS = (
+    Output("task/path_distance", 1.0, ("tip to path [m]",)),
+    Output(PATH[0].entity, PATH[0].factor, PATH[0].names),
+)
 CLEARANCE = (
     PlotChannel(
         "plots/clearance/shaft_mm", (Series("controller/clearance"),), MM, ("shaft to anatomy [mm]",)
@@ -116,16 +125,13 @@ TELEOP = (
 TISSUE_PLOTS = {"tissue/peel": PEEL, "tissue/contact": CONTACT}
 
 
-def plot_channels(
-    tissue_channel: str | None, paths: bool, clearance: bool, teleop: bool
-) -> tuple[PlotChannel, ...]:
-    """The plots of a session: the force norms and the limit always; the tissue's own record's
-    (`tissue_channel`); the path distance's with guided paths; the clearance's with anatomy
-    boundaries; the master's and the gap in teleoperation."""
+def plot_channels(tissue_channel: str | None, clearance: bool, teleop: bool) -> tuple[PlotChannel, ...]:
+    """The plots the loop's process derives: the force norms and the limit always; the tissue's
+    own record's (`tissue_channel`); the clearance's with anatomy boundaries; the master's and
+    the gap in teleoperation (a guided path's: `PATH_OUTPUTS`, by the writer)."""
     return (
         FORCE,
         *TISSUE_PLOTS.get(tissue_channel or "", ()),
-        *(PATH if paths else ()),
         *(CLEARANCE if clearance else ()),
         *(TELEOP if teleop else ()),
     )

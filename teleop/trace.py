@@ -92,6 +92,7 @@ class TraceRecorder:
         self._every: list[int] = []  # each ring's rate: a row every `every` ticks
         self._scene: list = []  # the scene's time-varying entities (teleop.scene.moving.Moving)
         self._derive: list[Callable[[int], None]] = []
+        self._writer_derived: list = []  # derivations the writer runs (teleop.trace_derived)
         self._named: set[str] = set()
         self._events_sent = 0
         self._columns: list[Column] = []  # where each channel lives in the rings
@@ -176,6 +177,27 @@ class TraceRecorder:
         is sent (the chunk's ticks are `count .. count + rows - 1`)."""
         self._derive.append(derive)
 
+    def writer_channel(self, derivation) -> None:
+        """Channels the writer process derives from the rows it is sent (`teleop.trace_derived`:
+        a derivation too costly for the loop). Its sources are channels written every tick; its
+        entities are in the file, not in the rings nor in `kept`. Before the first chunk."""
+        if self._laid_out:
+            raise RuntimeError("trace writer channel: declared after the first chunk was written")
+        rates = {c.entity: self._every[c.ring] for c in self._columns}
+        for source in derivation.sources:
+            if rates.get(source) != 1:
+                raise ValueError(f"trace writer channel: source {source!r}: expected a channel of every tick")
+        for output in derivation.outputs:
+            if output.entity in self.channels or output.entity in self.derived_entities:
+                raise ValueError(f"trace writer channel {output.entity!r}: already a channel")
+        self._writer_derived.append(derivation)
+        self.names.update({output.entity: list(output.names) for output in derivation.outputs})
+
+    @property
+    def derived_entities(self) -> set[str]:
+        """The entities the writer derives (`writer_channel`)."""
+        return {output.entity for d in self._writer_derived for output in d.outputs}
+
     def event(self, tick: int, text: str, level: str = "INFO") -> None:
         self.events.append((tick, level, text))
 
@@ -193,9 +215,10 @@ class TraceRecorder:
         for derive in self._derive:
             derive(rows)
         if not self._laid_out:  # the channels are all known once the first chunk is sent
-            self.writer.layout(self._buffers, self._every, self._columns, self._scene)
+            self.writer.layout(self._buffers, self._every, self._columns, self._scene, self._writer_derived)
             self._laid_out = True
-        new = sorted(e for e in self.names.keys() - self._named if e in self.channels)
+        known = self.channels.keys() | self.derived_entities
+        new = sorted(e for e in self.names.keys() - self._named if e in known)
         names = [(entity, tuple(self.names[entity])) for entity in new]
         self._named.update(entity for entity, _ in names)
         counts = [-(-rows // every) for every in self._every]  # a ring's rows of this chunk

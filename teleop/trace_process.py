@@ -78,14 +78,17 @@ class WriterProcess:
         every: Sequence[int],
         columns: Sequence[Column],
         scene: Sequence = (),
+        derived: Sequence = (),
     ) -> None:
-        """The rings' widths and rates, where each channel lives in them and the scene's
-        time-varying entities (`teleop.scene.moving.Moving`): once, before the first chunk."""
+        """The rings' widths and rates, where each channel lives in them, the scene's
+        time-varying entities (`teleop.scene.moving.Moving`) and the channels the writer derives
+        (`teleop.trace_derived`): once, before the first chunk."""
         layout = {
             "ring_widths": [ring.shape[1] for ring in rings],
             "ring_every": list(every),
             "columns": [[c.entity, c.ring, c.start, c.width] for c in columns],
             "scene": [moving.to_json() for moving in scene],
+            "derived": [derivation.to_json() for derivation in derived],
         }
         self._send(LAYOUT, [json.dumps(layout).encode()])
 

@@ -21,7 +21,9 @@ The pipe carries messages, each a header (kind, length) and a payload:
 - LAYOUT (once, before the first chunk): JSON with the rings' widths and rates (a ring of the
   scene's rate holds a row every `every` ticks, and is read by the scene only; the others are
   written as Scalars), each channel's (entity, ring, first column, width) and the scene's
-  time-varying entities (`teleop.scene.moving`);
+  time-varying entities (`teleop.scene.moving`), and the channels the writer derives from the
+  rows it is sent (`teleop.trace_derived`: too costly for the loop), written as Scalars with the
+  rest;
 - CHUNK: the first tick and the row count, JSON with the events and series names, then each
   ring's rows as float64 bytes (a ring at a rate of `every` ticks: ceil(rows / every) rows);
 - ARROW: an arrow IPC stream of rerun-tagged record batches, forwarded as they are (static data
@@ -73,6 +75,7 @@ class Writer:
         self.fields: list = []
         self.scene = None  # teleop.scene.moving.Columns, with the scene's entities
         self.moving: list = []
+        self.derived: list[tuple] = []  # (calculator, its sources' columns): `_derived`
         recording = rr.RecordingStream(APPLICATION, recording_id=str(uuid.uuid4()), send_properties=False)
         recording.set_log_time_enabled(False)
         # A footer's manifest holds every chunk's metadata in memory until the end (about 330
@@ -103,10 +106,29 @@ class Writer:
         self.fields = [self._field(column.entity, self.scalars) for column in self.tick_columns]
         self.moving = [Moving.from_json(value) for value in layout.get("scene", [])]
         self.scene = Columns(self.moving, self.recording) if self.moving else None
+        self.derived = self._derived(layout.get("derived", []))
         from teleop.blueprint import force_analysis_blueprint  # the session's kind is in its channels
 
-        self.recording.send_blueprint(force_analysis_blueprint(column.entity for column in self.columns))
+        entities = [column.entity for column in self.columns]
+        for calculator, _ in self.derived:
+            entities += [output.entity for output in calculator.derivation.outputs]
+        self.recording.send_blueprint(force_analysis_blueprint(entities))
         self.recording.flush()
+
+    def _derived(self, values: list[dict]) -> list[tuple]:
+        """(calculator, its sources' columns) for each derivation of the layout; its output
+        entities' fields join the Scalars'."""
+        from teleop.trace_derived import KINDS
+
+        by_entity = {c.entity: c for c in self.tick_columns}
+        derived = []
+        for value in values:
+            calculator = KINDS[value["kind"]].from_json(value).calculator()
+            sources = [by_entity[source] for source in calculator.derivation.sources]
+            derived.append((calculator, sources))
+            for output in calculator.derivation.outputs:
+                self.fields.append(self._field(output.entity, self.scalars))
+        return derived
 
     def _field(self, entity: str, scalars):
         metadata = {
@@ -134,7 +156,10 @@ class Writer:
                 rings.append(np.frombuffer(payload, np.float64, count * width, offset).reshape(count, width))
                 offset += count * width * 8
             if self.tick_columns:
-                batch = self.batch(rings, start, rows, self.tick_columns, self.fields)
+                blocks = [self.block(rings, column) for column in self.tick_columns]
+                for calculator, sources in self.derived:
+                    blocks += calculator([self.block(rings, source) for source in sources])
+                batch = self.batch(blocks, start, rows, self.fields)
                 recording.send_chunks(Chunk.from_record_batch(batch))
             if self.scene is not None:
                 self.moving_rows(rings, start, rows)
@@ -147,20 +172,21 @@ class Writer:
     def block(self, rings: list[np.ndarray], column: Column) -> np.ndarray:
         return rings[column.ring][:, column.start : column.start + column.width]
 
-    def batch(self, rings, start: int, rows: int, columns: list[Column], fields: list):
-        """Every channel's rows in one arrow batch, a column each (rerun splits it into a chunk
-        per entity): one call into rerun a chunk instead of one a channel (about 50 us each).
-        The times are those `rr.TimeColumn` makes."""
+    def batch(self, blocks: list[np.ndarray], start: int, rows: int, fields: list):
+        """Every channel's rows (`blocks`, (rows, width) each, in the order of `fields`) in one
+        arrow batch, a column each (rerun splits it into a chunk per entity): one call into
+        rerun a chunk instead of one a channel (about 50 us each). The times are those
+        `rr.TimeColumn` makes."""
         pa = self.pa
         index = np.arange(start, start + rows)
         sim_time = ((index * self.dt) * 1e9).astype("timedelta64[ns]")
         arrays = [pa.array(index), pa.array(sim_time, pa.duration("ns"))]
         count = len(index)
-        for column in columns:
-            key = (column.width, count)
+        for block in blocks:
+            width = block.shape[1]
+            key = (width, count)
             if key not in self.offsets:
-                self.offsets[key] = pa.array(np.arange(count + 1, dtype=np.int32) * column.width)
-            block = self.block(rings, column)
+                self.offsets[key] = pa.array(np.arange(count + 1, dtype=np.int32) * width)
             arrays.append(pa.ListArray.from_arrays(self.offsets[key], pa.array(block.flatten())))
         schema = pa.schema([self.tick_field, self.time_field, *fields])
         return pa.RecordBatch.from_arrays(arrays, schema=schema)

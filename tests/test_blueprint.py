@@ -14,7 +14,7 @@ from rerun.chunk import RrdReader
 
 from teleop import report
 from teleop.blueprint import FORCE_STYLE, kinds_of
-from teleop.plot_channels import FORCE, PlotDerivation, plot_channels
+from teleop.plot_channels import FORCE, PATH_OUTPUTS, PlotDerivation, plot_channels
 from teleop.session import load_session, run_session
 from teleop.trace import TraceRecorder, read_trace
 
@@ -107,8 +107,10 @@ TELEOP = {"master/position": 3, "master/feedback_force": 3, "mapping/slave_in_ma
 
 
 def _with_plots(recorded: dict[str, int], tissue=None, paths=False, clearance=False, teleop=False) -> dict:
-    plots = plot_channels(tissue, paths, clearance, teleop)
-    return {**COMMON, **CONTROLLER, **recorded, **{plot.entity: plot.width for plot in plots}}
+    plots = {plot.entity: plot.width for plot in plot_channels(tissue, clearance, teleop)}
+    if paths:  # the writer's (teleop/trace_derived.py)
+        plots.update({output.entity: 1 for output in PATH_OUTPUTS})
+    return {**COMMON, **CONTROLLER, **recorded, **plots}
 
 
 BASE_VIEWS = {
@@ -285,9 +287,7 @@ def test_the_force_columns_are_the_norms_and_the_limit_in_millinewtons() -> None
 
 def test_each_kinds_plots_are_their_sources_in_mm_millinewtons_and_um() -> None:
     rows = 5
-    plots = plot_channels("tissue/peel", True, True, True) + plot_channels(
-        "tissue/contact", False, False, False
-    )
+    plots = plot_channels("tissue/peel", True, True) + plot_channels("tissue/contact", False, False)
     rings = _derive(_rings(rows), plots, rows)
     peel, contact = rings["tissue/peel"], rings["tissue/contact"]
     master, slave = rings["master/position"], rings["mapping/slave_in_master"]
@@ -296,7 +296,6 @@ def test_each_kinds_plots_are_their_sources_in_mm_millinewtons_and_um() -> None:
         "plots/peel/tension_mN": peel[:, 2] * 1e3,
         "plots/contact/depth_mm": contact[:, 0] * 1e3,
         "plots/contact/force_mN": contact[:, 1] * 1e3,
-        "plots/path/distance_mm": rings["task/path_distance"][:, 0] * 1e3,
         "plots/clearance/shaft_mm": rings["controller/clearance"][:, 0] * 1e3,
         "plots/teleop/gap_um": np.linalg.norm(master - slave, axis=1) * 1e6,
     }
@@ -310,7 +309,7 @@ def test_a_plot_whose_source_is_missing_stays_nan() -> None:
     rows = 4
     rings = _rings(rows)
     del rings["mapping/slave_in_master"]
-    rings = _derive(rings, plot_channels(None, False, False, True), rows)
+    rings = _derive(rings, plot_channels(None, False, True), rows)
     assert np.isnan(rings["plots/teleop/gap_um"]).all()
     assert np.isnan(rings["plots/teleop/slave_in_master_mm"]).all()
     assert np.isfinite(rings["plots/teleop/master_mm"][:rows]).all()

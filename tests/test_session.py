@@ -266,8 +266,12 @@ def test_skull_path_tracing_follows_the_wire(tmp_path: Path) -> None:
     nearest = starts + t[..., None] * segments
     error = np.min(np.linalg.norm(tips[:, None, :] - nearest, axis=2), axis=1)
     assert error.max() < np.sqrt(2) * 5e-5 + 1e-6  # the band is +-tolerance on each lateral axis
-    # The trace's path error is this distance, computed at the end from the same positions.
-    np.testing.assert_allclose(record["task/path_distance"][300:, 0], error, rtol=0, atol=1e-12)
+    # The trace's path error (the writer process derives it) is this distance, in m and in mm.
+    channels = read_trace(summary["trace"])
+    ticks, distance = channels["task/path_distance"]
+    np.testing.assert_array_equal(ticks, np.arange(len(record["tip/position"])))
+    np.testing.assert_allclose(distance[300:, 0], error, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(channels["plots/path/distance_mm"][1], distance * 1e3)
     assert np.ptp(tips[:, 0]) > 0.01  # more than a centimetre along the wire
     assert np.ptp(tips[:, 2]) > 0.0005  # and the tool followed it down the crown
 

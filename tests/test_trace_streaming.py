@@ -287,3 +287,43 @@ def test_a_long_run_is_written_without_a_footer_and_still_reads_as_closed(tmp_pa
     short = TraceRecorder(tmp_path / "short.rrd", FOOTER_MAX_WRITES * 2, TICK_S, chunk_ticks=2)
     assert short.footer
     short.close(0)
+
+
+def test_the_writer_derives_the_distance_to_a_path_as_the_reference_does(tmp_path: Path) -> None:
+    from core.polyline import distance_to_polyline
+    from teleop.trace_derived import Output, PathDistance
+
+    rng = np.random.default_rng(3)
+    wires = [np.cumsum(rng.normal(0.0, 1e-3, (40, 3)), axis=0), rng.normal(0.0, 5e-3, (7, 3))]
+    outputs = (Output("task/path_distance", 1.0, ("m",)), Output("plots/path/distance_mm", 1e3, ("mm",)))
+    ticks, chunk = 1000, 300  # three chunks and a part of one
+    recorder = TraceRecorder(tmp_path / "t.rrd", ticks, TICK_S, chunk_ticks=chunk)
+    tips = rng.normal(0.0, 5e-3, (ticks, 3))
+    tips[17] = np.nan  # a missing row: NaN, as the polyline's reference gives
+    ring = recorder.channel("tip/position", 3)
+    recorder.writer_channel(PathDistance.of("tip/position", wires, outputs))
+    for k in range(ticks):
+        ring[k % chunk] = tips[k]
+        recorder.advance(k + 1)
+    recorder.close(ticks)
+    channels = read_trace(tmp_path / "t.rrd")
+    expected = np.minimum(*(distance_to_polyline(tips, wire) for wire in wires))
+    found_ticks, found = channels["task/path_distance"]
+    np.testing.assert_array_equal(found_ticks, np.arange(ticks))
+    np.testing.assert_allclose(found[:, 0], expected, rtol=0, atol=1e-15)
+    assert np.isnan(found[17, 0])
+    np.testing.assert_array_equal(channels["plots/path/distance_mm"][1], found * 1e3)
+    assert "task/path_distance" not in recorder.channels  # in the file, not in the rings
+
+
+def test_a_writer_channel_needs_a_source_of_every_tick(tmp_path: Path) -> None:
+    from teleop.trace_derived import Output, PathDistance
+
+    recorder = TraceRecorder(tmp_path / "t.rrd", 100, TICK_S, chunk_ticks=10)
+    recorder.channel("slow", 3, every=5)
+    derivation = PathDistance.of("slow", [np.eye(3)], (Output("d", 1.0, ("m",)),))
+    with pytest.raises(ValueError, match="'slow': expected a channel of every tick"):
+        recorder.writer_channel(derivation)
+    with pytest.raises(ValueError, match="polyline"):
+        PathDistance.of("slow", [np.ones((3, 3))], (Output("d", 1.0, ("m",)),))
+    recorder.close(0)

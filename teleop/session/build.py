@@ -12,13 +12,14 @@ from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
 from teleop.fault_schedule import FaultSchedule
-from teleop.plot_channels import PlotDerivation, plot_channels
+from teleop.plot_channels import PATH_OUTPUTS, PlotDerivation, plot_channels
 from teleop.scene.session import SessionScene
 from teleop.session.channels import frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.derived import ChunkDerivation
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
+from teleop.trace_derived import PathDistance
 
 
 def build_session(
@@ -83,21 +84,20 @@ class Session:
         a set-up failure too, with its event in the trace)."""
         self.trace.names.update(series_names(self.tissue))
         self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries)))
-        widths = {"scaling/force_limit": 1, **({"task/path_distance": 1} if self.paths else {})}
-        self.channels = {name: self.trace.channel(name, width) for name, width in widths.items()}
+        self.channels = {"scaling/force_limit": self.trace.channel("scaling/force_limit", 1)}
         limit = config.scaling.limit
-        self.derived = ChunkDerivation(
-            self.trace, limit.f_max if limit else None, self.paths, self.supervisor
-        )
+        self.derived = ChunkDerivation(self.trace, limit.f_max if limit else None, self.supervisor)
         self.trace.on_chunk(self.derived)
+        if self.paths:  # the writer derives the distance to them (too costly for the loop)
+            self.trace.writer_channel(PathDistance.of("tip/position", self.paths, PATH_OUTPUTS))
         self.scene = SessionScene(self)  # the 3D scene: its static part goes to the writer now
         self._plot_channels(config)
 
     def _plot_channels(self, config: SessionConfig) -> None:
         """The layout's plot channels (teleop/plot_channels.py), in a ring of their own, derived
-        after the force limit and the path distance they read."""
+        after the force limit they read."""
         tissue = None if self.tissue is None else self.tissue.channel
-        plots = plot_channels(tissue, bool(self.paths), bool(self.boundaries), config.mode == "teleop")
+        plots = plot_channels(tissue, bool(self.boundaries), config.mode == "teleop")
         self.trace.frame(tuple((plot.entity, plot.width) for plot in plots))
         self.trace.names.update({plot.entity: list(plot.names) for plot in plots})
         self.trace.on_chunk(PlotDerivation(plots, self.trace.channels))

@@ -1,25 +1,21 @@
-"""What each trace chunk adds before it is sent: the channels derived from the recorded ones,
-the supervisor's events, the run's peak tissue force (the summary's, from the rings it saw)."""
+"""What each trace chunk adds before it is sent: the force limit's channel, the supervisor's
+events, the run's peak tissue force (the summary's, from the rings it saw). The tip's distance
+to a guided path is the writer's (teleop/trace_derived.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from core.polyline import PolylineDistance
 from teleop.supervision import Supervisor
 from teleop.trace import TraceRecorder
 
 
 class ChunkDerivation:
-    """`scaling/force_limit` (N, constant: the limit, NaN without one) and, with guided paths,
-    `task/path_distance` (m: the tip's distance to the nearest path, from `tip/position`), per
-    chunk; the supervisor's new events; `peak_force` (N): the largest tissue force so far."""
+    """`scaling/force_limit` (N, constant: the limit, NaN without one) per chunk; the
+    supervisor's new events; `peak_force` (N): the largest tissue force so far."""
 
-    def __init__(
-        self, trace: TraceRecorder, f_max: float | None, paths: tuple, supervisor: Supervisor
-    ) -> None:
+    def __init__(self, trace: TraceRecorder, f_max: float | None, supervisor: Supervisor) -> None:
         self.trace, self.supervisor = trace, supervisor
-        self.paths = [PolylineDistance(path) for path in paths]
         self.f_max = np.nan if f_max is None else f_max
         self.peak_force = 0.0
         self.events_seen = 0
@@ -28,10 +24,6 @@ class ChunkDerivation:
     def __call__(self, rows: int) -> None:
         channels = self.trace.channels
         channels["scaling/force_limit"][:rows] = self.f_max
-        if self.paths and rows:
-            tips = channels["tip/position"][:rows]
-            distances = np.min([distance(tips) for distance in self.paths], axis=0)
-            channels["task/path_distance"][:rows, 0] = distances
         if rows:
             forces = channels["tissue/force"][:rows]
             chunk_peak = np.sqrt(np.einsum("ij,ij->i", forces, forces)).max()
