@@ -35,6 +35,7 @@ import numpy as np
 
 from core import schema as js
 from core.config import Kinds, Reader
+from sims.adhesion_field import AdhesionField, AdhesionFieldParams, AdhesionPatch
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
@@ -96,10 +97,12 @@ class MembraneSpec:
     path: FrontPath
     grasp: np.ndarray | None
     params: MembraneParams
+    adhesion_field: AdhesionFieldParams | None = None
 
     def build(self, robot: SlaveRobot) -> PeelableMembrane:
         grasp = self.grasp if self.grasp is not None else robot.tip_point()
-        return PeelableMembrane(self.params, self.path, grasp)
+        field = None if self.adhesion_field is None else AdhesionField(self.adhesion_field)
+        return PeelableMembrane(self.params, self.path, grasp, field)
 
 
 TissueSpec = SlabSpec | SphereSpec | MembraneSpec
@@ -153,7 +156,39 @@ def _membrane(reader: Reader, table: dict, key: str) -> MembraneSpec:
         raise reader.fail(f"{key}.path.{shape}", value, str(exc).split(": ", 1)[-1]) from exc
     grasp = reader.vector(table["grasp"], f"{key}.grasp", unit="m") if "grasp" in table else None
     params = reader.params(MembraneParams, {k: table[k] for k in _MEMBRANE if k in table}, key)
-    return MembraneSpec(path, grasp, params)
+    field = (
+        _adhesion_field(reader, table["adhesion_field"], f"{key}.adhesion_field")
+        if "adhesion_field" in table
+        else None
+    )
+    return MembraneSpec(path, grasp, params, field)
+
+
+_FIELD_KEYS = tuple(f.name for f in dataclasses.fields(AdhesionFieldParams))
+
+
+def _adhesion_field(reader: Reader, value: object, key: str) -> AdhesionFieldParams:
+    """`{cv, correlation_length, seed, extent, patches: [{position, length, factor}]}`."""
+    table = reader.mapping(value, key, (), _FIELD_KEYS, none_is_empty=True)
+    entries = reader.sequence(
+        table.get("patches", []), f"{key}.patches", "patches {position, length, factor}"
+    )
+    patches = tuple(
+        reader.params(AdhesionPatch, entry, f"{key}.patches[{i}]") for i, entry in enumerate(entries)
+    )
+    rest = {name: table[name] for name in _FIELD_KEYS if name in table and name != "patches"}
+    return reader.params(AdhesionFieldParams, rest, key, overrides={"patches": patches})
+
+
+def _adhesion_field_schema() -> js.Schema:
+    schema = js.params(AdhesionFieldParams)
+    schema["properties"]["patches"] = {
+        "type": "array",
+        "items": js.params(AdhesionPatch),
+        "default": [],
+        "description": "Strong (factor > 1) or weak patches along the path.",
+    }
+    return schema
 
 
 def _fields(cls: type) -> dict[str, js.Schema]:
@@ -191,6 +226,7 @@ TISSUES.add(
         "front": js.vector(unit="m"),
         "path": js.one_key(_PATH, "The front's path: along a line, or about a center (off the front)."),
         "grasp": js.vector(unit="m", note="Default: the tip at start."),
+        "adhesion_field": _adhesion_field_schema(),
         **_fields(MembraneParams),  # not described: tensile_strength above both adhesions
     },
 )

@@ -1,103 +1,50 @@
-"""A peelable membrane: a flap grasped by the tool tip, attached to a substrate (seed slides 95-97).
+"""A peelable membrane: an extensible strip grasped by the tool tip, attached to a substrate
+(seed slides 95-97), peeled by Kendall's energy balance (Kendall 1975, docs/tissue.md).
 
-The detached flap is a string from the peel front to the tip, of natural length L (the peeled
-length plus the initial free length). Its stretch s = |tip - front| - L sets the tension by a
-toe - linear - failure law (fibrous tissue, slide 95):
-    T = 0                                    s <= 0 (slack)
-    T = T_toe (e^(b s) - 1) / (e^(b s_toe) - 1)   0 < s < s_toe (fibre recruitment)
-    T = T_toe + E (s - s_toe)                s >= s_toe, E = the toe's slope at s_toe (C1)
-When T exceeds the local adhesion strength A the front advances along its path at
-du/dt = (T - A) / viscosity (peeling, the intended outcome). When T exceeds the tensile strength
-the flap tears (the harm to avoid): one tear event, and the flap pulls no more.
-Adhesion may be anisotropic: A = A_soft + (A_hard - A_soft) sin^2(phi), phi the angle between the
-pull (in the substrate plane) and the soft direction (the strip experiment, slide 96). The front
-follows a line or a circle (capsulorhexis, slide 97). Forces in N, lengths in m.
+The detached flap runs from the peel front to the tip, at distance l; its natural length is
+L = L0 + u (L0 the initial free length, u the peeled length) and its strain eps = l / L - 1.
+The tension follows a toe - linear - failure law in strain (fibrous tissue, slide 95), so the
+flap's stiffness dT/dl = (dT/deps) / L falls as it lengthens; at L0 it is the law in stretch
+s = l - L0 the parameters give (eps_toe = s_toe / L0, b_eps = b L0, E_eps = E L0):
+    T = 0                                              eps <= 0 (slack)
+    T = T_toe (e^(b_eps eps) - 1) / (e^(b_eps eps_toe) - 1)   0 < eps < eps_toe (recruitment)
+    T = T_toe + E_eps (eps - eps_toe)                  eps >= eps_toe (C1 at eps_toe)
+with W(eps) = integral_0^eps T de (N: strain energy per unit natural length) in closed form.
+
+The peel angle theta is between the flap and the bare substrate behind the front: with e the
+unit vector from the front to the tip and d the front's path tangent (the way it advances),
+cos theta = -e . d (0: pulled along the substrate, 90 degrees: lifted, 180: folded back). For a
+fixed tip, the energy released per unit of peeled length (the energy release rate times the
+width w) is
+    G w = -dPi/du = T (1 + eps - cos theta) - W(eps),    Pi = L W(eps),
+and the front advances only while G w > G_c w, at du/dt = (G w - G_c w) / eta (eta:
+`peel_viscosity`, N s/m). The inextensible limit (eps -> 0) is Rivlin's and Kendall's threshold
+T* = G_c w / (1 - cos theta): a lift at 90 degrees needs T = G_c w, a pull along the substrate
+never peels (it tears first when its tensile strength is reached). G_c w is anisotropic, as the
+strip experiment (slide 96) shows: G_c w = (A_soft + (A_hard - A_soft) sin^2 phi) f(u), phi the
+angle between the pull in the substrate plane and the soft direction, f(u) the adhesion field
+along the path (`sims.adhesion_field`: 1 when uniform). The adhesion keys are G_c w, in N.
+Each advance du creates G_c w du of new surface (`surface_energy`) and dissipates
+(G w - G_c w) du, so the surface energy never exceeds the work done on the flap. T above the
+tensile strength tears the flap (the harm to avoid): one tear event, and it pulls no more. The
+front follows a line or a circle (capsulorhexis, slide 97). Forces in N, lengths in m.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 
-from core.checks import bounded, check_bounds
+from sims.adhesion_field import AdhesionField
 from sims.errors import SimError
+from sims.membrane_law import MembraneParams, StrainLaw
 from sims.tissue import Tissue, Vec3
 
+__all__ = ["FrontPath", "MembraneParams", "PeelState", "PeelableMembrane", "StrainLaw"]
+
 _NO_FORCE = (0.0, 0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class MembraneParams:
-    toe_tension: float = bounded(0.002, low=0.0, strict=True, unit="N")  # at the end of the toe
-    toe_stretch: float = bounded(0.0005, low=0.0, strict=True, unit="m")
-    toe_curvature: float = bounded(8000.0, low=0.0, strict=True, unit="1/m")
-    adhesion_hard: float = bounded(0.004, low=0.0, strict=True, unit="N")
-    # lower than hard for an anisotropic membrane
-    adhesion_soft: float = bounded(0.004, low=0.0, strict=True, unit="N")
-    soft_direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    tensile_strength: float = bounded(0.009, low=0.0, strict=True, unit="N")
-    # 1 mN over the adhesion peels 1 mm/s
-    peel_viscosity: float = bounded(1.0, low=0.0, strict=True, unit="N s/m")
-    width: float = bounded(0.002, low=0.0, strict=True, unit="m")  # for the peeled area
-
-    def __post_init__(self) -> None:
-        names = (
-            "toe_tension",
-            "toe_stretch",
-            "toe_curvature",
-            "adhesion_hard",
-            "adhesion_soft",
-            "tensile_strength",
-            "peel_viscosity",
-            "width",
-        )
-        check_bounds(self, "tissue", names, error=SimError)
-        if self.tensile_strength <= max(self.adhesion_hard, self.adhesion_soft):
-            raise SimError(
-                "tissue.tensile_strength: expected above the adhesion strengths, or it could never peel"
-            )
-
-    @cached_property  # the tension law runs every physics step: its constants are kept
-    def linear_modulus(self) -> float:
-        """E (N/m), the slope of the linear region, equal to the toe's slope at s_toe."""
-        b, s = self.toe_curvature, self.toe_stretch
-        return self.toe_tension * b * math.exp(b * s) / (math.exp(b * s) - 1.0)
-
-    def stiffness_at(self, tension: float) -> float:
-        """dT/ds (N/m) at `tension`: the toe's slope, at most E, the linear region's."""
-        if tension >= self.toe_tension:
-            return self.linear_modulus
-        b = self.toe_curvature
-        return b * (tension + self.toe_tension / self._toe_span)
-
-    def damping_at(self, tension: float) -> float:
-        """The tension law has no rate term (N s/m)."""
-        return 0.0
-
-    def tension(self, stretch: float) -> float:
-        if stretch <= 0.0:
-            return 0.0
-        b, s_toe, t_toe = self.toe_curvature, self.toe_stretch, self.toe_tension
-        if stretch < s_toe:
-            return t_toe * math.expm1(b * stretch) / self._toe_span
-        return t_toe + self.linear_modulus * (stretch - s_toe)
-
-    @cached_property
-    def _toe_span(self) -> float:
-        return math.expm1(self.toe_curvature * self.toe_stretch)
-
-    def stretch_for(self, tension: float) -> float:
-        """Inverse of `tension` (for force-controlled protocols)."""
-        if tension <= 0.0:
-            return 0.0
-        if tension < self.toe_tension:
-            b = self.toe_curvature
-            return math.log1p(tension / self.toe_tension * math.expm1(b * self.toe_stretch)) / b
-        return self.toe_stretch + (tension - self.toe_tension) / self.linear_modulus
 
 
 class FrontPath:
@@ -126,6 +73,13 @@ class FrontPath:
     def at(self, u: float) -> np.ndarray:
         return np.array(self.at_floats(u))
 
+    def tangent_floats(self, u: float) -> tuple[float, float, float]:
+        """The unit direction the front advances in after peeling u metres."""
+        if self.center is None:
+            return self._direction_floats
+        angle = self._start_angle + u / self.radius
+        return (-math.sin(angle), math.cos(angle), 0.0)
+
     def at_floats(self, u: float) -> tuple[float, float, float]:
         """`at(u)` as floats (the membrane's per-step path)."""
         if self.center is None:
@@ -138,30 +92,44 @@ class FrontPath:
 
 class PeelState(NamedTuple):
     """A membrane's record (channel `tissue/peel`): peeled length (m), peeled area (m^2),
-    flap tension (N), tears so far."""
+    flap tension (N), tears so far, peel angle (rad; NaN before the flap has a direction)."""
 
     peeled_length: float
     peeled_area: float
     tension: float
     tears: float
+    peel_angle: float
 
 
 class PeelableMembrane(Tissue):
-    """The flap and its peel front; `force_at` (or `force_on_tool`) advances them by one step."""
+    """The flap and its peel front; `force_at` (or `force_on_tool`) advances them by one step.
+    `surface_energy` (J): the G_c w du of every advance; `dissipated_energy` (J): the
+    (G w - G_c w) du of every advance (the front's viscosity); `elastic_energy` (J): L W(eps) now;
+    `peel_angle` (rad) and `energy_release` (G w, N) at the last step."""
 
     channel = "tissue/peel"
-    labels = ("peeled length [m]", "peeled area [m^2]", "tension [N]", "tears")
+    labels = ("peeled length [m]", "peeled area [m^2]", "tension [N]", "tears", "peel angle [rad]")
 
-    def __init__(self, params: MembraneParams, path: FrontPath, grasp: np.ndarray) -> None:
+    def __init__(
+        self, params: MembraneParams, path: FrontPath, grasp: np.ndarray, field: AdhesionField | None = None
+    ) -> None:
         self.params = params
         self.path = path
+        self.field = field
         self.peeled_length = 0.0
         self.front = path.at(0.0)
+        self._tangent = path.tangent_floats(0.0)
         self.free_length = float(np.linalg.norm(np.asarray(grasp, dtype=float) - self.front))
+        self.law = params.strain_law(self.free_length)
         soft = np.asarray(params.soft_direction, dtype=float)
         self._soft = soft / np.linalg.norm(soft)
         self._soft_floats = tuple(self._soft.tolist())
         self.tension = 0.0
+        self.strain = 0.0
+        self.peel_angle = math.nan
+        self.energy_release = 0.0
+        self.surface_energy = 0.0
+        self.dissipated_energy = 0.0
         self.torn = False
         self.tear_events = 0
         self.peak_tension = 0.0  # N, the largest tension the flap held
@@ -172,11 +140,23 @@ class PeelableMembrane(Tissue):
         return self.peeled_length * self.params.width
 
     @property
+    def natural_length(self) -> float:
+        """L = L0 + u (m)."""
+        return self.free_length + self.peeled_length
+
+    @property
+    def elastic_energy(self) -> float:
+        """L W(eps) (J): the energy the flap stores."""
+        return 0.0 if self.torn else self.natural_length * self.law.energy(self.strain)
+
+    @property
     def faults(self) -> int:
         return self.tear_events
 
     def state(self) -> PeelState:
-        return PeelState(self.peeled_length, self.peeled_area, self.tension, self.tear_events)
+        return PeelState(
+            self.peeled_length, self.peeled_area, self.tension, self.tear_events, self.peel_angle
+        )
 
     def fault_text(self) -> str:
         return (
@@ -188,21 +168,23 @@ class PeelableMembrane(Tissue):
         return {"tears": self.tear_events, "peeled_length_m": self.peeled_length}
 
     def adhesion(self, pull: np.ndarray) -> float:
+        """G_c w (N) at the front now, for a pull along `pull` (world)."""
         px, py = float(pull[0]), float(pull[1])
         return self._adhesion(px, py)
 
     def _adhesion(self, px: float, py: float) -> float:
         p = self.params
         norm = math.sqrt(px * px + py * py)
+        field = 1.0 if self.field is None else self.field.factor(self.peeled_length)
         if norm == 0.0 or p.adhesion_hard == p.adhesion_soft:
-            return p.adhesion_hard if norm == 0.0 else p.adhesion_soft
+            return (p.adhesion_hard if norm == 0.0 else p.adhesion_soft) * field
         sx, sy, _ = self._soft_floats
         cos_phi = (px * sx + py * sy) / norm
-        return p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)
+        return (p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)) * field
 
     def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
         """The flap's world force (N) on the tool tip at `tip` (m); advances the front by dt.
-        The tension depends on the stretch only, so the velocity is unused."""
+        The tension depends on the strain only, so the velocity is unused."""
         if self.torn:
             self.tension = 0.0
             return _NO_FORCE
@@ -210,22 +192,32 @@ class PeelableMembrane(Tissue):
         fx, fy, fz = self._front
         px, py, pz = tx - fx, ty - fy, tz - fz
         distance = math.sqrt(px * px + py * py + pz * pz)
-        stretch = distance - (self.free_length + self.peeled_length)
-        tension = self.params.tension(stretch)
+        law = self.law
+        strain = distance / (self.free_length + self.peeled_length) - 1.0
+        tension = law.tension(strain)
         if tension > self.params.tensile_strength:
             self.torn = True
             self.tear_events += 1
             self.tear_tension = tension
             self.tension = 0.0
             return _NO_FORCE
-        self.tension = tension
+        self.tension, self.strain = tension, strain
         self.peak_tension = max(self.peak_tension, tension)
-        excess = tension - self._adhesion(px, py)
-        if excess > 0.0:
-            self.peeled_length += excess / self.params.peel_viscosity * dt
-            self._front = self.path.at_floats(self.peeled_length)
         if distance == 0.0:
             return _NO_FORCE
+        dx, dy, dz = self._tangent
+        cos_theta = -(px * dx + py * dy + pz * dz) / distance
+        self.peel_angle = math.acos(max(-1.0, min(1.0, cos_theta)))
+        release = tension * (1.0 + strain - cos_theta) - law.energy(strain) if tension > 0.0 else 0.0
+        self.energy_release = release
+        critical = self._adhesion(px, py)
+        if release > critical:
+            advance = (release - critical) / self.params.peel_viscosity * dt
+            self.surface_energy += critical * advance
+            self.dissipated_energy += (release - critical) * advance
+            self.peeled_length += advance
+            self._front = self.path.at_floats(self.peeled_length)
+            self._tangent = self.path.tangent_floats(self.peeled_length)
         k = -tension / distance  # the flap pulls the tip back toward the front
         return (k * px, k * py, k * pz)
 

@@ -42,7 +42,7 @@ def test_a_membrane_line_without_a_finite_nonzero_length_is_refused(tmp_path, li
     assert "non-zero direction of finite length" in str(error)
 
 
-@pytest.mark.parametrize("center", [[1e300, 0.0, 0.0], [0.002, 0.0, 0.139]])
+@pytest.mark.parametrize("center", [[1e300, 0.0, 0.0], [0.0005, 0.0, 0.139]])
 def test_a_membrane_circle_centered_at_infinity_or_on_the_front_is_refused(tmp_path, center) -> None:
     # The radius overflowed to inf (an accepted circle) or was 0.
     path = session_variant(tmp_path, "membrane_peel", {"sim.tissue.path": {"circle": center}})

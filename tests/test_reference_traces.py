@@ -1,6 +1,8 @@
-"""Behaviour kept through refactors: the two cooperative sessions whose physics nothing has
-changed write, channel by channel, the very bits they wrote before the session package was
-reshaped (issue Order 2). The checksums were taken from traces of the code before the change;
+"""Behaviour kept through refactors: the two cooperative sessions write, channel by channel, the
+very bits of their reference. The skull's checksums were taken from traces of the code before
+the session package was reshaped (issue Order 2); the peel's were retaken when its physics
+changed on purpose (issue Order 4: Kendall's peel of an extensible flap, its clinical script and
+adhesion field, the peel angle in `tissue/peel`), from that code's first run;
 `controller/solve_us` is wall-clock time and differs run to run, so it is left out. The tissue's
 old `tissue/state` row is compared as the named record that replaced it (`tissue/peel`); the skull
 session has no tissue, so its all-NaN `tissue/state` is gone and nothing replaces it (the

@@ -108,7 +108,7 @@ REFUSED_ROWS = {
     ),
     "a stage speed above the robot's bound": (
         "membrane_peel",
-        {"sim.robot": {"kind": "steady_hand", "max_tip_speed": 0.002}},
+        {"sim.robot": {"kind": "steady_hand", "max_tip_speed": 0.0005}},  # the script's: 1 mm/s
         "operator.script[1].speed",
     ),
 }

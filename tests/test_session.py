@@ -311,7 +311,7 @@ def test_controller_rate_is_configurable(tmp_path: Path) -> None:
     half_rate.write_text(text)
     config = load_session(half_rate)
     assert config.control_every == 2
-    summary = run_session(config, tmp_path / "peel_500.rrd", duration=9.0)
+    summary = run_session(config, tmp_path / "peel_500.rrd")  # the whole peel, to the patch
     assert summary["tears"] == 0 and summary["peeled_length_m"] > 0.005
     assert summary["peak_tip_force_n"] <= config.scaling.limit.f_max * (1 + MARGIN)
     bad = tmp_path / "peel_333.yaml"
@@ -327,9 +327,9 @@ def test_physics_and_master_loop_rates_are_configurable(tmp_path: Path) -> None:
     assert (config.physics_substeps, config.master_every, config.control_every) == (2, 2, 1)
     assert config.sim.world.timestep == pytest.approx(0.0005)
     assert config.scaling.filter.rate_hz == pytest.approx(1000.0)  # the filter takes every reading
-    summary = run_session(config, tmp_path / "peel_rates.rrd", duration=9.0)
-    ticks = 9000
-    assert summary["simulated_s"] == pytest.approx(9.0)  # a tick is 1 ms whatever the rates
+    summary = run_session(config, tmp_path / "peel_rates.rrd")  # the whole peel, to the patch
+    ticks = round(config.duration / 0.001)
+    assert summary["simulated_s"] == pytest.approx(config.duration)  # a tick is 1 ms whatever the rates
     assert summary["physics_steps"] == 2 * ticks
     assert (summary["master_loop_cycles"], summary["controller_cycles"]) == (ticks // 2, ticks)
     # The same protocol peels within the limit: faster physics, a slower force loop, and the
@@ -347,7 +347,7 @@ def test_physics_and_master_loop_rates_are_configurable(tmp_path: Path) -> None:
     )
     for key, value in bad_values:
         bad = tmp_path / f"bad_{key}.yaml"
-        text = PEEL.read_text().replace("  duration: 12.0\n", "")
+        text = PEEL.read_text().replace("  duration: 24.0\n", "")
         bad.write_text(text.replace("  seed: 1\n", f"  seed: 1\n  {key}: {value}\n"))
         with pytest.raises(SessionConfigError, match=key):
             load_session(bad)

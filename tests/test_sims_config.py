@@ -78,6 +78,31 @@ def test_membrane_session_grasps_at_the_tip() -> None:
             },
             "sim.tissue.tensile_strength",
         ),
+        *(
+            (
+                {
+                    "tissue": {
+                        "kind": "membrane",
+                        "front": [0, 0, 0],
+                        "path": {"line": [1, 0, 0]},
+                        "adhesion_field": f,
+                    }
+                },
+                k,
+            )
+            for f, k in (
+                ({"cv": -0.1}, "sim.tissue.adhesion_field.cv"),
+                ({"correlation_length": 1e-9}, "sim.tissue.adhesion_field.correlation_length"),
+                (
+                    {"extent": 10.0, "correlation_length": 1e-5},
+                    "sim.tissue.adhesion_field.correlation_length",
+                ),
+                ({"patches": {"position": 0.0}}, "sim.tissue.adhesion_field.patches"),
+                ({"patches": [{"factor": 0.0}]}, "sim.tissue.adhesion_field.patches[0].factor"),
+                ({"patches": [{"width": 0.001}]}, "sim.tissue.adhesion_field.patches[0].width"),
+                ({"spread": 0.1}, "sim.tissue.adhesion_field.spread"),
+            )
+        ),
         ({"phantom": {"kind": "liver"}}, "sim.phantom.kind"),
         ({"seed": -1}, "sim.seed"),
         ({"robots": {}}, "sim.robots"),

@@ -16,53 +16,47 @@ DT = 1e-3
 PARAMS = MembraneParams(adhesion_hard=0.006, adhesion_soft=0.006, tensile_strength=0.0095)
 
 
-def characterize(params: MembraneParams) -> tuple[list[float], list[float], PeelableMembrane]:
-    """Slide 95: constant force 1-10 mN in 1 mN steps, 10 s holds; the tip displacement at the
-    end of each hold. The force is held by placing the tip where the flap's tension equals it."""
+def characterize(params: MembraneParams) -> tuple[list[float], list[float], list[float], PeelableMembrane]:
+    """Slide 95: constant force 1-10 mN in 1 mN steps, 10 s holds; the tip displacement and the
+    peeled length at the end of each hold. The force is held by placing the tip where the flap's
+    tension equals it: at L (1 + eps(T)) from the front, L = L0 + u its natural length."""
     front = np.zeros(3)
     pull = np.array([0.0, 0.0, 1.0])  # a 90-degree peel: lift the flap, the front runs along +x
     membrane = PeelableMembrane(
         params, FrontPath(front, direction=[1.0, 0.0, 0.0]), grasp=front + 0.002 * pull
     )
-    forces, displacements = [], []
+    forces, displacements, peeled = [], [], []
     start = membrane.front + membrane.free_length * pull
     for millinewtons in range(1, 11):
         target = millinewtons * 1e-3
         for _ in range(10_000):
-            length = membrane.free_length + membrane.peeled_length + params.stretch_for(target)
-            tip = membrane.front + length * pull
+            tip = membrane.front + membrane.natural_length * (1.0 + membrane.law.strain_for(target)) * pull
             membrane.force_on_tool(tip, np.zeros(3), DT)
         forces.append(target)
         displacements.append(float(np.linalg.norm(tip - start)))
-    return forces, displacements, membrane
+        peeled.append(membrane.peeled_length)
+    return forces, displacements, peeled, membrane
 
 
 def test_characterization_shows_toe_linear_and_failure_regions() -> None:
-    forces, displacement, membrane = characterize(PARAMS)
+    forces, displacement, peeled, membrane = characterize(PARAMS)
     np.testing.assert_allclose(forces, np.arange(1, 11) * 1e-3)
+    # Lifted at 90 degrees, G w = T (1 + eps) - W(eps): over the 6 mN adhesion from 5 mN on.
+    law = membrane.law
+    release = [t * (1.0 + law.strain_for(t)) - law.energy(law.strain_for(t)) for t in forces]
+    peels = np.diff(np.r_[0.0, peeled]) > 0.0
+    np.testing.assert_array_equal(peels[:9], np.array(release[:9]) > PARAMS.adhesion_hard)
+    assert list(peels[:9]) == [False] * 4 + [True] * 5  # the law's numbers, not tuned ones
     steps = np.diff(np.r_[0.0, displacement])
-    toe = steps[:2]  # 1, 2 mN: below the 2 mN toe tension
-    linear = steps[2:6]  # 3-6 mN: stiff, equal steps
-    failure = steps[6:9]  # 7-9 mN: over the 6 mN adhesion, the front peels during the hold
+    toe = steps[:2]  # 1, 2 mN: up to the 2 mN toe tension
+    linear = steps[2:4]  # 3, 4 mN: stiff, equal steps
+    failure = steps[4:9]  # 5-9 mN: the front peels during the hold
     assert toe[0] > toe[1] > linear[0]  # stiffening: fibre recruitment
     np.testing.assert_allclose(linear, linear[0], rtol=1e-6)
     assert np.all(failure > 10 * linear[0])  # creep: peeling, the displacement runs away
     assert np.all(np.diff(failure) > 0)  # faster peeling at higher force
     assert membrane.tear_events == 1  # at 10 mN, over the 9.5 mN tensile strength, once
     assert membrane.torn
-
-
-def test_peeling_advances_only_above_the_adhesion_strength() -> None:
-    params = PARAMS
-    for tension, peels in ((0.0059, False), (0.0061, True)):
-        membrane = PeelableMembrane(params, FrontPath(np.zeros(3), direction=[1, 0, 0]), grasp=[-0.002, 0, 0])
-        for _ in range(2000):
-            length = membrane.free_length + membrane.peeled_length + params.stretch_for(tension)
-            membrane.force_on_tool(membrane.front + length * np.array([-1.0, 0, 0]), np.zeros(3), DT)
-        assert (membrane.peeled_length > 0) == peels
-        if peels:  # (T - A) / viscosity for 2 s: 0.1 mN / (1 N s/m) = 0.1 mm/s
-            assert membrane.peeled_length == pytest.approx(0.0001 * 2.0, rel=1e-6)
-            assert membrane.peeled_area == pytest.approx(membrane.peeled_length * params.width)
 
 
 def test_tension_law_is_continuous_and_its_inverse_holds() -> None:

@@ -1,11 +1,16 @@
 # yaml-language-server: $schema=../schemas/session.schema.json
 # Cooperative membrane peel on the steady-hand robot, with uForce scaling and tip-force limiting.
-# SI units. The operator pulls the grasped flap back and up; the limit keeps the tension under
-# 7 mN, above the 4 mN adhesion (it peels) and below the 9 mN tensile strength (it does not tear).
+# SI units. The operator lifts the grasped flap up and over the front (a peel angle of 60 degrees
+# and more: the flap peels at a tension near G_c w / (1 - cos theta), Kendall's threshold), the
+# front advancing about 0.3 mm/s (clinical peeling: 0.1-0.5 mm/s). The adhesion G_c w varies
+# along the path (a lognormal field, mean 4 mN, CV 0.2) and a strongly attached patch (x6) lies
+# 5.2 mm along it. There the front arrests and the tension rises: the 7 mN limit holds it below
+# the 9 mN tensile strength (no tear, 5.2 mm peeled); the same session without the limit
+# (`scaling.limit: null`) pulls on to 9 mN and tears the membrane.
 session:
   name: membrane_peel
   mode: cooperative
-  duration: 12.0
+  duration: 24.0
   seed: 1
 sim:
   robot: {kind: steady_hand}
@@ -13,14 +18,20 @@ sim:
   handle_sensor: {noise: 0.005}
   tissue:
     kind: membrane
-    front: [0.002, 0.0, 0.139]     # 2 mm ahead of and 1 mm below the grasp (the tip at start)
+    front: [0.0005, 0.0, 0.139]    # 0.5 mm ahead of and 1 mm below the grasp (the tip at start)
     path: {line: [1, 0, 0]}        # the front peels along +x
-    adhesion_hard: 0.004
+    adhesion_hard: 0.004           # G_c w (N), the field's mean
     adhesion_soft: 0.004
     tensile_strength: 0.009
+    adhesion_field:
+      cv: 0.2
+      correlation_length: 0.001
+      seed: 3
+      extent: 0.02
+      patches: [{position: 0.0052, length: 0.002, factor: 6.0}]
 scaling:
   mode: cooperative
-  admittance: {alpha: 0.002, gamma: 500.0}
+  admittance: {alpha: 0.002, gamma: 250.0}
   limit: {f_max: 0.007, f_spring: 0.0015}
 controller:
   objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.1}, joint_motion: {weight: 0.01}}
@@ -28,5 +39,5 @@ operator:
   hand: {stiffness: 200.0, damping: 5.0, tremor_amplitude: 2.0e-5, reaction_delay: 0.05}
   script:
     - {hold: 0.5}
-    - {move_by: [-0.03, 0.0, 0.01], speed: 0.003}
+    - {move_by: [0.010, 0.0, 0.022], speed: 0.001}   # up and forward, over the advancing front
     - {hold: 1.0}
