@@ -40,6 +40,7 @@ from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
 from sims.phantoms import load_into, sinus_cavity, skull_phantom
+from sims.registration import RegisteredPhantom, RegistrationParams, register_phantom
 from sims.robots import (
     ARM_HOME,
     STEADY_HAND_HOME,
@@ -265,6 +266,7 @@ class SimConfig:
     file: str = "<config>"
     max_tip_speed: float = TIP_SPEEDS["steady_hand"].max_speed  # m/s
     max_tip_angular_speed: float = TIP_SPEEDS["steady_hand"].max_angular_speed  # rad/s
+    registration: RegistrationParams | None = None
 
     def build(self) -> SlaveSide:
         """World, robot, sensors, tissue and phantom, ready to step."""
@@ -293,6 +295,13 @@ class SimConfig:
             "fiducials": skull.fiducials + offset,
         }
 
+    def known_phantom(self, geometry: dict[str, np.ndarray] | None) -> RegisteredPhantom | None:
+        """The phantom as the controller knows it: `geometry` (the true one) registered through
+        its fiducials (sims/registration.py), or None without a registration."""
+        if self.registration is None or geometry is None:
+            return None
+        return register_phantom(geometry, self.registration)
+
     def phantom_mesh(self):
         if self.phantom is None:
             return None
@@ -308,7 +317,10 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
     """Validate a parsed `sim:` mapping; errors name the file and the key path."""
     reader = Reader(file)
     top = reader.mapping(
-        data, key, (), ("seed", "world", "robot", "tip_sensor", "handle_sensor", "tissue", "phantom")
+        data,
+        key,
+        (),
+        ("seed", "world", "robot", "tip_sensor", "handle_sensor", "tissue", "phantom", "registration"),
     )
     seed = reader.integer(top.get("seed", 0), f"{key}.seed", minimum=0)
     where = f"{key}.robot"
@@ -336,7 +348,21 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
         file=file,
         max_tip_speed=speeds[0],
         max_tip_angular_speed=speeds[1],
+        registration=_registration(reader, top, key),
     )
+
+
+def _registration(reader: Reader, top: dict, key: str) -> RegistrationParams | None:
+    """`registration: {fiducial_error, seed}`: only for a phantom with fiducials (the skull)."""
+    if "registration" not in top:
+        return None
+    params = reader.params(RegistrationParams, top["registration"], f"{key}.registration")
+    phantom = top.get("phantom")
+    if not (isinstance(phantom, dict) and phantom.get("kind") == "skull"):
+        raise reader.fail(
+            f"{key}.registration", top["registration"], "a skull phantom (the one with fiducials)"
+        )
+    return params
 
 
 def _handle_sensor(reader: Reader, data: object, key: str) -> SensorParams:
@@ -408,6 +434,9 @@ def schema() -> js.Schema:
             "handle_sensor": js.params(SensorParams, defaults={"range": HANDLE_RANGE}),
             "tissue": js.nullable(TISSUES.schema()),
             "phantom": js.nullable(PHANTOMS.schema()),
+            "registration": js.params(
+                RegistrationParams, note="The controller knows the skull phantom through a registration."
+            ),
         },
         null=True,
     )

@@ -112,16 +112,21 @@ class Session:
         self.robot, self.world = self.slave.robot, self.slave.world
         kinematics = self.robot.kinematics()
         self.control_dt = TICK_S * config.control_every
-        self.phantom = sim.phantom_geometry()  # once: the controller's and the trace scene's
+        self.phantom = sim.phantom_geometry()  # once, the true one: the physics' and the scene's
+        self.registered = sim.known_phantom(self.phantom)  # what the controller knows, if registered
+        known = self.phantom if self.registered is None else self.registered.geometry
         self.controller = config.controller.build(
             kinematics.model,
             kinematics.tip_frame,
             self.control_dt,
-            self.phantom if config.controller.needs_phantom() else None,
+            known if config.controller.needs_phantom() else None,
         )
         constraints = self.controller.constraints
         self.boundaries = tuple(c for c in constraints if c.measures_clearance)
-        self.paths = tuple(path for path in (c.path() for c in constraints) if path is not None)
+        # The task's error is measured against the true path: the guided one moved back by the
+        # registration (the offset curve moves with the phantom, rigidly).
+        paths = (path for path in (c.path() for c in constraints) if path is not None)
+        self.paths = tuple(paths if self.registered is None else map(self.registered.transform.invert, paths))
         self.speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
         self.tissue = self.slave.tissue
         self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model

@@ -33,6 +33,11 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "tears": None,  # null unless the tissue can tear or peel: a slab reports none, not 0
         "peeled_length_m": None,
         **(tissue.summary() if tissue is not None else {}),
+        # the phantom as the controller knew it (sim.registration): null without a registration
+        "registration_fre_m": None,
+        "registration_tre_rms_m": None,
+        "registration_tre_max_m": None,
+        **(session.registered.summary() if session.registered is not None else {}),
         "controller_failures": pipeline.failures,
         "physics_steps": session.physics_steps,
         "master_loop_cycles": -(-tick // config.master_every),
