@@ -124,7 +124,8 @@ class TipForceFilter:
         self.rate = [0.0, 0.0, 0.0]
         self.held = [0.0, 0.0, 0.0]  # the largest rejected reading of the window, per axis
         self._rejections = [0, 0, 0]
-        self._hold_left = [0, 0, 0]  # readings left in that window
+        self._hold_left = [0, 0, 0]  # rejected readings in the window, per axis (0: none open)
+        self._rejected: list[list[list[float]]] = [[], [], []]  # per axis: [age, reading] in it
         self._window = params.max_rejections + 1
         self.initialised = False
         self.outliers = 0
@@ -156,6 +157,7 @@ class TipForceFilter:
                 rate[:] = (0.0, 0.0, 0.0)
                 self._hold_left[:] = (0, 0, 0)
                 self.held[:] = (0.0, 0.0, 0.0)
+                self._rejected = [[], [], []]
             return force
         self.consecutive_misses = 0
         self.sensor_fault = False
@@ -191,14 +193,19 @@ class TipForceFilter:
 
     def _hold(self, axis: int, rejected: float | None) -> None:
         """`held[axis]` after this reading; `rejected` the axis' reading if the gate rejected it.
-        A rejected reading opens (or extends) the window and is held if it is the largest in
-        magnitude so far, of either sign; each reading after it brings the window's end nearer."""
-        held, left = self.held, self._hold_left
+        The window is the last `max_rejections` + 1 readings: each rejected reading stays in it
+        for that many readings (itself included), and `held` is the largest in magnitude of those
+        still in it, of either sign (0.0 when none is)."""
+        entries = self._rejected[axis]
+        for entry in entries:
+            entry[0] += 1.0
+        while entries and entries[0][0] >= self._window:
+            entries.pop(0)
         if rejected is not None:
-            if left[axis] == 0 or abs(rejected) > abs(held[axis]):
-                held[axis] = rejected
-            left[axis] = self._window
-            return
-        left[axis] -= 1
-        if left[axis] == 0:
-            held[axis] = 0.0
+            entries.append([0.0, rejected])
+        largest = 0.0
+        for _, value in entries:
+            if abs(value) > abs(largest):
+                largest = value
+        self.held[axis] = largest
+        self._hold_left[axis] = len(entries)

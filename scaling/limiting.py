@@ -13,7 +13,8 @@ has a standard deviation sigma (the filter's, about 0.1 mN at 1 kHz with a 0.25 
 true force may exceed f_max by the margin the safety layer allows (LIMIT_MARGIN, 10 %); where 4
 sigma is more than that margin, the limit is distributed from f_max - g, the guard g the rest,
 so that the true force stays within the margin although the estimate is what is held. Per axis,
-with the margin m = f_lim - max(|F_t|, |H|):
+with the margin m = f_lim - |F_t| (for a loading component below the limit, f_lim - max(|F_t|, |H|),
+and a hold where that is negative):
 
 - A component LOADS the tip when it moves along the tip force on that axis, or when the axis
   carries no measurable force (|F_t| at most the noise floor: any motion may start loading it).
@@ -108,13 +109,17 @@ def limit_axis(
     clip(margin / f_spring, -1, 1), or 1.0 where the law leaves the axis alone)."""
     measurable = force > noise_floor or force < -noise_floor
     size = force if force >= 0.0 else -force
-    held_size = held if held >= 0.0 else -held
-    margin = limit - (size if size >= held_size else held_size)
+    margin = limit - size
     # Signs compared, not multiplied: the product of two tiny values underflows to 0.
     unloading = measurable and ((velocity < 0.0 < force) or (force < 0.0 < velocity))
     if margin >= 0.0:
         if unloading:
             return velocity, 1.0
+        held_size = held if held >= 0.0 else -held
+        if held_size > size:
+            margin = limit - held_size
+            if margin < 0.0:  # only a rejected reading is over the share: hold, never move
+                return 0.0, 0.0
         share = margin / f_spring
         factor = share if share < 1.0 else 1.0
         speed = (velocity if velocity >= 0.0 else -velocity) * factor
@@ -143,11 +148,14 @@ def limit_axis_reference(
 ) -> float:
     """The same law written for reading (tests check the kernel against it)."""
     direction = math.copysign(1.0, force) if abs(force) > noise_floor else 0.0
-    margin = limit - max(abs(force), abs(held))
+    margin = limit - abs(force)
     loading = direction == 0.0 or velocity * direction >= 0.0
     if margin >= 0.0:
         if not loading:
             return velocity
+        margin = limit - max(abs(force), abs(held))
+        if margin < 0.0:  # over the share by a rejected reading alone: hold
+            return 0.0
         speed = min(abs(velocity) * min(margin / f_spring, 1.0), spring_speed * margin / f_spring)
         return math.copysign(speed, velocity)
     back_off = spring_speed * min(-margin / f_spring, 1.0)
@@ -204,7 +212,7 @@ class TipForceLimiter:
         velocity: tuple[float, float, float],
         force: tuple[float, float, float] | list[float],
         intent: tuple[float, float, float],
-        held: tuple[float, float, float] | list[float] = (0.0, 0.0, 0.0),
+        held: tuple[float, float, float] | list[float],
     ) -> tuple[float, float, float]:
         """The limited velocity (m/s, world) for a velocity, the filtered tip force (N), the
         intent that distributes the limit (the handle force, or the velocity itself) and the

@@ -35,7 +35,7 @@ import numpy as np
 
 from core import schema as js
 from core.config import Kinds, Reader
-from sims.adhesion_field import AdhesionField, AdhesionFieldParams, AdhesionPatch
+from sims.adhesion_field import MAX_PATCHES, AdhesionField, AdhesionFieldParams, AdhesionPatch
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
@@ -174,6 +174,11 @@ def _adhesion_field(reader: Reader, value: object, key: str) -> AdhesionFieldPar
     entries = reader.sequence(
         table.get("patches", []), f"{key}.patches", "patches {position, length, factor}"
     )
+    if len(entries) > MAX_PATCHES:
+        raise reader.fail(f"{key}.patches", f"{len(entries)} patches", f"at most {MAX_PATCHES}")
+    for i, entry in enumerate(entries):
+        if not isinstance(entry, dict):  # null would read as a default patch
+            raise reader.fail(f"{key}.patches[{i}]", entry, "a mapping {position, length, factor}")
     patches = tuple(
         reader.params(AdhesionPatch, entry, f"{key}.patches[{i}]") for i, entry in enumerate(entries)
     )
@@ -354,7 +359,7 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
 
 def _registration(reader: Reader, top: dict, key: str) -> RegistrationParams | None:
     """`registration: {fiducial_error, seed}`: only for a phantom with fiducials (the skull)."""
-    if "registration" not in top:
+    if top.get("registration") is None:  # absent or null: no registration, as a null phantom
         return None
     params = reader.params(RegistrationParams, top["registration"], f"{key}.registration")
     phantom = top.get("phantom")
@@ -435,7 +440,8 @@ def schema() -> js.Schema:
             "tissue": js.nullable(TISSUES.schema()),
             "phantom": js.nullable(PHANTOMS.schema()),
             "registration": js.params(
-                RegistrationParams, note="The controller knows the skull phantom through a registration."
+                RegistrationParams,
+                note="The controller knows the skull phantom through a registration (null: none).",
             ),
         },
         null=True,

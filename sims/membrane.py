@@ -18,12 +18,17 @@ fixed tip, the energy released per unit of peeled length (the energy release rat
 width w) is
     G w = -dPi/du = T (1 + eps - cos theta) - W(eps),    Pi = L W(eps),
 and the front advances only while G w > G_c w, at du/dt = (G w - G_c w) / eta (eta:
-`peel_viscosity`, N s/m). The inextensible limit (eps -> 0) is Rivlin's and Kendall's threshold
-T* = G_c w / (1 - cos theta): a lift at 90 degrees needs T = G_c w, a pull along the substrate
-never peels (it tears first when its tensile strength is reached). G_c w is anisotropic, as the
-strip experiment (slide 96) shows: G_c w = (A_soft + (A_hard - A_soft) sin^2 phi) f(u), phi the
-angle between the pull in the substrate plane and the soft direction, f(u) the adhesion field
-along the path (`sims.adhesion_field`: 1 when uniform). The adhesion keys are G_c w, in N.
+`peel_viscosity`, N s/m), a backward-Euler step (`_advance`: an explicit one overshoots
+G = G_c for a stiff flap). The inextensible limit (eps -> 0) is Rivlin's and Kendall's threshold
+T* = G_c w / (1 - cos theta): a lift at 90 degrees needs T = G_c w, and a pull along the
+substrate never peels. An extensible flap lies below that threshold, by its eps and W terms:
+at 0 degrees G w = T eps - W(eps), which reaches G_c w at a finite tension that may lie above
+the tensile strength (the flap tears first) or below it (a soft flap peels even so).
+G_c w is anisotropic, as the strip experiment (slide 96) shows:
+    G_c w = (A_soft + (A_hard - A_soft) sin^2 phi) f(u),
+phi the angle between the pull in the substrate plane and the soft direction (a pull straight
+up takes A_hard), f(u) the adhesion field along the path (`sims.adhesion_field`: 1 when
+uniform). The adhesion keys are G_c w, in N.
 Each advance du creates G_c w du of new surface (`surface_energy`) and dissipates
 (G w - G_c w) du, so the surface energy never exceeds the work done on the flap. T above the
 tensile strength tears the flap (the harm to avoid): one tear event, and it pulls no more. The
@@ -45,6 +50,8 @@ from sims.tissue import Tissue, Vec3
 __all__ = ["FrontPath", "MembraneParams", "PeelState", "PeelableMembrane", "StrainLaw"]
 
 _NO_FORCE = (0.0, 0.0, 0.0)
+SOLVE_ITERATIONS = 60  # of the front's implicit step (regula falsi converges in a few)
+SOLVE_TOLERANCE = 1e-9  # of the step, relative
 
 
 class FrontPath:
@@ -170,12 +177,13 @@ class PeelableMembrane(Tissue):
     def adhesion(self, pull: np.ndarray) -> float:
         """G_c w (N) at the front now, for a pull along `pull` (world)."""
         px, py = float(pull[0]), float(pull[1])
-        return self._adhesion(px, py)
+        return self._adhesion(px, py, self.peeled_length)
 
-    def _adhesion(self, px: float, py: float) -> float:
+    def _adhesion(self, px: float, py: float, u: float) -> float:
+        """G_c w (N) at peeled length u for a pull (px, py) in the substrate plane."""
         p = self.params
         norm = math.sqrt(px * px + py * py)
-        field = 1.0 if self.field is None else self.field.factor(self.peeled_length)
+        field = 1.0 if self.field is None else self.field.factor(u)
         if norm == 0.0 or p.adhesion_hard == p.adhesion_soft:
             return (p.adhesion_hard if norm == 0.0 else p.adhesion_soft) * field
         sx, sy, _ = self._soft_floats
@@ -183,18 +191,32 @@ class PeelableMembrane(Tissue):
         return (p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)) * field
 
     def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
-        """The flap's world force (N) on the tool tip at `tip` (m); advances the front by dt.
-        The tension depends on the strain only, so the velocity is unused."""
+        """The flap's world force (N) on the tool tip at `tip` (m), after the front's step of dt
+        (the step is implicit: the force, the tension and the tear test are those at the front's
+        new place). The tension depends on the strain only, so the velocity is unused."""
         if self.torn:
             self.tension = 0.0
             return _NO_FORCE
+        release, critical = self._balance(tip, self.peeled_length)
+        if release > critical:
+            advance, release, critical = self._advance(tip, release, critical, dt)
+            self.surface_energy += critical * advance
+            self.dissipated_energy += (release - critical) * advance
+            self.peeled_length += advance
+            self._front = self.path.at_floats(self.peeled_length)
+            self._tangent = self.path.tangent_floats(self.peeled_length)
+        self.energy_release = release
+        return self._pull(tip)
+
+    def _pull(self, tip: Vec3) -> Vec3:
+        """The flap's force on the tip from the front where it is; a tension past the tensile
+        strength tears it."""
         tx, ty, tz = tip
         fx, fy, fz = self._front
         px, py, pz = tx - fx, ty - fy, tz - fz
         distance = math.sqrt(px * px + py * py + pz * pz)
-        law = self.law
         strain = distance / (self.free_length + self.peeled_length) - 1.0
-        tension = law.tension(strain)
+        tension = self.law.tension(strain)
         if tension > self.params.tensile_strength:
             self.torn = True
             self.tear_events += 1
@@ -208,18 +230,52 @@ class PeelableMembrane(Tissue):
         dx, dy, dz = self._tangent
         cos_theta = -(px * dx + py * dy + pz * dz) / distance
         self.peel_angle = math.acos(max(-1.0, min(1.0, cos_theta)))
-        release = tension * (1.0 + strain - cos_theta) - law.energy(strain) if tension > 0.0 else 0.0
-        self.energy_release = release
-        critical = self._adhesion(px, py)
-        if release > critical:
-            advance = (release - critical) / self.params.peel_viscosity * dt
-            self.surface_energy += critical * advance
-            self.dissipated_energy += (release - critical) * advance
-            self.peeled_length += advance
-            self._front = self.path.at_floats(self.peeled_length)
-            self._tangent = self.path.tangent_floats(self.peeled_length)
         k = -tension / distance  # the flap pulls the tip back toward the front
         return (k * px, k * py, k * pz)
+
+    def _advance(self, tip: Vec3, release: float, critical: float, dt: float) -> tuple[float, float, float]:
+        """The front's step du, backward Euler: du = (G w - G_c w) dt / eta at u + du, with
+        (G w, G_c w) there. Under a still tip G w falls as the front advances, so the explicit
+        step bounds du; taken as it is, it overshot G = G_c for a stiff flap (100 x past it in
+        one step, and 9.5 x the work done created as surface in a slow lift). Solved by
+        regula falsi (Illinois); one evaluation when the explicit step already holds."""
+        rate, u = dt / self.params.peel_viscosity, self.peeled_length
+        hi = (release - critical) * rate
+        g_hi, c_hi = self._balance(tip, u + hi)
+        r_hi = hi - max(g_hi - c_hi, 0.0) * rate
+        if r_hi <= SOLVE_TOLERANCE * hi:  # G barely moved over the step (or rose)
+            return hi, g_hi, c_hi
+        lo, r_lo, side = 0.0, -hi, 0
+        step, g, c = hi, g_hi, c_hi
+        for _ in range(SOLVE_ITERATIONS):
+            step = hi - r_hi * (hi - lo) / (r_hi - r_lo)
+            g, c = self._balance(tip, u + step)
+            residual = step - max(g - c, 0.0) * rate
+            if abs(residual) <= SOLVE_TOLERANCE * (release - critical) * rate:
+                break
+            if residual > 0.0:
+                hi, r_hi = step, residual
+                r_lo = r_lo / 2.0 if side > 0 else r_lo
+                side = 1
+            else:
+                lo, r_lo = step, residual
+                r_hi = r_hi / 2.0 if side < 0 else r_hi
+                side = -1
+        return step, max(g, c), c
+
+    def _balance(self, tip: Vec3, u: float) -> tuple[float, float]:
+        """(G w, G_c w) (N) for the tip held where it is and the front at peeled length u."""
+        fx, fy, fz = self.path.at_floats(u)
+        px, py, pz = tip[0] - fx, tip[1] - fy, tip[2] - fz
+        distance = math.sqrt(px * px + py * py + pz * pz)
+        critical = self._adhesion(px, py, u)
+        strain = distance / (self.free_length + u) - 1.0
+        tension = self.law.tension(strain)
+        if tension <= 0.0 or distance == 0.0:
+            return 0.0, critical
+        dx, dy, dz = self.path.tangent_floats(u)
+        cos_theta = -(px * dx + py * dy + pz * dz) / distance
+        return tension * (1.0 + strain - cos_theta) - self.law.energy(strain), critical
 
     @property
     def front(self) -> np.ndarray:

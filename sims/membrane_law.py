@@ -11,6 +11,9 @@ from core.checks import bounded, check_bounds
 from sims.errors import SimError
 
 MIN_FLAP_LENGTH = 1e-4  # m: a grasp nearer the front makes the strain law's constants absurd
+# b s_toe, the toe's exponent at its end: e^700 is near the largest float; below 1e-6 the toe's
+# expm1 ratios lose their digits (the toe is then a straight line anyway).
+MIN_TOE_SPAN, MAX_TOE_SPAN = 1e-6, 700.0
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,13 @@ class MembraneParams:
             "width",
         )
         check_bounds(self, "tissue", names, error=SimError)
+        span = self.toe_curvature * self.toe_stretch
+        if not MIN_TOE_SPAN <= span <= MAX_TOE_SPAN:  # e^(b s) overflows, or the toe is a line
+            raise SimError(
+                f"tissue.toe_curvature: expected toe_curvature x toe_stretch within"
+                f" [{MIN_TOE_SPAN:g}, {MAX_TOE_SPAN:g}],"
+                f" got {self.toe_curvature} x {self.toe_stretch} = {span:.3g}"
+            )
         if self.tensile_strength <= max(self.adhesion_hard, self.adhesion_soft):
             raise SimError(
                 "tissue.tensile_strength: expected above the adhesion strengths, or it could never peel"

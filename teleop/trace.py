@@ -144,6 +144,8 @@ class TraceRecorder:
     def _add(self, entity: str, buffer: np.ndarray, start: int, width: int | None = None) -> None:
         if self._laid_out:
             raise RuntimeError(f"trace channel {entity!r}: added after the first chunk was written")
+        if entity in self.derived_entities:
+            raise ValueError(f"trace channel {entity!r}: already a channel the writer derives")
         width = buffer.shape[1] if width is None else width
         ring = buffer[:, start : start + width]
         self.channels[entity] = ring

@@ -181,3 +181,41 @@ def test_a_spike_against_a_rise_does_not_blind_the_limit() -> None:
         envelope = 0.0099 * max(limiter.limits[2] - size, 0.0) / 0.00095
         assert -vz <= envelope * (1 + 1e-12)
     assert vz >= 0.0  # past the limit: backing off (or held)
+
+
+def test_a_rejected_reading_leaves_the_window_after_its_own_readings() -> None:
+    # A 10 mN reading rejected, then a 3 mN one 4 readings later: the window (6 readings) ends
+    # for the first after 6 readings even though the second is still in it (review: the larger,
+    # older one was kept for as long as rejections kept coming).
+    filter_ = TipForceFilter(FilterParams(max_rejections=5))
+    for _ in range(200):
+        filter_.step(np.zeros(3))
+    sequence = [0.010, 0.0, 0.0, 0.0, 0.003, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    held = []
+    for z in sequence:
+        filter_.step(np.array([0.0, 0.0, z]))
+        held.append(filter_.held[2])
+    assert held[:6] == [0.010] * 6  # the first reading and the 5 after it
+    assert held[6:10] == [0.003] * 4  # then the second alone, to its own 6th reading
+    assert held[10] == 0.0
+
+
+def test_both_scalers_hand_the_held_readings_to_their_limiter() -> None:
+    # A 6 mN reading the gate rejects, against a 4.6 mN limit, while the estimate sits at zero:
+    # the limiter must see it (a hold of the loading axis), in teleoperation and in cooperation.
+    from scaling import AdmittanceParams, CooperativeScaler, FeedbackParams, TeleopScaler
+
+    limit = LimitParams(f_max=0.0046, f_spring=0.00095)
+    teleop = TeleopScaler(FeedbackParams(), FilterParams(), limit, spring_speed=0.0099)
+    cooperative = CooperativeScaler(AdmittanceParams(), FilterParams(), limit, spring_speed=0.0099)
+    for scaler in (teleop, cooperative):
+        for _ in range(200):
+            scaler.observe(np.zeros(3))
+    before = teleop.command((0.0, 0.0, 0.005, 0.0, 0.0, 0.0))[2]
+    pushed = cooperative.scale(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))[2]
+    for scaler in (teleop, cooperative):
+        scaler.observe(np.array([0.0, 0.0, 0.006]))
+        assert scaler.filter.held[2] == 0.006 and abs(scaler.filter.force[2]) < 1e-4
+    assert before > 0.0 and pushed > 0.0
+    assert teleop.command((0.0, 0.0, 0.005, 0.0, 0.0, 0.0))[2] == 0.0
+    assert cooperative.scale(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))[2] == 0.0

@@ -71,7 +71,7 @@ def test_the_guard_lowers_the_limit_the_estimate_is_held_to() -> None:
     assert guard_for(0.01, 0.0001) == 0.0  # the margin covers 4 SDs: no guard
     limiter = TipForceLimiter(PARAMS, spring_speed=0.01, noise_floor=0.0003, guard=0.001)
     assert limiter.f_max == pytest.approx(0.009)
-    limiter.limit((0.0, 0.0, -0.01), (0.0, 0.0, -0.009), (0.0, 0.0, -1.0))
+    limiter.limit((0.0, 0.0, -0.01), (0.0, 0.0, -0.009), (0.0, 0.0, -1.0), (0.0, 0.0, 0.0))
     assert limiter.factors[2] == pytest.approx(0.0) and limiter.limited and not limiter.backing_off
     with pytest.raises(ScalingError, match="guard"):
         TipForceLimiter(PARAMS, spring_speed=0.01, noise_floor=0.0003, guard=0.01)
@@ -121,30 +121,32 @@ def test_what_the_law_never_does(velocity, force, held, limit, f_spring, spring_
     out = limit_axis_reference(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
     measurable = abs(force) > noise_floor
     loads = out * force > 0.0 or (not measurable and out != 0.0)
-    margin = limit - max(abs(force), abs(held))
+    margin = limit - max(abs(force), abs(held))  # what a loading motion may use
     if loads:
         assert margin >= 0.0  # never loads an axis over its limit
         assert abs(out) <= abs(velocity)  # no gain above the operator's command
         assert abs(out) <= spring_speed * margin / f_spring * (1 + 1e-12)  # within the envelope
     else:
         assert abs(out) <= max(abs(velocity), spring_speed)  # a back-off is bounded
-    if margin < 0.0 and measurable:
+    over = limit - abs(force)  # the estimate's own margin: the back-off's
+    if over < 0.0 and measurable:
         assert out * force <= 0.0  # over the limit: out along the unloading direction
-        assert abs(out) >= spring_speed * min(-margin / f_spring, 1.0) * (1 - 1e-12)  # at least the back-off
+        assert abs(out) >= spring_speed * min(-over / f_spring, 1.0) * (1 - 1e-12)  # at least the back-off
 
 
 @given(
     velocity=st.tuples(floats, floats, floats),
     force=st.tuples(forces, forces, forces),
+    held=st.tuples(forces, forces, forces),
     intent=st.tuples(floats, floats, floats),
     f_max=st.floats(0.001, 0.03),
     share=st.floats(0.05, 1.0),
 )
-def test_the_three_axes_run_the_kernel(velocity, force, intent, f_max, share) -> None:
+def test_the_three_axes_run_the_kernel(velocity, force, held, intent, f_max, share) -> None:
     params = LimitParams(f_max=f_max, f_spring=f_max * share)
     limiter = TipForceLimiter(params, spring_speed=0.01, noise_floor=0.0)
-    fast = limiter.limit(velocity, force, intent)
-    slow = limit_velocity(velocity, force, intent, params, 0.01)
+    fast = limiter.limit(velocity, force, intent, held)
+    slow = limit_velocity(velocity, force, intent, params, 0.01, held=np.array(held))
     np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-12)  # the shares round differently
     assert math.isclose(float(np.linalg.norm(limiter.limits)), f_max, rel_tol=1e-9)
 
@@ -152,6 +154,27 @@ def test_the_three_axes_run_the_kernel(velocity, force, intent, f_max, share) ->
 def _load(out: float, force: float, noise_floor: float) -> float:
     """How fast `out` loads the tip as the estimate says (any motion, where it has no direction)."""
     return out * math.copysign(1.0, force) if abs(force) > noise_floor else abs(out)
+
+
+@given(**AXIS)
+# The review's case: a measurable +1 mN estimate, a -5 mN reading rejected and held: it backed
+# the tip off at the spring speed with no command at all.
+@example(
+    velocity=0.0,
+    force=0.001,
+    held=-0.005,
+    limit=0.0046,
+    f_spring=0.00095,
+    spring_speed=0.0099,
+    noise_floor=0.00047,
+)
+def test_a_held_reading_only_slows_or_stops_the_tip(
+    velocity, force, held, limit, f_spring, spring_speed, noise_floor
+) -> None:
+    with_held = limit_axis_reference(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
+    without = limit_axis_reference(velocity, force, 0.0, limit, f_spring, spring_speed, noise_floor)
+    low, high = sorted((0.0, without))
+    assert low <= with_held <= high  # between a hold and what the estimate alone allows
 
 
 @given(**AXIS)

@@ -79,8 +79,9 @@ def test_the_threshold_falls_with_the_angle_as_the_closed_form() -> None:
 
 
 def test_a_pull_along_the_substrate_tears_before_it_peels() -> None:
-    # At 0 degrees G w = T eps - W(eps) (the complementary energy alone): T*(0) is far beyond
-    # the tensile strength, so the flap tears with the front where it was.
+    # At 0 degrees G w = T eps - W(eps) (the complementary energy alone): for this flap
+    # (L0 = 2 mm) it reaches G_c w only at 11.2 mN, past the 9.5 mN tensile strength, so the flap
+    # tears with the front where it was.
     membrane = _flap(MembraneParams(adhesion_hard=0.004, adhesion_soft=0.004, tensile_strength=0.0095))
     assert extensible_threshold_or_none(membrane.params, 0.0) is None
     for k in range(1, 20_001):
@@ -114,13 +115,14 @@ def test_at_a_fixed_tip_the_front_arrests_where_g_meets_g_c() -> None:
 def test_the_same_strain_gives_the_same_tension_at_l_and_at_2l() -> None:
     params = MembraneParams(adhesion_hard=0.004, adhesion_soft=0.004, tensile_strength=0.0095)
     short, long = _flap(params), _flap(params)
-    long.peeled_length = long.free_length  # L = 2 L0 (the front kept at the origin)
+    long.peeled_length = long.free_length  # L = 2 L0, the front 2 mm along its path
+    long.front = long.path.at(long.peeled_length)
     for strain in (1e-4, 0.1, 0.25, 0.4):  # toe, its end, linear
-        for membrane in (short, long):
-            membrane.force_on_tool(
-                np.array([0.0, 0.0, membrane.natural_length * (1 + strain)]), (0, 0, 0), 0.0
-            )
+        for membrane in (short, long):  # lifted straight up: dt = 0, the front stays
+            tip = membrane.front + np.array([0.0, 0.0, membrane.natural_length * (1 + strain)])
+            membrane.force_on_tool(tip, (0, 0, 0), 0.0)
         assert short.tension == pytest.approx(long.tension, rel=1e-12)
+        assert long.strain == pytest.approx(strain, rel=1e-12)
     # the same stretch is half the strain at 2 L: the flap is softer as it lengthens
     slope = [
         (m.law.tension(0.3 + 1e-7) - m.law.tension(0.3)) / (1e-7 * m.natural_length) for m in (short, long)
@@ -155,6 +157,37 @@ def test_work_on_the_flap_is_its_energy_plus_new_surface_plus_dissipation(seed: 
     assert stored == pytest.approx(work, rel=2e-3)
 
 
+def test_a_stiff_flap_steps_to_its_arrest_not_past_it() -> None:
+    # The front's step is implicit: for a stiff flap one explicit step of (G w - G_c w) dt / eta
+    # went 100 x past G = G_c (the flap then slack), and a slow lift created 9.5 x the work done
+    # as surface. Held at 1.5 x the threshold, backward Euler's first step leaves G w above G_c w
+    # by eta du / dt (never below it), and the next steps close the rest; lifted slowly, the work
+    # balances and the surface stays within it.
+    membrane = _flap(STIFF)
+    tip = _pulled(membrane, math.radians(90), 1.5 * STIFF.adhesion_hard)
+    critical = membrane.adhesion(tip - membrane.front)
+    first = membrane.peeled_length
+    membrane.force_on_tool(tip, (0, 0, 0), DT)
+    excess = membrane.energy_release - critical
+    rate = (membrane.peeled_length - first) * STIFF.peel_viscosity / DT
+    assert membrane.tension > 0.0 and excess == pytest.approx(rate, rel=1e-6)
+    assert 0.0 < excess < 0.02 * (1.5 * STIFF.adhesion_hard - critical)
+    for _ in range(30):
+        membrane.force_on_tool(tip, (0, 0, 0), DT)
+    assert abs(membrane.energy_release - critical) < 1e-6 * excess
+    lifted = _flap(STIFF)
+    tip, work = LIFT.copy(), 0.0
+    force = np.array(lifted.force_on_tool(tip, (0, 0, 0), DT))
+    for _ in range(4000):  # straight up at 0.2 mm/s
+        step = tip + np.array([0.0, 0.0, 2e-4 * DT])
+        new = np.array(lifted.force_on_tool(step, (0, 0, 0), DT))
+        work += -0.5 * (force + new) @ (step - tip)
+        force, tip = new, step
+    assert lifted.peeled_length > 5e-4 and lifted.surface_energy <= work
+    stored = lifted.elastic_energy + lifted.surface_energy + lifted.dissipated_energy
+    assert stored == pytest.approx(work, rel=2e-3)
+
+
 def test_a_circular_front_advances_along_its_tangent() -> None:
     path = FrontPath(np.array([0.003, 0.0, 0.001]), center=np.array([0.0, 0.0, 0.001]))
     for u in (0.0, 0.002, 0.007):
@@ -172,6 +205,9 @@ def test_the_strain_energy_is_the_integral_of_the_tension() -> None:
     for length in (0.0, 5e-5, math.nan):
         with pytest.raises(SimError, match="grasp"):
             MembraneParams().strain_law(length)
+    for curvature, stretch in ((2e6, 0.0005), (1e-300, 1e-300)):  # exp overflows, or the toe vanishes
+        with pytest.raises(SimError, match="toe_curvature"):
+            MembraneParams(toe_curvature=curvature, toe_stretch=stretch)
 
 
 # --- the adhesion field ---------------------------------------------------------------------
@@ -194,6 +230,20 @@ def test_the_field_has_its_mean_cv_and_correlation_length() -> None:
         AdhesionField(AdhesionFieldParams(cv=0.3, seed=5)).values
         != AdhesionField(AdhesionFieldParams(cv=0.3, seed=4)).values
     )
+
+
+def test_a_wide_field_keeps_its_cv_and_is_read_between_its_points() -> None:
+    # 10,000 correlation lengths: about 6,000 independent values, so the sample's mean and SD
+    # of log f scatter by about 2 % and 1 % (seeds 0-5: within 4 % and 2 %).
+    field = AdhesionField(AdhesionFieldParams(cv=1.5, correlation_length=0.001, seed=9, extent=10.0))
+    values = np.array(field.values)
+    assert values.mean() == pytest.approx(1.0, abs=0.06)  # a lognormal of CV 1.5: a heavy tail
+    assert np.log(values).std() == pytest.approx(math.sqrt(math.log1p(1.5**2)), rel=0.03)
+    for i in (0, 17, 4000):
+        assert field.factor(i * field.step) == pytest.approx(values[i], rel=1e-12)
+        middle = 0.5 * (values[i] + values[i + 1])
+        assert field.factor((i + 0.5) * field.step) == pytest.approx(middle, rel=1e-12)
+    assert field.factor(-1.0) == values[0] and field.factor(99.0) == values[-1]
 
 
 def test_a_patch_multiplies_the_adhesion_over_its_span() -> None:

@@ -126,3 +126,33 @@ def test_a_registration_without_fiducials_is_refused(tmp_path) -> None:
     with pytest.raises(ConfigError) as refused:
         load_session(bad)
     assert refused.value.key == "sim.registration.fiducial_error"
+
+
+def test_a_hand_written_curve_is_measured_where_it_is(tmp_path) -> None:
+    # A world-frame `curve` constraint is not registered: registering the phantom changes
+    # nothing of a session guided by one, its path distance included (review: the curve was
+    # moved back by the registration's inverse, and the distance came out 3.6 x larger).
+    from conftest import session_variant
+
+    from teleop.session import load_session, run_session
+    from teleop.trace import read_trace
+
+    geometry = load_session(
+        session_variant(tmp_path, "skull_path_tracing", {}, "exact")
+    ).sim.phantom_geometry()
+    wire, centre = geometry["wire"], geometry["vertices"].mean(axis=0)
+    curve = wire + 0.003 * (wire - centre) / np.linalg.norm(wire - centre, axis=1, keepdims=True)
+    changes = {
+        "controller.constraints": [
+            {"kind": "curve", "name": "written", "points": curve.tolist(), "tolerance": 5e-5}
+        ]
+    }
+    registered = {**changes, "sim.registration": {"fiducial_error": 0.0003, "seed": 2}}
+    distances = []
+    for stem, variant in (("plain", changes), ("registered", registered)):
+        config = load_session(session_variant(tmp_path, "skull_path_tracing", variant, stem))
+        summary = run_session(config, tmp_path / f"{stem}.rrd", duration=0.5)
+        distances.append(read_trace(summary["trace"])["task/path_distance"][1])
+    np.testing.assert_array_equal(distances[0], distances[1])
+    none = session_variant(tmp_path, "skull_path_tracing", {"sim.registration": None}, "none")
+    assert load_session(none).sim.registration is None  # null: no registration

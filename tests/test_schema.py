@@ -286,8 +286,8 @@ PARAMS = (
 )
 # Bound edges a check across fields refuses with the other fields at their defaults: a tensile
 # strength just above 0 is below the adhesion (it could never peel), an f_max just above 0 is
-# below the default f_spring.
-ACROSS = {(MembraneParams, "tensile_strength"), (LimitParams, "f_max")}
+# below the default f_spring; a toe curvature just above 0 makes a toe of no span (b s_toe < 1e-6).
+ACROSS = {(MembraneParams, "tensile_strength"), (MembraneParams, "toe_curvature"), (LimitParams, "f_max")}
 BOUNDS = [
     (cls, field.name, field_bound(field))
     for cls in PARAMS

@@ -78,6 +78,17 @@ def test_membrane_session_grasps_at_the_tip() -> None:
             },
             "sim.tissue.tensile_strength",
         ),
+        (
+            {
+                "tissue": {
+                    "kind": "membrane",
+                    "front": [0, 0, 0],
+                    "path": {"line": [1, 0, 0]},
+                    "toe_curvature": 2e6,
+                }
+            },
+            "sim.tissue.toe_curvature",
+        ),
         *(
             (
                 {
@@ -100,6 +111,8 @@ def test_membrane_session_grasps_at_the_tip() -> None:
                 ({"patches": {"position": 0.0}}, "sim.tissue.adhesion_field.patches"),
                 ({"patches": [{"factor": 0.0}]}, "sim.tissue.adhesion_field.patches[0].factor"),
                 ({"patches": [{"width": 0.001}]}, "sim.tissue.adhesion_field.patches[0].width"),
+                ({"patches": [None]}, "sim.tissue.adhesion_field.patches[0]"),
+                ({"patches": [{"factor": 2.0}] * 65}, "sim.tissue.adhesion_field.patches"),
                 ({"spread": 0.1}, "sim.tissue.adhesion_field.spread"),
             )
         ),

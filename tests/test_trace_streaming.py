@@ -327,3 +327,15 @@ def test_a_writer_channel_needs_a_source_of_every_tick(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="polyline"):
         PathDistance.of("slow", [np.ones((3, 3))], (Output("d", 1.0, ("m",)),))
     recorder.close(0)
+
+
+def test_a_channel_may_not_take_the_name_of_one_the_writer_derives(tmp_path: Path) -> None:
+    # Declared after the writer channel, it was accepted, and the writer failed at close.
+    from teleop.trace_derived import Output, PathDistance
+
+    recorder = TraceRecorder(tmp_path / "t.rrd", 100, TICK_S, chunk_ticks=10)
+    recorder.channel("tip/position", 3)
+    recorder.writer_channel(PathDistance.of("tip/position", [np.eye(3)], (Output("d", 1.0, ("m",)),)))
+    with pytest.raises(ValueError, match="'d': already a channel the writer derives"):
+        recorder.channel("d", 1)
+    recorder.close(0)

@@ -2,8 +2,9 @@
 # Cooperative membrane peel on the steady-hand robot: the flap, lifted at about 90 degrees,
 # peels at about 0.5 mm/s up to a strongly attached patch, where the 7 mN tip-force limit keeps
 # it from tearing (the same script without the limit tears it). SI units. uForce scaling
-# (gamma 250) and the limit act on the operator's handle force. The flap peels at a tension near
-# G_c w / (1 - cos theta), Kendall's threshold; clinical peeling runs at 0.1-0.5 mm/s. The
+# (gamma 250) and the limit act on the operator's handle force. The flap, 50 % strained as it
+# peels, does so below G_c w / (1 - cos theta), the inextensible threshold (Kendall's balance,
+# docs/tissue.md); clinical peeling runs at 0.1-0.5 mm/s. The
 # adhesion G_c w varies along the path (a lognormal field, mean 4 mN, CV 0.2), and the patch
 # (x6) lies 5.2 mm along it. There the front arrests and the tension rises: the limit holds it
 # below the 9 mN tensile strength (no tear, 5.2 mm peeled); without the limit

@@ -11,6 +11,7 @@ from scaling import LimitParams
 from scaling.speed_bound import SpeedBound
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
+from teleop.controller.config import PhantomConstraint
 from teleop.fault_schedule import FaultSchedule
 from teleop.plot_channels import PATH_OUTPUTS, PlotDerivation, plot_channels
 from teleop.scene.session import SessionScene
@@ -102,6 +103,21 @@ class Session:
         self.trace.names.update({plot.entity: list(plot.names) for plot in plots})
         self.trace.on_chunk(PlotDerivation(plots, self.trace.channels))
 
+    def _task_paths(self, config: SessionConfig, constraints) -> tuple[np.ndarray, ...]:
+        """The guided curves the task's error is measured against: the controller's, except that
+        a curve it took from a registered phantom is measured as the true phantom's (the error
+        is against the anatomy, not against what the controller believed)."""
+        if self.registered is None:
+            return tuple(path for path in (c.path() for c in constraints) if path is not None)
+        paths = []
+        for spec in config.controller.constraints:
+            if isinstance(spec, PhantomConstraint):
+                if spec.kind == "phantom_wire":  # a boundary has no path (and a costly BVH)
+                    paths.append(spec.resolve(self.phantom).path())
+            elif spec.path() is not None:
+                paths.append(spec.path())
+        return tuple(paths)
+
     def operator_from(self, start: np.ndarray) -> ScriptedOperator:
         """The scripted hand, its script placed at `start` (m, world): where the hand holds."""
         config = self.config
@@ -123,10 +139,7 @@ class Session:
         )
         constraints = self.controller.constraints
         self.boundaries = tuple(c for c in constraints if c.measures_clearance)
-        # The task's error is measured against the true path: the guided one moved back by the
-        # registration (the offset curve moves with the phantom, rigidly).
-        paths = (path for path in (c.path() for c in constraints) if path is not None)
-        self.paths = tuple(paths if self.registered is None else map(self.registered.transform.invert, paths))
+        self.paths = self._task_paths(config, constraints)
         self.speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
         self.tissue = self.slave.tissue
         self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model

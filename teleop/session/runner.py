@@ -42,10 +42,12 @@ def run_session(
     raises SessionConfigError before anything starts. `limit=False` runs the same session
     without tip-force limiting (for comparisons); `unchecked=True` runs a configuration the
     admission refuses (to show why it is refused; the command line never does); `record`,
-    when given, receives every channel of the whole run (entity -> (ticks, k) array; the trace
-    keeps a copy for it). The trace is written a chunk at a time as the run goes. `interrupt`
-    (an entered `Interrupt`): a signal ends the run at the end of its tick, the trace is closed
-    with the event "interrupted by SIGxxx", and SessionInterruptedError is raised."""
+    when given, receives every channel the loop records, for the whole run (entity -> (ticks, k)
+    array; the trace keeps a copy for it): not those the trace's writer derives (the path
+    distance; read them back with `read_trace`). The trace is written a chunk at a time as the
+    run goes. `interrupt` (an entered `Interrupt`): a signal ends the run at the end of its
+    tick, the trace is closed with the event "interrupted by SIGxxx", and
+    SessionInterruptedError is raised."""
     seed = config.seed if seed is None else seed
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed: got {seed!r}, expected an integer >= 0")
