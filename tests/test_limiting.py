@@ -168,16 +168,6 @@ def _load(out: float, force: float, noise_floor: float) -> float:
     spring_speed=0.0099,
     noise_floor=0.00047,
 )
-def test_a_held_reading_only_slows_or_stops_the_tip(
-    velocity, force, held, limit, f_spring, spring_speed, noise_floor
-) -> None:
-    with_held = limit_axis_reference(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
-    without = limit_axis_reference(velocity, force, 0.0, limit, f_spring, spring_speed, noise_floor)
-    low, high = sorted((0.0, without))
-    assert low <= with_held <= high  # between a hold and what the estimate alone allows
-
-
-@given(**AXIS)
 # The soak's case (seed 13, session 771): a +2.5 mN spike held while the estimate (-0.45 mN) was
 # within its noise floor; taken as a direction, it made the -z rise an unloading motion.
 @example(
@@ -189,10 +179,12 @@ def test_a_held_reading_only_slows_or_stops_the_tip(
     spring_speed=0.0099,
     noise_floor=0.00047,
 )
-def test_a_held_reading_never_relaxes_the_limit(
+def test_a_held_reading_only_slows_or_stops_the_tip(
     velocity, force, held, limit, f_spring, spring_speed, noise_floor
 ) -> None:
     with_held = limit_axis_reference(velocity, force, held, limit, f_spring, spring_speed, noise_floor)
     without = limit_axis_reference(velocity, force, 0.0, limit, f_spring, spring_speed, noise_floor)
-    bound = _load(without, force, noise_floor)
+    low, high = sorted((0.0, without))
+    assert low <= with_held <= high  # between a hold and what the estimate alone allows
+    bound = _load(without, force, noise_floor)  # so it never loads faster, as the estimate says
     assert _load(with_held, force, noise_floor) <= bound + 1e-12 * abs(bound) + 1e-300
