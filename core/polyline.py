@@ -5,6 +5,22 @@ from __future__ import annotations
 import numpy as np
 
 
+def polyline_segments(polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The segments of a polyline (M >= 2 finite vertices, (M, 3)) that have a length: their
+    starts, directions and squared lengths; ValueError for a polyline that is not one."""
+    polyline = np.asarray(polyline, dtype=float)
+    if polyline.ndim != 2 or polyline.shape[1] != 3 or len(polyline) < 2:
+        raise ValueError(f"polyline: expected (M >= 2, 3) vertices, got shape {polyline.shape}")
+    if not np.isfinite(polyline).all():
+        raise ValueError("polyline: its vertices must be finite")
+    starts, segments = polyline[:-1], np.diff(polyline, axis=0)
+    squared = np.einsum("ij,ij->i", segments, segments)
+    keep = squared > 0.0  # repeated vertices add no segment
+    if not keep.any():
+        raise ValueError("polyline: all its vertices are the same point")
+    return starts[keep], segments[keep], squared[keep]
+
+
 def segment_parameters(points: np.ndarray, starts: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """t in [0, 1] of the point of each segment s_i + t d_i nearest each point: (N, M) for
     points (N, 3) and M segments (starts, directions (M, 3), of non-zero length)."""
@@ -17,14 +33,7 @@ def distance_to_polyline(points: np.ndarray, polyline: np.ndarray, chunk: int = 
     """The distance (m) from each of the points (N, 3) to the polyline (M >= 2 vertices, (M, 3)):
     the smallest over its segments of |p - (s_i + t_i d_i)|. Chunked over the points so that a
     long trace against a long curve stays within a few MB. Non-finite points give NaN."""
-    polyline = np.asarray(polyline, dtype=float)
-    if polyline.ndim != 2 or polyline.shape[1] != 3 or len(polyline) < 2:
-        raise ValueError(f"polyline: expected (M >= 2, 3) vertices, got shape {polyline.shape}")
-    starts, segments = polyline[:-1], np.diff(polyline, axis=0)
-    keep = np.einsum("ij,ij->i", segments, segments) > 0.0  # repeated vertices add no segment
-    starts, segments = starts[keep], segments[keep]
-    if not len(segments):
-        raise ValueError("polyline: all its vertices are the same point")
+    starts, segments, _ = polyline_segments(polyline)
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     result = np.empty(len(points))
     for begin in range(0, len(points), chunk):
@@ -55,17 +64,7 @@ class PolylineDistance:
     def __init__(self, polyline: np.ndarray) -> None:
         from scipy.spatial import cKDTree
 
-        polyline = np.asarray(polyline, dtype=float)
-        if polyline.ndim != 2 or polyline.shape[1] != 3 or len(polyline) < 2:
-            raise ValueError(f"polyline: expected (M >= 2, 3) vertices, got shape {polyline.shape}")
-        if not np.isfinite(polyline).all():
-            raise ValueError("polyline: its vertices must be finite")
-        starts, segments = polyline[:-1], np.diff(polyline, axis=0)
-        squared = np.einsum("ij,ij->i", segments, segments)
-        keep = squared > 0.0  # repeated vertices add no segment
-        if not keep.any():
-            raise ValueError("polyline: all its vertices are the same point")
-        self.starts, self.segments, self.squared = starts[keep], segments[keep], squared[keep]
+        self.starts, self.segments, self.squared = polyline_segments(polyline)
         half = 0.5 * np.sqrt(self.squared)
         self.reach = float(half.max())
         self.midpoints = cKDTree(self.starts + 0.5 * self.segments)

@@ -39,11 +39,12 @@ class PathDistance:
 
     @classmethod
     def of(cls, source: str, paths, outputs: tuple[Output, ...]) -> PathDistance:
-        """From polylines given as arrays; each is checked here (PolylineDistance), before the run."""
-        from core.polyline import PolylineDistance
+        """From polylines given as arrays; each is checked here, in the run's process, before the
+        run (the writer builds their KD-trees)."""
+        from core.polyline import polyline_segments
 
         for path in paths:
-            PolylineDistance(path)  # raises ValueError on a bad polyline, in the run's process
+            polyline_segments(path)  # raises ValueError on a bad polyline
         vertices = tuple(tuple(tuple(float(v) for v in row) for row in np.asarray(p)) for p in paths)
         return cls(source, vertices, outputs)
 
