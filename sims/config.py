@@ -273,10 +273,11 @@ class SimConfig:
     max_tip_angular_speed: float = TIP_SPEEDS["steady_hand"].max_angular_speed  # rad/s
     registration: RegistrationParams | None = None
 
-    def build(self) -> SlaveSide:
-        """World, robot, sensors, tissue and phantom, ready to step."""
+    def build(self, hold=None) -> SlaveSide:
+        """World, robot, sensors, tissue and phantom, ready to step; `hold(world, tool)`: what
+        holds the tool instead of the configured robot (freehand: the hand, sims/freehand_tool.py)."""
         world = World(self.world)
-        robot = ROBOTS[self.robot_kind](world, self.tool, self.q)
+        robot = ROBOTS[self.robot_kind](world, self.tool, self.q) if hold is None else hold(world, self.tool)
         tip_seed, handle_seed = np.random.SeedSequence(self.seed).spawn(2)
         tip_sensor = SensorModel(self.tip_sensor, int(tip_seed.generate_state(1)[0]), world.timestep)
         handle_sensor = SensorModel(self.handle_sensor, int(handle_seed.generate_state(1)[0]), world.timestep)

@@ -21,7 +21,8 @@ class SlaveSide:
     `tip_wrench` the exact tip wrench (6), all world frame, N (N m), and all tuples of floats:
     this runs at every physics step, where a small numpy array costs more to build than the
     arithmetic done on it. `step(handle_wrench)` takes the operator's wrench on the handle (an
-    array or 6 floats; None when no hand holds the tool) for this step.
+    array or 6 floats; None when no hand holds the tool) for this step. `robot` is a
+    `SlaveRobot` or, in freehand mode, a `sims.freehand_tool.FreehandTool` (the same interface).
     """
 
     def __init__(

@@ -1,4 +1,5 @@
-"""URDFs of the two slave robots with our tool, generated from a few parameters.
+"""URDFs of the two slave robots with our tool, and of the tool alone (freehand), generated from a
+few parameters.
 
 The same text builds the PyBullet body and the pinocchio model, so the two agree by
 construction. Link frames follow the tool convention: the tool z axis runs along the shaft
@@ -167,12 +168,16 @@ def _cylinder_inertia(mass: float, radius: float, length: float) -> tuple[float,
 
 def _tool(parent: str, mount_xyz: tuple, mount_rpy: tuple, tool: ToolParams) -> str:
     """handle sensor (fixed) -> handle -> shaft -> tip sensor (fixed) -> tool_tip, along +z."""
+    return _joint("handle_sensor_joint", "fixed", parent, "handle", mount_xyz, mount_rpy) + _instrument(tool)
+
+
+def _instrument(tool: ToolParams) -> str:
+    """handle -> shaft -> tip sensor (fixed) -> tool_tip, along +z from the handle's end."""
     handle_r, shaft_r = tool.handle_diameter / 2, tool.shaft_diameter / 2
     tip_r = shaft_r
     tip_inertia = (2 / 5 * tool.tip_mass * tip_r**2,) * 3
     return (
-        _joint("handle_sensor_joint", "fixed", parent, "handle", mount_xyz, mount_rpy)
-        + _link(
+        _link(
             "handle",
             tool.handle_mass,
             (0, 0, tool.handle_length / 2),
@@ -192,6 +197,12 @@ def _tool(parent: str, mount_xyz: tuple, mount_rpy: tuple, tool: ToolParams) -> 
         + _joint("tip_sensor_joint", "fixed", "shaft", "tool_tip", (0, 0, tool.shaft_length))
         + _link("tool_tip", tool.tip_mass, (0, 0, 0), tip_inertia, _sphere(tip_r))
     )
+
+
+def freehand_tool_urdf(tool: ToolParams = DEFAULT_TOOL) -> str:
+    """The instrument alone, a free body held in the hand (sims/freehand_tool.py): the robots'
+    tool from its handle on, the handle its base link, the same tip sensor joint and bead."""
+    return f'<?xml version="1.0"?>\n<robot name="freehand_tool">\n{_instrument(tool)}</robot>\n'
 
 
 def iiwa_tool_urdf(tool: ToolParams = DEFAULT_TOOL) -> str:
