@@ -51,6 +51,8 @@ class Admission:
 
 def admit(config: SessionConfig) -> Admission:
     """Check `config`; raise SessionConfigError naming the key and the reason, or admit it."""
+    if config.freehand is not None:
+        return _admit_freehand(config)
     _check_limit_is_measurable(config)
     _check_phantom(config)
     spring_speed, margin = _check_loops(config)
@@ -58,6 +60,44 @@ def admit(config: SessionConfig) -> Admission:
     _check_approach(config)
     _check_feedback_noise(config)
     return Admission(loop_period(config), spring_speed, margin)
+
+
+def _admit_freehand(config: SessionConfig) -> Admission:
+    """A freehand session commands nothing (no robot: no limit, speed bound or force loop to
+    admit); what it simulates must still be stable: the hand's spring and damper, sampled at the
+    tick, on the free tool's mass, and the grip's rotational ones, sampled at each physics step,
+    on its smallest moment of inertia about the grip (the shaft's axis), each with a gain
+    margin of 2 (sims/grip.py `sampled_margin`)."""
+    from sims.freehand_tool import grip_inertia, tool_mass
+    from sims.grip import sampled_margin
+
+    tool, hand, grip = config.sim.tool, config.hand, config.freehand.grip
+    inertia = min(grip_inertia(tool))
+    timestep = TICK_S / config.physics_substeps
+    loops = (
+        ("operator.hand.damping", hand.damping, hand.stiffness, hand.damping, tool_mass(tool), TICK_S, "kg"),
+        (
+            "freehand.grip.rotational_damping",
+            grip.rotational_damping,
+            grip.rotational_stiffness,
+            grip.rotational_damping,
+            inertia,
+            timestep,
+            "kg m^2",
+        ),
+    )
+    for key, value, stiffness, damping, mass, period, unit in loops:
+        margin = sampled_margin(stiffness, damping, mass, period)
+        if margin < 2.0:
+            raise SessionConfigError(
+                config.file,
+                key,
+                value,
+                f"a gain margin of 2 (it is {margin:.3g}): the spring {stiffness:g} and damper {damping:g}"
+                f" sampled every {period * 1e3:g} ms on the tool's {mass:.3g} {unit} (sim.robot.tool)"
+                " would shake it apart (docs/freehand.md)",
+            )
+    return Admission(TICK_S, None, None)
 
 
 def loop_period(config: SessionConfig) -> float:

@@ -59,6 +59,8 @@ MODE_KINDS = {
         "non_finite_intent",
         "tip_sensor_bias",
     ),
+    # No robot, no controller, nothing reads the handle: only the tip sensor's faults apply.
+    "freehand": ("tip_sensor_dead", "tip_sensor_bias"),
 }
 
 

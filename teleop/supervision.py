@@ -32,6 +32,12 @@ _REACTIONS = {
     "controller_held": "the slave holds",
     "tracking_hold": "the slave holds until the next clutch",
 }
+# Freehand (no robot): only the tip sensor's kinds can happen, and nothing reacts to them.
+_FREEHAND = {
+    "tip_sensor_dead": "nothing reads the tip in freehand: the hand alone holds the tool",
+    "tip_sensor_bias": "an injected bias on the tip readings (nothing acts on them in freehand)",
+    "tip_sensor_saturated": "the reading is clipped at full scale",
+}
 _ERRORS = ("tip_sensor_dead", "handle_sensor_dead", "tracking_hold", "force_over_limit")
 SLAVE_WATCHDOG_TICKS = 10  # ticks past its period without a controller cycle (10 ms)
 
@@ -43,6 +49,20 @@ class _Unwatched:
         return False
 
 
+def _kinds(mode: str) -> dict[str, str]:
+    """The kinds `mode` watches and the reactions it has to them."""
+    if mode == "freehand":
+        return dict(_FREEHAND)
+    kinds = dict(_REACTIONS)
+    if mode == "cooperative":
+        kinds.pop("tracking_hold")
+        kinds["tip_sensor_dead"] = "the tool holds"
+    else:
+        kinds.pop("handle_sensor_dead")
+        kinds.pop("handle_sensor_saturated")
+    return kinds
+
+
 class Supervisor:
     """Holds the session's `EpisodeLog` (shared with the master's safety layer) and the
     episodes of the kinds above; `f_max` None: no limit to be over."""
@@ -50,15 +70,9 @@ class Supervisor:
     def __init__(self, f_max: float | None, tick_s: float, mode: str) -> None:
         self.log = EpisodeLog()
         self.tick_s = tick_s
-        kinds = dict(_REACTIONS)
-        if mode == "cooperative":
-            kinds.pop("tracking_hold")
-            kinds["tip_sensor_dead"] = "the tool holds"
-        else:
-            kinds.pop("handle_sensor_dead")
-            kinds.pop("handle_sensor_saturated")
+        kinds = _kinds(mode)
         if f_max is None:
-            kinds.pop("force_over_limit")
+            kinds.pop("force_over_limit", None)
         self.episodes = {
             kind: self.log.kind(kind, reaction, "ERROR" if kind in _ERRORS else "WARN")
             for kind, reaction in kinds.items()
@@ -94,6 +108,14 @@ class Supervisor:
         if force > self.max_sensed_force and not status.sensor_fault:
             self.max_sensed_force = force
         self._over.update(tick, force > self.threshold and not status.sensor_fault, force)
+
+    def read(self, tick: int, misses: int, dead: bool, tip: SensorModel, force: float) -> None:
+        """Freehand, at each tip reading (nothing filters it): a dead or saturated sensor, and
+        `force` (N), the reading's norm (NaN when missing)."""
+        self._tip_dead.update(tick, dead, misses)
+        self._tip_saturated.update(tick, tip.take_clipped())
+        if force > self.max_sensed_force:  # NaN compares false
+            self.max_sensed_force = force
 
     def biased(self, tick: int, active: bool) -> None:
         """Every tick: whether an injected bias step is on the tip readings (a fault schedule's)."""

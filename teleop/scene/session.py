@@ -24,18 +24,20 @@ def send_static(trace, items: list[static.Item], moving: list[Moving] = ()) -> N
 
 class SessionScene:
     """The scene of a session (a `teleop.session.build.Session`): `every`, its rate in ticks;
-    `joints`, the ring of the robot's joint positions the pipeline writes on those ticks."""
+    `joints`, the ring of the robot's joint positions the pipeline writes on those ticks (None
+    without a robot: freehand, the tool's pose alone)."""
 
     def __init__(self, session) -> None:
         trace, config = session.trace, session.config
         self.trace = trace
         self.every = math.gcd(SCENE_EVERY, trace.chunk_ticks)
-        robot = session.robot
-        self.joints = trace.channel(JOINTS, robot.dof, every=self.every)
+        robot = session.robot if session.model is not None else None
+        self.joints = None if robot is None else trace.channel(JOINTS, robot.dof, every=self.every)
         items = static.frame_items(config.sim.tool.shaft_length)
         items += static.phantom_items(session.phantom)
         items += static.tissue_items(config.sim.tissue)
-        items += static.constraint_items(session.controller.constraints, session.phantom)
+        if session.controller is not None:
+            items += static.constraint_items(session.controller.constraints, session.phantom)
         send_static(trace, items, self.moving(session))
 
     def moving(self, session) -> list[Moving]:
@@ -47,14 +49,10 @@ class SessionScene:
         entities = [
             Moving("world/tool", "pose", ("tip/position", "tip/rotation_xyzw"), every),
             Moving("world/tip/trail", "trail", ("tip/position",), every),
-            Moving(
-                "world/robot",
-                "joints",
-                (JOINTS,),
-                every,
-                {"urdf": str(urdf_file(robot.urdf)), "joints": list(robot.joint_names)},
-            ),
         ]
+        if self.joints is not None:
+            meta = {"urdf": str(urdf_file(robot.urdf)), "joints": list(robot.joint_names)}
+            entities.append(Moving("world/robot", "joints", (JOINTS,), every, meta))
         tissue = session.tissue
         if tissue is not None:
             entities.append(Moving("world/tissue/force", "arrow", ("tip/position", "tissue/force"), every))
@@ -69,7 +67,7 @@ class SessionScene:
         """On the scene's ticks: the robot's commanded joint positions `q`, the servos' setpoint
         (`row`: the tick's row of an every-tick ring). Reading the measured ones from PyBullet
         costs 6 us (0.6 us a tick on average), for a robot drawn within micrometres of them."""
-        if k % self.every == 0:
+        if k % self.every == 0 and self.joints is not None:
             self.joints[row // self.every] = q
 
 

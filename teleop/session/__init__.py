@@ -6,8 +6,9 @@ force and sensors updated at each), `master_loop_rate_hz` (the master loop and t
 1000 Hz divided by a whole number) and `controller_rate_hz` (likewise; the servo setpoint moves
 linearly to each new target over the physics steps of one controller period). The hand, the
 operator script and the master device's dynamics run every tick. Each mode is a pipeline whose
-`tick` reads in its documented order: `cooperative.CooperativePipeline` (steady hand) and
-`teleoperated.TeleopPipeline` (master/slave); `runner.run_session` runs either. Deterministic for
+`tick` reads in its documented order: `cooperative.CooperativePipeline` (steady hand),
+`teleoperated.TeleopPipeline` (master/slave) and `freehand.FreehandPipeline` (the hand holds the
+tool, no robot: docs/freehand.md); `runner.run_session` runs any. Deterministic for
 a seed; runs as fast as it can unless `realtime`. The file is read and validated by
 `teleop.session.config.load_session` (re-exported here) and admitted by `teleop.admission`.
 """

@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import numpy as np
 
 from scaling import LimitParams
 from scaling.speed_bound import SpeedBound
+from sims.freehand_tool import FreehandTool
 from sims.operator import ScriptedOperator
 from teleop.admission import Admission
 from teleop.controller.config import PhantomConstraint
 from teleop.fault_schedule import FaultSchedule
 from teleop.plot_channels import PATH_OUTPUTS, PlotDerivation, plot_channels
 from teleop.scene.session import SessionScene
-from teleop.session.channels import frame_layout, series_names
+from teleop.session.channels import FRAME, FREEHAND_FRAME, frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.derived import ChunkDerivation
 from teleop.supervision import Supervisor
@@ -41,8 +43,9 @@ def build_session(
 
 
 class Session:
-    """What every mode of a run is made of: the world and robot, the tissue, the controller, the
-    speed bound, the trace and its mode-independent channels, the supervisor and the fault
+    """What every mode of a run is made of: the world and what holds the tool (a robot, or the
+    hand: sims/freehand_tool.py), the tissue, the controller and the speed bound (None without a
+    robot), the trace and its mode-independent channels, the supervisor and the fault
     schedule. The mode's own parts (the scaler, a master, where the hand holds) are its
     pipeline's. A failure while building leaves a trace with the error event and no PyBullet
     client behind."""
@@ -84,9 +87,11 @@ class Session:
         """The trace's channels, their derivations per chunk and the 3D scene (a failure here is
         a set-up failure too, with its event in the trace)."""
         self.trace.names.update(series_names(self.tissue))
-        self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries)))
+        # Without a controller, none of its channels (nor the scaler's twist and factors).
+        base = FRAME if self.controller is not None else FREEHAND_FRAME
+        self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries), base))
         self.channels = {"scaling/force_limit": self.trace.channel("scaling/force_limit", 1)}
-        limit = config.scaling.limit
+        limit = config.limit
         self.derived = ChunkDerivation(self.trace, limit.f_max if limit else None, self.supervisor)
         self.trace.on_chunk(self.derived)
         if self.paths:  # the writer derives the distance to them (too costly for the loop)
@@ -106,7 +111,15 @@ class Session:
     def _task_paths(self, config: SessionConfig, constraints) -> tuple[np.ndarray, ...]:
         """The guided curves the task's error is measured against: the controller's, except that
         a curve it took from a registered phantom is measured as the true phantom's (the error
-        is against the anatomy, not against what the controller believed)."""
+        is against the anatomy, not against what the controller believed). Freehand, with no
+        controller: the skull's wire `freehand.wire_offset` outward, as a phantom_wire
+        constraint of that offset would guide it."""
+        if config.freehand is not None:
+            offset = config.freehand.wire_offset
+            if offset is None:
+                return ()
+            wire = PhantomConstraint("phantom_wire", "wire", {"offset": offset, "tolerance": 0.0}, None)
+            return (wire.resolve(self.phantom).path(),)
         if self.registered is None:
             return tuple(path for path in (c.path() for c in constraints) if path is not None)
         paths = []
@@ -124,12 +137,25 @@ class Session:
         return ScriptedOperator(config.script.place(start), start, config.hand, self.seed, TICK_S)
 
     def _build(self, config: SessionConfig, sim, seed: int, admission: Admission) -> None:
-        self.slave = sim.build()
+        # What holds the tool: the file's robot, or the hand (freehand: no robot).
+        hold = None if config.freehand is None else functools.partial(FreehandTool, grip=config.freehand.grip)
+        self.slave = sim.build(hold)
         self.robot, self.world = self.slave.robot, self.slave.world
-        kinematics = self.robot.kinematics()
         self.control_dt = TICK_S * config.control_every
         self.phantom = sim.phantom_geometry()  # once, the true one: the physics' and the scene's
         self.registered = sim.known_phantom(self.phantom)  # what the controller knows, if registered
+        self.tissue = self.slave.tissue
+        self.physics_steps = 0  # counted when the run ends
+        self.controller = self.model = self.speed = None  # no robot: nothing commands the tool
+        if config.controller is not None:
+            self._build_controller(config, sim)
+        constraints = () if self.controller is None else self.controller.constraints
+        self.boundaries = tuple(c for c in constraints if c.measures_clearance)
+        self.paths = self._task_paths(config, constraints)
+
+    def _build_controller(self, config: SessionConfig, sim) -> None:
+        """The robot's controller, its model and the speed bound the scaler holds the tool to."""
+        kinematics = self.robot.kinematics()
         known = self.phantom if self.registered is None else self.registered.geometry
         self.controller = config.controller.build(
             kinematics.model,
@@ -137,10 +163,5 @@ class Session:
             self.control_dt,
             known if config.controller.needs_phantom() else None,
         )
-        constraints = self.controller.constraints
-        self.boundaries = tuple(c for c in constraints if c.measures_clearance)
-        self.paths = self._task_paths(config, constraints)
         self.speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
-        self.tissue = self.slave.tissue
         self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model
-        self.physics_steps = 0  # counted when the run ends

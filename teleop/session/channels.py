@@ -25,12 +25,23 @@ FRAME = (
 )
 
 
-def frame_layout(tissue: Tissue | None, boundaries: bool) -> tuple[tuple[str, int], ...]:
-    """FRAME, then the tissue's own record (its channel and width; no tissue, no record), then
-    the clearance to the anatomy when the controller has boundaries that measure it."""
+# A freehand session's (no robot, no controller, no scaler): FRAME without the controller's and
+# the scaler's channels. `tip/force_filtered` is kept, NaN throughout (nothing filters the tip
+# reading: docs/freehand.md), so that the force plot keeps its columns.
+FREEHAND_FRAME = tuple(
+    entry for entry in FRAME if not entry[0].startswith(("controller/", "tool/", "scaling/"))
+)
+
+
+def frame_layout(
+    tissue: Tissue | None, boundaries: bool, base: tuple[tuple[str, int], ...] = FRAME
+) -> tuple[tuple[str, int], ...]:
+    """`base` (FRAME, or FREEHAND_FRAME), then the tissue's own record (its channel and width;
+    no tissue, no record), then the clearance to the anatomy when the controller has boundaries
+    that measure it."""
     tissue_record = () if tissue is None else ((tissue.channel, len(tissue.labels)),)
     clearance = (("controller/clearance", 1),) if boundaries else ()
-    return (*FRAME, *tissue_record, *clearance)
+    return (*base, *tissue_record, *clearance)
 
 
 def series_names(tissue: Tissue | None) -> dict[str, list[str]]:

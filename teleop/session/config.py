@@ -1,6 +1,8 @@
 """A session file, read and validated: the `session` section (mode, duration, seed, the loop
-rates), and the `sim`, `scaling`, `controller`, `operator`, `master`, `mapping`, `fixtures` and
-`faults` sections through their packages' parsers. Every error names the file and the key path.
+rates), and the `sim`, `scaling`, `controller`, `operator`, `master`, `mapping`, `fixtures`,
+`freehand` and `faults` sections through their packages' parsers. Every error names the file and
+the key path. The mode decides which sections a file may have (`_MODE_SECTIONS`): a freehand
+session (docs/freehand.md) has no robot, so no scaling, controller or teleoperation sections.
 
 One tick is 1 ms of simulated time (`TICK_S`); the rates are whole multiples (physics) or
 whole divisors (master loop, controller) of the tick rate. They are read first and passed, as
@@ -23,6 +25,7 @@ from scaling import ScalingConfig, parse_scaling
 from scaling.config import schema as scaling_schema
 from sims.config import SimConfig, parse_sim
 from sims.config import schema as sim_schema
+from sims.grip import GripParams
 from sims.operator import HandParams, Script, read_script, script_schema
 from sims.world import WorldParams
 from teleop import fault_schedule
@@ -45,8 +48,37 @@ _SESSION_KEYS = (
     "controller_rate_hz",
     "trace_chunk_s",
 )
-_SECTIONS = ("session", "sim", "scaling", "controller", "operator", "master", "mapping", "fixtures", "faults")
+_SECTIONS = (
+    "session",
+    "sim",
+    "scaling",
+    "controller",
+    "operator",
+    "master",
+    "mapping",
+    "fixtures",
+    "freehand",
+    "faults",
+)
+MODES = ("cooperative", "teleop", "freehand")
 _TELEOP_ONLY = ("master", "mapping", "fixtures")
+# The sections a mode has no use for, and why: refused, not run on defaults or ignored.
+_MODE_SECTIONS = {
+    "cooperative": {
+        **{s: "it is teleoperation's" for s in _TELEOP_ONLY},
+        "freehand": "it is freehand mode's",
+    },
+    "teleop": {"freehand": "it is freehand mode's"},
+    "freehand": {
+        "scaling": "no robot scales the hand's force",
+        "controller": "no robot, no controller",
+        **{s: "it is teleoperation's" for s in _TELEOP_ONLY},
+    },
+}
+# sim keys a freehand session has no robot for (sim.robot keeps `tool`, the instrument)
+_NO_ROBOT = ("kind", "q", "max_tip_speed", "max_tip_angular_speed")
+WIRE_OFFSET = 0.003  # m: the task path over the skull's wire by default (a phantom_wire's default)
+MAX_WIRE_OFFSET = 0.05  # m: farther out is a typo (the skull is 0.1 m across)
 # The longest run a session may ask for (s): one day. Memory does not grow with the duration
 # (the trace is written a chunk at a time); the bound keeps a typo (a duration in ms) from
 # starting a run of years, and the trace file of a day's peel is about 70 GB.
@@ -71,6 +103,15 @@ class TeleopSections:
 
 
 @dataclass(frozen=True)
+class FreehandSections:
+    """Freehand mode's section: the grip (sims/grip.py) and the task path, the skull wire
+    `wire_offset` m outward (None: no task path; docs/freehand.md)."""
+
+    grip: GripParams
+    wire_offset: float | None
+
+
+@dataclass(frozen=True)
 class SessionConfig:
     name: str
     mode: str
@@ -78,17 +119,23 @@ class SessionConfig:
     seed: int
     file: str
     sim: SimConfig
-    scaling: ScalingConfig
-    controller: ControllerConfig
+    scaling: ScalingConfig | None  # None: no robot (freehand)
+    controller: ControllerConfig | None  # None: no robot (freehand)
     hand: HandParams
     script: Script  # parsed once; placed at the start point when the session is built
     teleop: TeleopSections | None = None
+    freehand: FreehandSections | None = None
     trace_chunk_ticks: int = round(TRACE_CHUNK_S / TICK_S)  # ticks between trace writes
     control_every: int = 1  # ticks per controller cycle
     master_every: int = 1  # ticks per master-loop (and scaling) cycle
     physics_substeps: int = 1  # physics steps per tick
     faults: tuple[FaultWindow, ...] = ()  # injected on a schedule
     rates: Rates = DEFAULT_RATES
+
+    @property
+    def limit(self):
+        """The file's tip-force limit (`scaling.limit`; None without one, or without scaling)."""
+        return None if self.scaling is None else self.scaling.limit
 
 
 def _rate(reader: Reader, head: dict, name: str) -> float | None:
@@ -203,7 +250,7 @@ def load_session(path: str | Path, *, admit: bool = True) -> SessionConfig:
 def _head(reader: Reader, document: dict) -> tuple[dict, str, float, int]:
     """The `session` section: (the mapping, mode, duration s, seed)."""
     head = reader.mapping(document.get("session"), "session", (), _SESSION_KEYS, none_is_empty=True)
-    mode = reader.enum(head.get("mode", "cooperative"), "session.mode", ("cooperative", "teleop"))
+    mode = reader.enum(head.get("mode", "cooperative"), "session.mode", MODES)
     duration = reader.seconds(head.get("duration", 10.0), "session.duration", positive=True)
     if duration > MAX_DURATION_S:
         raise reader.fail("session.duration", duration, f"at most {MAX_DURATION_S:g} s (one day)")
@@ -220,8 +267,8 @@ def _name(reader: Reader, head: dict, file: str) -> str:
 
 
 def _sections(reader: Reader, document: object, mode: str) -> dict:
-    """The document's sections, each a mapping (null: empty); a fixture file or a cooperative
-    session with teleoperation's sections is refused, not run on defaults."""
+    """The document's sections, each a mapping (null: empty); a fixture file, or a section the
+    mode has no use for (`_MODE_SECTIONS`, even null), is refused, not run on defaults."""
     if isinstance(document, dict) and isinstance(document.get("fixtures"), list):
         raise reader.fail(
             "fixtures", "[...]", "a session file: this is a fixture file (name it in fixtures.file)"
@@ -233,12 +280,10 @@ def _sections(reader: Reader, document: object, mode: str) -> dict:
         value = document.get(section)
         if value is not None and not isinstance(value, dict):
             raise reader.fail(section, value, "a mapping")
-    if mode == "cooperative":  # (an unknown mode is refused by the session section's reader)
-        for section in _TELEOP_ONLY:
-            if section in document:
-                raise reader.fail(
-                    section, "{...}", f"no {section} section: it is teleoperation's, the mode is {mode}"
-                )
+    # (an unknown mode is refused by the session section's reader)
+    for section, why in (_MODE_SECTIONS[mode] if mode in MODES else {}).items():
+        if section in document:
+            raise reader.fail(section, "{...}", f"no {section} section: {why}, the mode is {mode}")
     return {section: document.get(section) or {} for section in _SECTIONS}
 
 
@@ -290,18 +335,17 @@ def _read_session(path: str | Path) -> SessionConfig:
     mode = document.get("session", {}).get("mode", "cooperative") if _has_head(document) else "cooperative"
     sections = _sections(reader, document, mode)
     head, mode, duration, seed = _head(reader, sections)
+    if mode == "freehand":  # before parse_sim: its robot keys would be read as a robot's
+        _check_no_robot(reader, sections["sim"])
     sim = parse_sim(sections["sim"], file)
     rates, master_every, control_every, substeps = _rates(reader, head, sim)
     if sim.world.timestep != TICK_S / substeps:
         sim = dataclasses.replace(sim, world=dataclasses.replace(sim.world, timestep=TICK_S / substeps))
-    scaling = parse_scaling(sections["scaling"], file, rates=rates)
-    if scaling.mode != mode:
-        raise reader.fail("scaling.mode", scaling.mode, f"the session's mode, {mode}")
-    controller = parse_controller(sections["controller"], file)
-    _check_phantom_needs(reader, controller, sim)
+    scaling, controller = _robot_sections(reader, sections, mode, rates, sim)
     operator = reader.mapping(sections["operator"], "operator", ("script",), ("hand",), none_is_empty=True)
     return SessionConfig(
         teleop=_teleop_sections(reader, document, rates) if mode == "teleop" else None,
+        freehand=_freehand_section(reader, sections["freehand"], sim) if mode == "freehand" else None,
         name=_name(reader, head, file),
         mode=mode,
         duration=duration,
@@ -321,6 +365,50 @@ def _read_session(path: str | Path) -> SessionConfig:
     )
 
 
+def _robot_sections(
+    reader: Reader, sections: dict, mode: str, rates: Rates, sim: SimConfig
+) -> tuple[ScalingConfig | None, ControllerConfig | None]:
+    """The scaling and the controller of a mode with a robot (none in freehand mode)."""
+    if mode == "freehand":
+        return None, None
+    scaling = parse_scaling(sections["scaling"], reader.file, rates=rates)
+    if scaling.mode != mode:
+        raise reader.fail("scaling.mode", scaling.mode, f"the session's mode, {mode}")
+    controller = parse_controller(sections["controller"], reader.file)
+    _check_phantom_needs(reader, controller, sim)
+    return scaling, controller
+
+
+def _check_no_robot(reader: Reader, sim: dict) -> None:
+    """Freehand: `sim.robot` may give the instrument (`tool`) only, and nothing registers the
+    phantom for a controller (`sim.registration`)."""
+    robot = sim.get("robot")
+    if isinstance(robot, dict):
+        for key in _NO_ROBOT:
+            if key in robot:
+                raise reader.fail(
+                    f"sim.robot.{key}", robot[key], "no robot key: the hand holds the tool (freehand)"
+                )
+    if sim.get("registration") is not None:
+        raise reader.fail(
+            "sim.registration",
+            sim["registration"],
+            "null or absent: no controller knows the phantom (freehand)",
+        )
+
+
+def _freehand_section(reader: Reader, section: dict, sim: SimConfig) -> FreehandSections:
+    """`freehand: {grip: {...}, wire_offset: m}`; the offset only over a skull (its wire)."""
+    table = reader.mapping(section, "freehand", (), ("grip", "wire_offset"), none_is_empty=True)
+    skull = sim.phantom is not None and sim.phantom.kind == "skull"
+    offset = table.get("wire_offset", WIRE_OFFSET if skull else None)
+    if offset is not None:
+        offset = reader.number(offset, "freehand.wire_offset", minimum=0.0, maximum=MAX_WIRE_OFFSET, unit="m")
+        if not skull:
+            raise reader.fail("freehand.wire_offset", offset, "null or absent: no skull phantom, no wire")
+    return FreehandSections(reader.params(GripParams, table.get("grip"), "freehand.grip"), offset)
+
+
 def _rate_schema(note: str) -> js.Schema:
     return {**js.number(positive=True, unit="Hz", note=note), "type": ["number", "null"]}
 
@@ -332,7 +420,7 @@ def _head_schema() -> js.Schema:
     return js.mapping(
         {
             "name": {**name, "pattern": f"^{_NAME.pattern}$"},
-            "mode": js.enum(("cooperative", "teleop"), "Default: cooperative."),
+            "mode": js.enum(MODES, "Default: cooperative."),
             "duration": {**js.seconds(positive=True, note="Default 10."), "maximum": MAX_DURATION_S},
             "seed": js.integer(minimum=0),
             "physics_rate_hz": _rate_schema("A whole multiple of 1000 Hz; null: 1 / sim.world.timestep."),
@@ -367,27 +455,65 @@ def _teleop_schemas() -> dict[str, js.Schema]:
     }
 
 
+def _freehand_schema() -> js.Schema:
+    """`freehand:`, as `_freehand_section` reads it (the offset's need of a skull: the loader's)."""
+    offset = js.number(minimum=0.0, maximum=MAX_WIRE_OFFSET, unit="m", note="Default 0.003 over a skull.")
+    return js.mapping(
+        {"grip": js.params(GripParams), "wire_offset": {**offset, "type": ["number", "null"]}}, null=True
+    )
+
+
 def _mode_rules() -> js.Schema:
-    """What the session's mode decides: teleoperation's sections (refused in cooperative mode,
-    even null), the scaling's mode (the session's) and the fault kinds the mode has."""
+    """What the session's mode decides: the sections it refuses (`_MODE_SECTIONS`, even null),
+    the scaling's mode (the session's), the fault kinds the mode has, and in freehand mode the
+    robot's keys of `sim` (`_check_no_robot`)."""
 
     def mode_is(mode: str) -> js.Schema:
         return {"properties": {"mode": {"const": mode}}}
 
+    def refused(mode: str) -> dict[str, js.Schema]:
+        return {key: {"not": {}, "description": why} for key, why in _MODE_SECTIONS[mode].items()}
+
     def faults_of(mode: str) -> js.Schema:
         return {"items": {"properties": {"kind": {"enum": list(fault_schedule.MODE_KINDS[mode])}}}}
 
+    def session_is(*modes: str) -> js.Schema:
+        session = {"type": "object", "properties": {"mode": {"enum": list(modes)}}, "required": ["mode"]}
+        return {"properties": {"session": session}, "required": ["session"]}
+
+    no_robot = {
+        "properties": {
+            "robot": {"properties": {key: {"not": {}} for key in _NO_ROBOT}},
+            "registration": {"type": "null"},
+        }
+    }
     teleop = {"type": "object", **mode_is("teleop"), "required": ["mode"]}
     return {
-        "if": {"properties": {"session": teleop}, "required": ["session"]},
-        "then": {"properties": {"scaling": teleop, "faults": faults_of("teleop")}, "required": ["scaling"]},
-        "else": {
-            "properties": {
-                **{key: {"not": {}, "description": "Teleoperation's section only."} for key in _TELEOP_ONLY},
-                "scaling": mode_is("cooperative"),
-                "faults": faults_of("cooperative"),
-            }
-        },
+        "allOf": [
+            {
+                "if": session_is("teleop"),
+                "then": {
+                    "properties": {"scaling": teleop, "faults": faults_of("teleop"), **refused("teleop")},
+                    "required": ["scaling"],
+                },
+            },
+            {
+                "if": session_is("freehand"),
+                "then": {
+                    "properties": {"sim": no_robot, "faults": faults_of("freehand"), **refused("freehand")}
+                },
+            },
+            {
+                "if": {"not": session_is("teleop", "freehand")},
+                "then": {
+                    "properties": {
+                        **refused("cooperative"),
+                        "scaling": mode_is("cooperative"),
+                        "faults": faults_of("cooperative"),
+                    }
+                },
+            },
+        ]
     }
 
 
@@ -403,6 +529,7 @@ def schema() -> js.Schema:
         "controller": controller_config.schema(),
         "operator": js.mapping({"script": script_schema(), "hand": js.params(HandParams)}, ("script",)),
         **_teleop_schemas(),
+        "freehand": _freehand_schema(),
         "faults": fault_schedule.schema(),
     }
     body = js.mapping({name: sections[name] for name in _SECTIONS}, ("operator",))
@@ -411,6 +538,7 @@ def schema() -> js.Schema:
 
 __all__ = [
     "TICK_S",
+    "FreehandSections",
     "SessionConfig",
     "SessionConfigError",
     "SessionErrors",

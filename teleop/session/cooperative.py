@@ -21,11 +21,11 @@ import math
 
 from teleop.session.build import Session
 from teleop.session.config import TICK_S
-from teleop.session.pipeline import Pipeline
+from teleop.session.pipeline import RobotPipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
 
 
-class CooperativePipeline(Pipeline):
+class CooperativePipeline(RobotPipeline):
     def __init__(self, session: Session) -> None:
         scaler = session.config.scaling.build(session.speed, session.admission.spring_speed)
         super().__init__(session, scaler, session.robot.tip_point())  # the hand holds the handle

@@ -1,4 +1,6 @@
-"""What both session modes share: the controller cycle, the physics steps and the trace row.
+"""What the session modes share: `Pipeline`, the fault injection, the physics steps and the
+tissue's record (every mode); `RobotPipeline`, the controller cycle and the trace row of the
+modes with a robot (cooperative, teleoperated; freehand has none).
 
 A mode is a subclass whose `tick(k)` reads top to bottom in its documented order; its
 `watch` (a `Stopwatch`) takes the wall time of each stage at the boundaries between them.
@@ -20,38 +22,19 @@ from teleop.session.stopwatch import Stopwatch
 
 
 class Pipeline:
-    def __init__(
-        self, session: Session, scaler: CooperativeScaler | TeleopScaler, hand_start: np.ndarray
-    ) -> None:
-        """`scaler`: the mode's; `hand_start` (m, world): where the operator's hand holds."""
+    def __init__(self, session: Session, hand_start: np.ndarray) -> None:
+        """`hand_start` (m, world): where the operator's hand holds."""
         self.session = session
         config = session.config
-        self.slave, self.robot, self.scaler = session.slave, session.robot, scaler
+        self.slave, self.robot = session.slave, session.robot
         self.supervisor, self.schedule = session.supervisor, session.schedule
         self.operator = session.operator_from(hand_start)
-        self.master_every, self.control_every = config.master_every, config.control_every
         self.substeps = config.physics_substeps
-        self.servo_steps = config.control_every * config.physics_substeps
         self.watch = Stopwatch()
-        self.failures = 0  # controller cycles that were not optimal
-        # The step's largest tip displacement and rotation, squared: the bounds over one period.
-        period = session.control_dt
-        self._step_linear = (config.sim.max_tip_speed * period) ** 2
-        self._step_angular = (config.sim.max_tip_angular_speed * period) ** 2
-        self.last_cycle = 0  # the tick of the last controller cycle
-        self.status_code = 0.0
-        # The commanded configuration: its one owner. The robot's servo interpolates toward it.
-        self.q = self.robot.measured_jp()
-        self.target_tip = np.zeros(6)  # the tip target (twist x controller period), in place
-        dof = session.model.nv  # dq is a tangent vector
-        self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
-        self.twist_values: tuple[float, ...] = (0.0,) * 6
+        self.failures: int | None = None  # controller cycles that were not optimal (None: no controller)
         self.tissue = session.tissue
         self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
         self.faults_seen = 0  # the tissue's failures (tears) already reported
-        self.boundaries = session.boundaries
-        self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
-        self._target = Targets(tip=self.target_tip)  # the tip target updated in place
         self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
 
     def tick(self, k: int) -> None:
@@ -75,6 +58,45 @@ class Pipeline:
         """The physics steps of one tick, with the hand's wrench on the handle (None: no hand)."""
         for _ in range(self.substeps):
             self.slave.step(handle_wrench)
+
+    def record_tissue(self, k: int) -> None:
+        """The tissue's record of this tick, and an event for each new failure (a tear)."""
+        tissue = self.tissue
+        if tissue is not None:
+            self.tissue_state = tissue.state()
+            if tissue.faults > self.faults_seen:
+                self.faults_seen = tissue.faults
+                self.session.trace.event(k, tissue.fault_text(), "ERROR")
+
+
+class RobotPipeline(Pipeline):
+    """A mode with a robot: its scaler, its controller cycle, the trace row of `FRAME`."""
+
+    def __init__(
+        self, session: Session, scaler: CooperativeScaler | TeleopScaler, hand_start: np.ndarray
+    ) -> None:
+        """`scaler`: the mode's; `hand_start` (m, world): where the operator's hand holds."""
+        super().__init__(session, hand_start)
+        config = session.config
+        self.scaler = scaler
+        self.master_every, self.control_every = config.master_every, config.control_every
+        self.servo_steps = config.control_every * config.physics_substeps
+        self.failures = 0
+        # The step's largest tip displacement and rotation, squared: the bounds over one period.
+        period = session.control_dt
+        self._step_linear = (config.sim.max_tip_speed * period) ** 2
+        self._step_angular = (config.sim.max_tip_angular_speed * period) ** 2
+        self.last_cycle = 0  # the tick of the last controller cycle
+        self.status_code = 0.0
+        # The commanded configuration: its one owner. The robot's servo interpolates toward it.
+        self.q = self.robot.measured_jp()
+        self.target_tip = np.zeros(6)  # the tip target (twist x controller period), in place
+        dof = session.model.nv  # dq is a tangent vector
+        self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
+        self.twist_values: tuple[float, ...] = (0.0,) * 6
+        self.boundaries = session.boundaries
+        self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
+        self._target = Targets(tip=self.target_tip)  # the tip target updated in place
 
     def control(self, k: int) -> None:
         """A controller cycle on its ticks (none while the slave stalls): the QP's joint step,
@@ -122,12 +144,7 @@ class Pipeline:
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:
         """The tick's row of every-tick channels (in the order of `channels.frame_layout`)."""
         session = self.session
-        tissue = self.tissue
-        if tissue is not None:
-            self.tissue_state = tissue.state()
-            if tissue.faults > self.faults_seen:
-                self.faults_seen = tissue.faults
-                session.trace.event(k, tissue.fault_text(), "ERROR")
+        self.record_tissue(k)
         status, solution, slave = self.scaler.status, self.solution, self.slave
         exact = slave.tip_wrench
         session.frame[k % self.rows] = (

@@ -13,6 +13,7 @@ from teleop.admission import Admission, admit, force_loop, loop_period
 from teleop.session.build import Session, build_session
 from teleop.session.config import TICK_S, SessionConfig, SessionConfigError
 from teleop.session.cooperative import CooperativePipeline
+from teleop.session.freehand import FreehandPipeline
 from teleop.session.interrupt import Interrupt, NoInterrupt, SessionInterruptedError
 from teleop.session.pipeline import Pipeline
 from teleop.session.stopwatch import TRACE
@@ -20,7 +21,11 @@ from teleop.session.summary import summary
 from teleop.session.teleoperated import TeleopPipeline
 
 # A session mode is a pipeline file: a new mode (freehand, two arms) adds an entry, not a branch.
-PIPELINES: dict[str, type[Pipeline]] = {"cooperative": CooperativePipeline, "teleop": TeleopPipeline}
+PIPELINES: dict[str, type[Pipeline]] = {
+    "cooperative": CooperativePipeline,
+    "teleop": TeleopPipeline,
+    "freehand": FreehandPipeline,
+}
 
 
 def run_session(
@@ -53,8 +58,8 @@ def run_session(
         raise ValueError(f"seed: got {seed!r}, expected an integer >= 0")
     if duration is not None and not 0 < duration < math.inf:
         raise ValueError(f"duration: got {duration!r}, expected finite seconds > 0")
-    watched = config.scaling.limit  # a run without limiting is still held to the file's limit
-    if not limit:
+    watched = config.limit  # a run without limiting is still held to the file's limit
+    if not limit and config.scaling is not None:
         config = dataclasses.replace(config, scaling=dataclasses.replace(config.scaling, limit=None))
     admission = _admission(config, unchecked)
     ticks = round((duration or config.duration) / TICK_S)
@@ -121,7 +126,7 @@ def _admission(config: SessionConfig, unchecked: bool) -> Admission:
             raise
     # Refused, and run anyway: the spring speed admission would choose (the robot's tip speed
     # when no stable one exists), so that only the refused parameter differs.
-    limit = config.scaling.limit
+    limit = config.limit
     speed = None
     if limit is not None:
         speed = (

@@ -16,7 +16,8 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
     events and violations, the tissue's own figures, the wall time per stage."""
     config, supervisor, tissue = session.config, session.supervisor, session.tissue
     peak = float(session.derived.peak_force) if tick else 0.0  # over every chunk written
-    limit, watched, margin = config.scaling.limit, supervisor.f_max, session.admission.gain_margin
+    limit, watched, margin = config.limit, supervisor.f_max, session.admission.gain_margin
+    robot = session.controller is not None  # freehand: no master loop, no controller (null)
     log = supervisor.log
     return {
         "session": config.name,
@@ -40,8 +41,8 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         **(session.registered.summary() if session.registered is not None else {}),
         "controller_failures": pipeline.failures,
         "physics_steps": session.physics_steps,
-        "master_loop_cycles": -(-tick // config.master_every),
-        "controller_cycles": -(-tick // config.control_every),
+        "master_loop_cycles": -(-tick // config.master_every) if robot else None,
+        "controller_cycles": -(-tick // config.control_every) if robot else None,
         "faults": log.counts(),
         "safety_events": sum(event.phase == "onset" for event in log.events),
         "safety_violations": supervisor.violations(tick),

@@ -31,7 +31,7 @@ from teleop.scene.session import MasterScene
 from teleop.session.build import Session
 from teleop.session.channels import TELEOP_FRAME
 from teleop.session.config import TICK_S, SessionConfig
-from teleop.session.pipeline import Pipeline
+from teleop.session.pipeline import RobotPipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
 from teleop.supervision import Supervisor
 
@@ -58,7 +58,7 @@ class Master:
         self.mapping = TeleopMapping(teleop.mapping)
 
 
-class TeleopPipeline(Pipeline):
+class TeleopPipeline(RobotPipeline):
     def __init__(self, session: Session) -> None:
         config = session.config
         master = Master(config, session.supervisor)
