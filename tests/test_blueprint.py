@@ -321,6 +321,7 @@ def test_a_plot_whose_source_is_missing_stays_nan() -> None:
 SHIPPED = {
     "membrane_peel": ({"peel"}, 7.0),
     "skull_path_tracing": ({"path_distance"}, np.nan),
+    "freehand_path_tracing": ({"path_distance"}, np.nan),
     "surface_following": ({"contact", "master"}, 20.0),
     "sinus_forbidden_region": ({"clearance"}, np.nan),
 }

@@ -6,7 +6,9 @@ adhesion field, the peel angle in `tissue/peel`), from that code's first run;
 `controller/solve_us` is wall-clock time and differs run to run, so it is left out. The tissue's
 old `tissue/state` row is compared as the named record that replaced it (`tissue/peel`); the skull
 session has no tissue, so its all-NaN `tissue/state` is gone and nothing replaces it (the
-reference file's `absent`)."""
+reference file's `absent`). The freehand session's were taken when the mode was added (issue 14),
+from its first run, `task/path_distance` among them; the channels it has no data for are its
+`absent`."""
 
 from __future__ import annotations
 

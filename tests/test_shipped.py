@@ -30,7 +30,8 @@ def test_the_shipped_configs_are_the_package_data_of_teleop() -> None:
     configs = shipped.shipped()
     assert len(configs) == len(files)  # one name per file: no two folders share a name
     assert sorted(path.resolve() for path in configs.values()) == sorted(path.resolve() for path in files)
-    assert list(configs)[:4] == sorted(path.stem for path in (ROOT / "configs" / "sessions").glob("*.yaml"))
+    sessions = sorted(path.stem for path in (ROOT / "configs" / "sessions").glob("*.yaml"))
+    assert list(configs)[: len(sessions)] == sessions
 
 
 def test_the_wheel_carries_every_shipped_file() -> None:
@@ -79,7 +80,10 @@ def test_run_and_check_take_a_shipped_name(capsys: pytest.CaptureFixture[str]) -
     assert main(["run", "membrane_pel"]) == 1
     error = capsys.readouterr().err
     assert "membrane_pel: no such file and no shipped config of that name" in error
-    assert "membrane_peel, sinus_forbidden_region, skull_path_tracing, surface_following, floor" in error
+    assert (
+        "freehand_path_tracing, membrane_peel, sinus_forbidden_region, skull_path_tracing, surface_following, floor"
+        in error
+    )
     assert main(["check", "membrane_pel"]) == 1
 
 
@@ -98,7 +102,7 @@ def test_commands_without_physics_do_not_load_pybullet(tmp_path: Path) -> None:
     recorder.channel("tissue/force", 3)[:] = np.zeros((4, 3))
     trace = recorder.close(4)
     listing = _cli("list")
-    assert listing.returncode == 0 and listing.stdout.startswith("membrane_peel ")
+    assert listing.returncode == 0 and listing.stdout.startswith("freehand_path_tracing ")
     check = _cli("check", "membrane_peel", "sinus_forbidden_region")
     assert check.returncode == 0
     reported = _cli("report", str(trace))
