@@ -22,13 +22,22 @@ sim:
 ```
 A membrane: `{kind: membrane, front: [x, y, z], path: {line: [dx, dy, dz]} | {circle: [cx, cy, cz]},
 grasp: [x, y, z] (default: the tip at start), toe_tension, toe_stretch, toe_curvature,
-adhesion_hard, adhesion_soft, soft_direction, tensile_strength, peel_viscosity, width}`.
+adhesion_hard, adhesion_soft, soft_direction, tensile_strength, peel_viscosity, width,
+substrate: {stiffness, exponent, damping, normal}}` (the substrate: a Hunt-Crossley half-space
+through the front, retina defaults; docs/tissue.md, "The substrate").
+
+Layers: `tissues: [entry, ...]` instead of `tissue: entry` (not both); their forces on the tip
+add. An entry's optional `name` puts its channels under `tissue/<name>/` (docs/tissue.md,
+"Layers"); two entries whose channels would be the same are refused.
+A phantom's `port: {point, axis, radius}` opens its collision mesh where the tool enters
+(`sims.phantoms.open_port`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,10 +45,17 @@ import numpy as np
 from core import schema as js
 from core.config import Kinds, Reader
 from sims.adhesion_field import MAX_PATCHES, AdhesionField, AdhesionFieldParams, AdhesionPatch
-from sims.contact import HuntCrossleyParams, SlabContact, SphereContact
+from sims.contact import HuntCrossleyParams, SlabContact, SphereContact, Substrate, SubstrateParams
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
-from sims.phantoms import load_into, sinus_cavity, skull_phantom
+from sims.phantoms import (
+    SINUS_COLLISION_SUBDIVISIONS,
+    PortParams,
+    load_into,
+    open_port,
+    sinus_cavity,
+    skull_phantom,
+)
 from sims.registration import RegisteredPhantom, RegistrationParams, register_phantom
 from sims.robots import (
     ARM_HOME,
@@ -52,6 +68,7 @@ from sims.robots import (
 )
 from sims.sensor import HANDLE_RANGE, SensorModel, SensorParams
 from sims.slave import SlaveSide
+from sims.tissue import RESERVED_NAMES, Tissue, record_channel
 from sims.urdf import ToolParams, iiwa_tool_urdf, steady_hand_urdf
 from sims.world import World, WorldParams
 
@@ -73,9 +90,16 @@ class SlabSpec:
     point: np.ndarray
     normal: np.ndarray
     params: HuntCrossleyParams
+    name: str | None = None
+
+    records = ("contact",)
 
     def build(self, robot: SlaveRobot) -> SlabContact:
         return SlabContact(self.point, self.normal, self.params)
+
+    def layers(self) -> tuple[HuntCrossleyParams, ...]:
+        """The force laws the tip can press against (admission reads their stiffness)."""
+        return (self.params,)
 
 
 @dataclass(frozen=True)
@@ -85,25 +109,68 @@ class SphereSpec:
     center: np.ndarray
     radius: float
     params: HuntCrossleyParams
+    name: str | None = None
+
+    records = ("contact",)
 
     def build(self, robot: SlaveRobot) -> SphereContact:
         return SphereContact(self.center, self.radius, self.params)
+
+    def layers(self) -> tuple[HuntCrossleyParams, ...]:
+        return (self.params,)
+
+
+@dataclass(frozen=True)
+class SubstrateSpec:
+    """The Hunt-Crossley half-space under a membrane: the plane through the front's start with
+    outward unit `normal` (world), the path in it."""
+
+    normal: np.ndarray
+    params: SubstrateParams
+
+    def build(self, front: np.ndarray) -> Substrate:
+        return Substrate(front, self.normal, self.params)
 
 
 @dataclass(frozen=True)
 class MembraneSpec:
     """A peelable membrane: its front's path and the grasp point (m, world; None: the tip at
-    start)."""
+    start), and the substrate it lies on (None: none, the tip passes through at no force)."""
 
     path: FrontPath
     grasp: np.ndarray | None
     params: MembraneParams
     adhesion_field: AdhesionFieldParams | None = None
+    substrate: SubstrateSpec | None = None
+    name: str | None = None
+
+    @property
+    def records(self) -> tuple[str, ...]:
+        return ("peel",) if self.substrate is None else ("peel", "substrate")
 
     def build(self, robot: SlaveRobot) -> PeelableMembrane:
         grasp = self.grasp if self.grasp is not None else robot.tip_point()
         field = None if self.adhesion_field is None else AdhesionField(self.adhesion_field)
         return PeelableMembrane(self.params, self.path, grasp, field)
+
+    def layers(self) -> tuple[object, ...]:
+        return (self.params,) if self.substrate is None else (self.params, self.substrate.params)
+
+
+def build_tissues(specs: tuple[TissueSpec, ...], robot: SlaveRobot) -> tuple[Tissue, ...]:
+    """The tissues of `specs`, in order, each named as its entry (a membrane's substrate after
+    it). A tip may start inside a substrate, as inside a slab: it is pushed out from the first
+    step."""
+    tissues: list[Tissue] = []
+    for spec in specs:
+        tissue = spec.build(robot)
+        tissue.name = spec.name
+        tissues.append(tissue)
+        if isinstance(spec, MembraneSpec) and spec.substrate is not None:
+            substrate = spec.substrate.build(spec.path.start)
+            substrate.name = spec.name
+            tissues.append(substrate)
+    return tuple(tissues)
 
 
 TissueSpec = SlabSpec | SphereSpec | MembraneSpec
@@ -112,12 +179,14 @@ TissueSpec = SlabSpec | SphereSpec | MembraneSpec
 @dataclass(frozen=True)
 class PhantomSpec:
     """A rigid phantom (sinus or skull) of a seed, offset by `position` (m, world); `collide`:
-    loaded into the physics."""
+    loaded into the physics; `port`: where its collision mesh is open for the tool (world
+    frame; None: closed)."""
 
     kind: str
     seed: int
     position: np.ndarray
     collide: bool
+    port: PortParams | None = None
 
 
 def _contact(reader: Reader, table: dict, key: str) -> HuntCrossleyParams:
@@ -162,7 +231,52 @@ def _membrane(reader: Reader, table: dict, key: str) -> MembraneSpec:
         if "adhesion_field" in table
         else None
     )
-    return MembraneSpec(path, grasp, params, field)
+    substrate = None
+    if table.get("substrate") is not None:  # absent or null: none
+        substrate = _substrate(reader, table["substrate"], f"{key}.substrate", path)
+        if grasp is not None and substrate.normal @ (grasp - front) < 0.0:
+            raise reader.fail(
+                f"{key}.grasp",
+                table["grasp"],
+                "a grasp on the substrate's outward side (normal), not under it",
+            )
+    return MembraneSpec(path, grasp, params, field, substrate)
+
+
+_SUBSTRATE = tuple(f.name for f in dataclasses.fields(SubstrateParams))
+_UP = [0.0, 0.0, 1.0]
+
+
+def _substrate(reader: Reader, value: object, key: str, path: FrontPath) -> SubstrateSpec:
+    """`{stiffness, exponent, damping, normal}`: the half-space through the front, its outward
+    normal perpendicular to a line path (the path lies in its plane) or, for a circle, vertical
+    (`FrontPath` turns a circle in the horizontal plane through the front)."""
+    table = reader.mapping(value, key, (), (*_SUBSTRATE, "normal"), none_is_empty=True)
+    given = table.get("normal", _UP)
+    normal = reader.direction(given, f"{key}.normal")
+    normal = normal / np.linalg.norm(normal)
+    if path.center is None and abs(float(normal @ path.direction)) > 1e-9:
+        along = [round(float(v), 6) for v in path.direction]
+        raise reader.fail(
+            f"{key}.normal", given, f"a normal perpendicular to the path's line {along} (the path lies on it)"
+        )
+    if path.center is not None and abs(abs(float(normal[2])) - 1.0) > 1e-9:
+        raise reader.fail(
+            f"{key}.normal",
+            given,
+            "[0, 0, 1] or [0, 0, -1]: a circle path turns in the horizontal plane"
+            " through the front, the substrate's",
+        )
+    params = reader.params(SubstrateParams, {k: table[k] for k in _SUBSTRATE if k in table}, key)
+    return SubstrateSpec(normal, params)
+
+
+def _substrate_schema() -> js.Schema:
+    schema = js.params(SubstrateParams, note="The Hunt-Crossley half-space under the membrane (null: none).")
+    schema["properties"]["normal"] = js.direction(
+        "Outward, through the front: perpendicular to a line path, vertical for a circle. Default [0, 0, 1]."
+    )
+    return schema
 
 
 _FIELD_KEYS = tuple(f.name for f in dataclasses.fields(AdhesionFieldParams))
@@ -203,7 +317,8 @@ def _fields(cls: type) -> dict[str, js.Schema]:
 
 
 _PATH = {"line": js.direction("The front peels along it."), "circle": js.vector(unit="m; the center")}
-TISSUES = Kinds("tissue")
+_NAME = js.string("Optional: the entry's channels go under tissue/<name>/ (lower case, digits, _).")
+TISSUES = Kinds("tissue", ("kind",), ("name",), {"name": _NAME})
 TISSUES.add(
     "slab",
     _slab,
@@ -233,6 +348,7 @@ TISSUES.add(
         "path": js.one_key(_PATH, "The front's path: along a line, or about a center (off the front)."),
         "grasp": js.vector(unit="m", note="Default: the tip at start."),
         "adhesion_field": _adhesion_field_schema(),
+        "substrate": _substrate_schema(),
         **_fields(MembraneParams),  # not described: tensile_strength above both adhesions
     },
 )
@@ -244,13 +360,33 @@ def _phantom(reader: Reader, table: dict, key: str) -> PhantomSpec:
         reader.integer(table.get("seed", 0), f"{key}.seed", minimum=0),
         reader.vector(table.get("position", [0.0, 0.0, 0.0]), f"{key}.position", unit="m"),
         reader.boolean(table.get("collide", True), f"{key}.collide"),
+        None if table.get("port") is None else _port(reader, table["port"], f"{key}.port"),
     )
+
+
+def _port(reader: Reader, value: object, key: str) -> PortParams:
+    """`{point, axis, radius}`: the opening in the collision mesh (world frame, m)."""
+    table = reader.mapping(value, key, ("point", "radius"), ("axis",))
+    point = reader.vector(table["point"], f"{key}.point", unit="m")
+    axis = reader.direction(table.get("axis", _UP), f"{key}.axis")
+    radius = reader.number(table["radius"], f"{key}.radius", positive=True, unit="m")
+    return PortParams(tuple(point.tolist()), tuple((axis / np.linalg.norm(axis)).tolist()), radius)
 
 
 _PHANTOM = {
     "seed": js.integer(minimum=0),
     "position": js.vector(unit="m", note="The phantom's offset (world)."),
     "collide": js.boolean("Loaded into the physics (default true)."),
+    "port": js.nullable(
+        js.mapping(
+            {
+                "point": js.vector(unit="m", note="On the port's axis, inside the phantom (world)."),
+                "axis": js.direction("Out through the opening. Default [0, 0, 1]."),
+                "radius": js.number(positive=True, unit="m", note="Of the opening about the axis."),
+            },
+            ("point", "radius"),
+        )
+    ),
 }
 PHANTOMS = Kinds("phantom")
 PHANTOMS.add("sinus", _phantom, fields=_PHANTOM)
@@ -266,7 +402,7 @@ class SimConfig:
     tool: ToolParams
     tip_sensor: SensorParams
     handle_sensor: SensorParams
-    tissue: TissueSpec | None
+    tissues: tuple[TissueSpec, ...]
     phantom: PhantomSpec | None
     file: str = "<config>"
     max_tip_speed: float = TIP_SPEEDS["steady_hand"].max_speed  # m/s
@@ -280,9 +416,34 @@ class SimConfig:
         tip_seed, handle_seed = np.random.SeedSequence(self.seed).spawn(2)
         tip_sensor = SensorModel(self.tip_sensor, int(tip_seed.generate_state(1)[0]), world.timestep)
         handle_sensor = SensorModel(self.handle_sensor, int(handle_seed.generate_state(1)[0]), world.timestep)
+        body = None
         if self.phantom is not None and self.phantom.collide:
-            load_into(world, self.phantom_mesh(), tuple(self.phantom.position))
-        return SlaveSide(world, robot, self._tissue(robot), tip_sensor, handle_sensor)
+            body = load_into(world, self.collision_mesh(), tuple(self.phantom.position))
+        side = SlaveSide(world, robot, build_tissues(self.tissues, robot), tip_sensor, handle_sensor)
+        side.phantom_body = body
+        return side
+
+    @property
+    def tissue(self) -> TissueSpec | None:
+        """The one tissue entry (None: none); refused with several (read `tissues`)."""
+        if len(self.tissues) > 1:
+            raise AttributeError(f"{len(self.tissues)} tissues: read SimConfig.tissues")
+        return self.tissues[0] if self.tissues else None
+
+    def collision_mesh(self):
+        """The phantom's mesh as the physics loads it (its own frame), open at the port if it has
+        one; the sinus's at `SINUS_COLLISION_SUBDIVISIONS` (the full one made each step cost
+        1-6 ms of narrowphase against the shaft's box)."""
+        phantom = self.phantom
+        if phantom.kind == "sinus":
+            mesh = sinus_cavity(phantom.seed, subdivisions=SINUS_COLLISION_SUBDIVISIONS)
+        else:
+            mesh = self.phantom_mesh()
+        port = phantom.port
+        if port is None:
+            return mesh
+        offset = np.asarray(self.phantom.position, dtype=float)
+        return open_port(mesh, np.asarray(port.point) - offset, np.asarray(port.axis), port.radius)
 
     def phantom_geometry(self) -> dict[str, np.ndarray] | None:
         """The phantom in world coordinates: vertices, triangles and (skull) wire, fiducials."""
@@ -314,9 +475,6 @@ class SimConfig:
             return sinus_cavity(self.phantom.seed)
         return skull_phantom(self.phantom.seed).mesh
 
-    def _tissue(self, robot: SlaveRobot):
-        return None if self.tissue is None else self.tissue.build(robot)
-
 
 def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
     """Validate a parsed `sim:` mapping; errors name the file and the key path."""
@@ -325,7 +483,17 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
         data,
         key,
         (),
-        ("seed", "world", "robot", "tip_sensor", "handle_sensor", "tissue", "phantom", "registration"),
+        (
+            "seed",
+            "world",
+            "robot",
+            "tip_sensor",
+            "handle_sensor",
+            "tissue",
+            "tissues",
+            "phantom",
+            "registration",
+        ),
     )
     seed = reader.integer(top.get("seed", 0), f"{key}.seed", minimum=0)
     where = f"{key}.robot"
@@ -339,7 +507,7 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
         q = reader.vector(q, f"{where}.q", len(home), unit=f"joint positions of the {kind}, m and rad")
     tool = reader.params(ToolParams, robot.get("tool"), f"{where}.tool")
     speeds = _tip_speeds(reader, robot, kind, tool, home if q is None else q, where)
-    tissue, phantom = top.get("tissue"), top.get("phantom")
+    phantom = top.get("phantom")
     return SimConfig(
         seed=seed,
         world=reader.params(WorldParams, top.get("world"), f"{key}.world"),
@@ -348,13 +516,56 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
         tool=tool,
         tip_sensor=reader.params(SensorParams, top.get("tip_sensor"), f"{key}.tip_sensor"),
         handle_sensor=_handle_sensor(reader, top.get("handle_sensor"), f"{key}.handle_sensor"),
-        tissue=None if tissue is None else TISSUES.read(reader, tissue, f"{key}.tissue"),
+        tissues=_tissues(reader, top, key),
         phantom=None if phantom is None else PHANTOMS.read(reader, phantom, f"{key}.phantom"),
         file=file,
         max_tip_speed=speeds[0],
         max_tip_angular_speed=speeds[1],
         registration=_registration(reader, top, key),
     )
+
+
+def _tissues(reader: Reader, top: dict, key: str) -> tuple[TissueSpec, ...]:
+    """`tissue: entry` (one; null: none) or `tissues: [entry, ...]`, not both; every entry's
+    channels distinct (an entry's `name` places them)."""
+    if "tissue" in top and "tissues" in top:
+        raise reader.fail(
+            f"{key}.tissues", top["tissues"], f"either {key}.tissue (one) or {key}.tissues (a list), not both"
+        )
+    if "tissues" not in top:
+        single = top.get("tissue")
+        return () if single is None else (_tissue(reader, single, f"{key}.tissue"),)
+    entries = reader.sequence(top["tissues"], f"{key}.tissues", "tissue entries {kind, ...}")
+    specs = tuple(_tissue(reader, entry, f"{key}.tissues[{i}]") for i, entry in enumerate(entries))
+    seen: dict[str, int] = {}
+    for i, spec in enumerate(specs):
+        for record in spec.records:
+            channel = record_channel(spec.name, record)
+            if channel in seen:
+                raise reader.fail(
+                    f"{key}.tissues[{i}].name",
+                    spec.name,
+                    f"a name no other entry has: its channel {channel} is also entry {seen[channel]}'s"
+                    f" (give each a distinct `name:`, its channels then go under tissue/<name>/)",
+                )
+            seen[channel] = i
+    return specs
+
+
+def _tissue(reader: Reader, entry: object, key: str) -> TissueSpec:
+    spec = TISSUES.read(reader, entry, key)
+    name = entry.get("name") if isinstance(entry, dict) else None
+    if name is None:
+        return spec
+    name = reader.string(name, f"{key}.name")
+    if not re.fullmatch(r"[a-z][a-z0-9_]*", name) or name in RESERVED_NAMES:
+        raise reader.fail(
+            f"{key}.name",
+            name,
+            "lower-case letters, digits and _, starting with a letter (a channel path part), and not"
+            f" one of {', '.join(RESERVED_NAMES)}",
+        )
+    return dataclasses.replace(spec, name=name)
 
 
 def _registration(reader: Reader, top: dict, key: str) -> RegistrationParams | None:
@@ -438,6 +649,11 @@ def schema() -> js.Schema:
             "tip_sensor": js.params(SensorParams),
             "handle_sensor": js.params(SensorParams, defaults={"range": HANDLE_RANGE}),
             "tissue": js.nullable(TISSUES.schema()),
+            "tissues": {
+                "type": "array",
+                "items": TISSUES.schema(),
+                "description": "Layers: several tissues, their forces added (not with tissue:).",
+            },
             "phantom": js.nullable(PHANTOMS.schema()),
             "registration": js.params(
                 RegistrationParams,
@@ -457,5 +673,7 @@ __all__ = [
     "SimConfigError",
     "SlabSpec",
     "SphereSpec",
+    "SubstrateSpec",
+    "build_tissues",
     "parse_sim",
 ]

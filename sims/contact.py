@@ -65,7 +65,7 @@ class ContactState(NamedTuple):
 class _Contact(Tissue):
     """A Hunt-Crossley contact: its depth and normal force after the last step."""
 
-    channel = "tissue/contact"
+    record = "contact"
     labels = ("depth [m]", "force [N]")
     depth = 0.0
     force_magnitude = 0.0
@@ -122,3 +122,47 @@ class SphereContact(_Contact):
         vx, vy, vz = tip_velocity
         self.force_magnitude = force = self.params.force(self.depth, -(nx * vx + ny * vy + nz * vz))
         return (force * nx, force * ny, force * nz)
+
+
+# The retina indented by the tool's tip (docs/tissue.md, "The substrate"): Hertz's sphere on an
+# elastic half-space, F = (4/3) E / (1 - nu^2) R^(1/2) d^(3/2), with the retina's Young's modulus
+# E = 2e4 Pa (Jones, Warner and Stevens 1992, bovine retina under graded traction), nu = 0.5
+# (incompressible, assumed) and R = 0.45 mm, the default 20 G tool's tip bead (sims/urdf.py).
+RETINA_YOUNGS_MODULUS = 2.0e4  # Pa
+RETINA_POISSON_RATIO = 0.5
+TIP_RADIUS = 0.00045  # m
+RETINA_STIFFNESS = 4.0 / 3.0 * RETINA_YOUNGS_MODULUS / (1.0 - RETINA_POISSON_RATIO**2) * math.sqrt(TIP_RADIUS)
+
+
+@dataclass(frozen=True)
+class SubstrateParams(HuntCrossleyParams):
+    """The Hunt-Crossley law of a membrane's substrate, with the retina's defaults: k = 754.25
+    N/m^1.5 (Hertz, E = 20 kPa, a 0.45 mm tip: 7 mN at 0.44 mm), n = 1.5 (Hertz); the damping
+    alpha is the slab's 2 s/m, no retinal measurement (docs/tissue.md, "The substrate")."""
+
+    stiffness: float = bounded(RETINA_STIFFNESS, low=0.0, unit="N/m^n")
+    exponent: float = bounded(1.5, low=1.0)
+    damping: float = bounded(2.0, low=0.0, unit="s/m")
+
+
+class Substrate(SlabContact):
+    """The half-space under a membrane (record `substrate`): a slab through the membrane's front,
+    which also keeps its peak force (N) and depth (m) over the physics steps for the summary."""
+
+    record = "substrate"
+
+    def __init__(self, point: np.ndarray, normal: np.ndarray, params: HuntCrossleyParams) -> None:
+        super().__init__(point, normal, params)
+        self.peak_force = 0.0
+        self.max_depth = 0.0
+
+    def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
+        force = super().force_at(tip, tip_velocity, dt)
+        if self.force_magnitude > self.peak_force:
+            self.peak_force = self.force_magnitude
+        if self.depth > self.max_depth:
+            self.max_depth = self.depth
+        return force
+
+    def summary(self) -> dict[str, float]:
+        return {"substrate_peak_force_n": self.peak_force, "substrate_max_depth_m": self.max_depth}

@@ -114,7 +114,7 @@ class PeelableMembrane(Tissue):
     (G w - G_c w) du of every advance (the front's viscosity); `elastic_energy` (J): L W(eps) now;
     `peel_angle` (rad) and `energy_release` (G w, N) at the last step."""
 
-    channel = "tissue/peel"
+    record = "peel"
     labels = ("peeled length [m]", "peeled area [m^2]", "tension [N]", "tears", "peel angle [rad]")
 
     def __init__(

@@ -105,6 +105,45 @@ def load_into(
     return body
 
 
+@dataclass(frozen=True)
+class PortParams:
+    """An opening in a phantom's collision mesh where the tool enters (a nostril, a trocar):
+    around the half-line from `point` along the unit `axis` (world frame, m), of `radius` (m)."""
+
+    point: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    radius: float
+
+    def __post_init__(self) -> None:
+        if not self.radius > 0.0:
+            raise SimError(f"phantom.port.radius: expected metres > 0, got {self.radius!r}")
+
+
+def open_port(mesh: TriangleMesh, point: np.ndarray, axis: np.ndarray, radius: float) -> TriangleMesh:
+    """`mesh` without the triangles that come within `radius` (m) of the half-line from `point`
+    along the unit `axis` (the mesh's frame): the way in for a tool whose shaft and handle run
+    along it. A triangle is cut when one of its vertices lies within the radius, or when the
+    half-line passes through it; both tests are on the vertices' and centroid's distance to the
+    line, so a radius above the triangles' size leaves no sliver in the opening."""
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    corners = mesh.vertices[mesh.triangles]  # (T, 3, 3)
+    samples = np.concatenate((corners, corners.mean(axis=1, keepdims=True)), axis=1)
+    offset = samples - np.asarray(point, dtype=float)
+    along = offset @ axis
+    across = np.linalg.norm(offset - along[..., None] * axis, axis=-1)
+    cut = ((across < radius) & (along > 0.0)).any(axis=1)
+    if not cut.any():
+        raise SimError(f"phantom.port: no triangle within {radius} m of the port's axis: it opens nothing")
+    return TriangleMesh(mesh.vertices, mesh.triangles[~cut].copy())
+
+
+# The sinus as the physics collides with it: 20,480 triangles of the same surface (the
+# icosphere's coarser levels are subsets of its vertices), within 18.5 um of the 327,680 the
+# controller keeps the shaft 0.5 mm off (tests/test_phantom_collision.py); against the full mesh
+# a step cost 1-6 ms of narrowphase, the shaft's box overlapping thousands of 0.15 mm triangles.
+SINUS_COLLISION_SUBDIVISIONS = 5
+
+
 def sinus_cavity(seed: int = 0, size: float = 0.03, subdivisions: int = 7) -> TriangleMesh:
     """A closed, lumpy cavity about `size` m across; the triangles face INTO the cavity (the free
     space where the tool works), so their normals point away from the tissue walls. At the

@@ -4,7 +4,8 @@ refused with the reason, never run (docs/safety.md lists each rule and its sourc
 - The tip-force limit must be measurable: at least 4 noise SDs of the tip sensor (unless
   `scaling.limit.allow_below_noise`), and below the sensor's range.
 - Every force-to-velocity loop must be stable at the session's rates with a gain margin of 2
-  (`scaling.stability`): uForce and the limiter's spring against the declared tissue, and the
+  (`scaling.stability`): uForce and the limiter's spring against each declared tissue layer
+  and all of them at once (the stiffest the tip can touch: their forces add), and the
   cooperative admittance against the hand holding the handle. The limiter's spring speed is
   chosen here when the file leaves it out: the largest the criterion admits, at most the
   robot's tip speed.
@@ -106,18 +107,31 @@ def _check_limit_is_measurable(config: SessionConfig) -> None:
         )
 
 
-def _tissue_compliance(config: SessionConfig) -> Impedance:
-    """The tissue's stiffness (N/m) and damping (N s/m) at the largest force the loop may
-    hold, (1 + margin) f_max or the sensor's range without a limit (both grow with the force),
-    plus the tip's mass beyond the tip sensor (its inertia is read as force)."""
+def _tissue_compliances(config: SessionConfig) -> list[Impedance]:
+    """What the tip may push against: each tissue layer's stiffness (N/m) and damping (N s/m) at
+    the largest force the loop may hold, (1 + margin) f_max or the sensor's range without a
+    limit (both grow with the force), alone and, with several layers, all at once (their forces
+    add: a flap pulls while the tip presses its substrate), each plus the tip's mass beyond the
+    tip sensor (its inertia is read as force). The last is the stiffest the tip can touch."""
     tip = Impedance(mass=config.sim.tool.tip_mass)
-    spec = config.sim.tissue
-    if spec is None:  # free space, or a phantom the controller keeps the tool off
-        return tip
+    laws = [law for spec in config.sim.tissues for law in spec.layers()]
+    if not laws:  # free space, or a phantom the controller keeps the tool off
+        return [tip]
     limit = config.scaling.limit
     force = limit.f_max * (1 + SAFETY_MARGIN) if limit is not None else config.sim.tip_sensor.range
-    params = spec.params
-    return tip + Impedance(params.stiffness_at(force), params.damping_at(force))
+    layers = [Impedance(law.stiffness_at(force), law.damping_at(force)) for law in laws]
+    alone = [tip + layer for layer in layers]
+    if len(layers) == 1:
+        return alone
+    together = tip
+    for layer in layers:
+        together = together + layer
+    return [*alone, together]
+
+
+def _tissue_compliance(config: SessionConfig) -> Impedance:
+    """The stiffest the tip can touch: every layer at once (`_tissue_compliances`' last)."""
+    return _tissue_compliances(config)[-1]
 
 
 def _hand(config: SessionConfig) -> Impedance:
@@ -164,6 +178,18 @@ class _Loop:
 
 
 def force_loop(config: SessionConfig) -> _Loop:
+    """The force loop against the stiffest the tip can touch (every layer at once)."""
+    return force_loops(config)[-1]
+
+
+def force_loops(config: SessionConfig) -> list[_Loop]:
+    """The force loop against each of `_tissue_compliances` (one without layers): every one must
+    be admitted, and the limiter's spring speed is the least any admits."""
+    loop = _force_loop(config, _tissue_compliances(config)[0])
+    return [dataclasses.replace(loop, tip=tip) for tip in _tissue_compliances(config)]
+
+
+def _force_loop(config: SessionConfig, tip: Impedance) -> _Loop:
     scaling = config.scaling
     alpha, uforce = 0.0, 0.0
     if scaling.mode == "cooperative":
@@ -172,7 +198,7 @@ def force_loop(config: SessionConfig) -> _Loop:
         alpha, uforce = a.alpha, a.alpha * gamma
     return _Loop(
         _hand(config),
-        _tissue_compliance(config),
+        tip,
         alpha,
         uforce,
         FilterGains(*design_force_filter(scaling.filter).gain),
@@ -182,19 +208,22 @@ def force_loop(config: SessionConfig) -> _Loop:
 
 
 def _check_loops(config: SessionConfig) -> tuple[float | None, float]:
-    """(the limiter's spring speed, None without a limit; the loop's gain margin)."""
-    file, limit, loop = config.file, config.scaling.limit, force_loop(config)
-    if not admitted(*loop.paths(), TICK_S, loop.ticks):
-        raise SessionConfigError(
-            file,
-            "scaling.admittance.alpha",
-            loop.alpha,
-            f"a stable admittance and uForce loop with gain margin 2 against {loop.describe()}"
-            f" (docs/safety.md); at most {_largest_alpha(loop):.3g}",
-        )
+    """(the limiter's spring speed, None without a limit; the least gain margin of the loops
+    against each layer and all of them, `force_loops`)."""
+    file, limit, loops = config.file, config.scaling.limit, force_loops(config)
+    for loop in loops:
+        if not admitted(*loop.paths(), TICK_S, loop.ticks):
+            raise SessionConfigError(
+                file,
+                "scaling.admittance.alpha",
+                loop.alpha,
+                f"a stable admittance and uForce loop with gain margin 2 against {loop.describe()}"
+                f" (docs/safety.md); at most {_largest_alpha(loop):.3g}",
+            )
     if limit is None:
-        return None, gain_margin(*loop.paths(), TICK_S, loop.ticks)
-    largest = loop.largest_spring_speed(limit.f_spring)
+        return None, min(gain_margin(*loop.paths(), TICK_S, loop.ticks) for loop in loops)
+    largest, loop = min((loop.largest_spring_speed(limit.f_spring), i) for i, loop in enumerate(loops))
+    loop = loops[loop]
     if limit.spring_speed is not None and limit.spring_speed > largest:
         raise SessionConfigError(
             file,
@@ -211,7 +240,7 @@ def _check_loops(config: SessionConfig) -> tuple[float | None, float]:
             loop.alpha,
             "room for the limiter's spring: uForce uses the whole margin",
         )
-    return speed, gain_margin(*loop.paths(speed / limit.f_spring), TICK_S, loop.ticks)
+    return speed, min(gain_margin(*loop.paths(speed / limit.f_spring), TICK_S, loop.ticks) for loop in loops)
 
 
 def _largest_alpha(loop: _Loop) -> float:
@@ -292,9 +321,9 @@ def _check_approach(config: SessionConfig) -> None:
     the limiter sees it, and the force overshoots (1.16 f_max at scale 2 against the 1 mN
     slab, docs/safety.md)."""
     limit = config.scaling.limit
-    if limit is None or config.sim.tissue is None:
+    if limit is None or not config.sim.tissues:
         return
-    stiffness = _tissue_compliance(config).stiffness
+    stiffness = _tissue_compliance(config).stiffness  # every layer at once: the stiffest
     speed, period = _approach_speed(config), loop_period(config)
     rise = stiffness * speed * period
     if rise > limit.f_spring / 2:

@@ -10,6 +10,8 @@ channels (which keep their SI values: the reference traces pin them bit for bit)
 | `plots/peel/tension_mN` | `tissue/peel` column 2 | x 1e3 (mN) |
 | `plots/contact/depth_mm` | `tissue/contact` column 0 | x 1e3 (mm, > 0 inside) |
 | `plots/contact/force_mN` | `tissue/contact` column 1 | x 1e3 (mN) |
+| `plots/substrate/depth_mm`, `_/force_mN` | `tissue/substrate` (a membrane's) columns 0, 1 | as a contact's |
+| `plots/<name>/<record>/...` | `tissue/<name>/<record>` (a named layer) | as its record's |
 | `plots/path/distance_mm` | `task/path_distance` | x 1e3 (mm; by the writer, `PATH_OUTPUTS`) |
 | `plots/clearance/shaft_mm` | `controller/clearance` | x 1e3 (mm) |
 | `plots/teleop/master_mm` | `master/position` | x 1e3 (mm, 3 columns) |
@@ -26,7 +28,8 @@ row is too costly for the loop.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import dataclasses
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,17 +124,41 @@ TELEOP = (
         ("|master - slave| [um]",),
     ),
 )
-# The tissue's record -> its plots (a session has one tissue, or none).
-TISSUE_PLOTS = {"tissue/peel": PEEL, "tissue/contact": CONTACT}
+# A tissue's record -> its plots: `tissue/<record>` (or `tissue/<name>/<record>`) -> the
+# plots above under `plots/<record>/` (or `plots/<name>/<record>/`); a substrate's as a contact's.
+TISSUE_PLOTS = {"peel": PEEL, "contact": CONTACT, "substrate": CONTACT}
 
 
-def plot_channels(tissue_channel: str | None, clearance: bool, teleop: bool) -> tuple[PlotChannel, ...]:
-    """The plots the loop's process derives: the force norms and the limit always; the tissue's
-    own record's (`tissue_channel`); the clearance's with anatomy boundaries; the master's and
-    the gap in teleoperation (a guided path's: `PATH_OUTPUTS`, by the writer)."""
+def tissue_plots(channel: str) -> tuple[PlotChannel, ...]:
+    """The plots of the tissue record at `channel` (none for a record without plots)."""
+    record = channel.rsplit("/", 1)[-1]
+    template = TISSUE_PLOTS.get(record, ())
+    if channel == f"tissue/{record}" and record != "substrate":
+        return template  # today's one tissue: the names as before layers
+    stem = "plots/" + channel.removeprefix("tissue/")
+    return tuple(
+        PlotChannel(
+            f"{stem}/{plot.entity.rsplit('/', 1)[-1]}",
+            tuple(dataclasses.replace(series, source=channel) for series in plot.series),
+            plot.factor,
+            plot.names,
+        )
+        for plot in template
+    )
+
+
+def plot_channels(
+    tissue_channels: Sequence[str] | str | None, clearance: bool, teleop: bool
+) -> tuple[PlotChannel, ...]:
+    """The plots the loop's process derives: the force norms and the limit always; each tissue
+    record's (`tissue_channels`, the trace entities of the session's tissues: one, or None for
+    none, as before layers); the clearance's with anatomy boundaries; the master's and the gap
+    in teleoperation (a guided path's: `PATH_OUTPUTS`, by the writer)."""
+    if tissue_channels is None or isinstance(tissue_channels, str):
+        tissue_channels = () if tissue_channels is None else (tissue_channels,)
     return (
         FORCE,
-        *TISSUE_PLOTS.get(tissue_channel or "", ()),
+        *(plot for channel in tissue_channels for plot in tissue_plots(channel)),
         *(CLEARANCE if clearance else ()),
         *(TELEOP if teleop else ()),
     )

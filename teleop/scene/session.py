@@ -34,7 +34,8 @@ class SessionScene:
         self.joints = trace.channel(JOINTS, robot.dof, every=self.every)
         items = static.frame_items(config.sim.tool.shaft_length)
         items += static.phantom_items(session.phantom)
-        items += static.tissue_items(config.sim.tissue)
+        for spec in config.sim.tissues:
+            items += static.tissue_items(spec)
         items += static.constraint_items(session.controller.constraints, session.phantom)
         send_static(trace, items, self.moving(session))
 
@@ -55,14 +56,14 @@ class SessionScene:
                 {"urdf": str(urdf_file(robot.urdf)), "joints": list(robot.joint_names)},
             ),
         ]
-        tissue = session.tissue
-        if tissue is not None:
+        if session.tissues:  # the sum of the layers' forces
             entities.append(Moving("world/tissue/force", "arrow", ("tip/position", "tissue/force"), every))
-        if isinstance(tissue, PeelableMembrane):
-            path = front_params(tissue.path)
-            channels = ("tip/position", tissue.channel)
-            entities.append(Moving("world/tissue/membrane/flap", "flap", channels, every, path))
-            entities.append(Moving("world/tissue/membrane/peeled", "peeled", (tissue.channel,), every, path))
+        for tissue in session.tissues:
+            if isinstance(tissue, PeelableMembrane):
+                path, where = front_params(tissue.path), static.tissue_entity(tissue.name, "membrane")
+                channels = ("tip/position", tissue.channel)
+                entities.append(Moving(f"{where}/flap", "flap", channels, every, path))
+                entities.append(Moving(f"{where}/peeled", "peeled", (tissue.channel,), every, path))
         return entities
 
     def record(self, k: int, row: int, q: np.ndarray) -> None:

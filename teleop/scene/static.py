@@ -54,24 +54,33 @@ def phantom_items(geometry: dict[str, np.ndarray] | None) -> list[Item]:
     return items
 
 
+def tissue_entity(name: str | None, part: str) -> str:
+    """A tissue's scene entity: `world/tissue/<part>`, or `world/tissue/<name>/<part>` named."""
+    return f"world/tissue/{part}" if name is None else f"world/tissue/{name}/{part}"
+
+
 def tissue_items(spec) -> list[Item]:
-    """A slab's surface patch, a sphere, or a membrane's path and region (`sims.config` specs)."""
+    """A slab's surface patch, a sphere, or a membrane's path and region and its substrate's
+    patch (`sims.config` specs), under the entry's name if it has one."""
     from sims.config import MembraneSpec, SlabSpec, SphereSpec
 
+    name = spec.name
     if isinstance(spec, SlabSpec):
-        corners, triangles = shapes.plane_patch(spec.point, spec.normal, PLANE_HALF)
-        return [
-            (
-                "world/tissue/surface",
-                (mesh(corners, triangles, TISSUE), strips([shapes.closed(corners)], TISSUE)),
-            )
-        ]
+        return [(tissue_entity(name, "surface"), _plane(spec.point, spec.normal))]
     if isinstance(spec, SphereSpec):
         sphere = rr.Ellipsoids3D(centers=[spec.center], half_sizes=[[spec.radius] * 3], colors=[TISSUE])
-        return [("world/tissue/surface", (sphere,))]
+        return [(tissue_entity(name, "surface"), (sphere,))]
     if isinstance(spec, MembraneSpec):
-        return membrane_items(spec)
+        items = membrane_items(spec)
+        if spec.substrate is not None:
+            items.append((tissue_entity(name, "substrate"), _plane(spec.path.start, spec.substrate.normal)))
+        return items
     return []
+
+
+def _plane(point: np.ndarray, normal: np.ndarray) -> tuple:
+    corners, triangles = shapes.plane_patch(point, normal, PLANE_HALF)
+    return (mesh(corners, triangles, TISSUE), strips([shapes.closed(corners)], TISSUE))
 
 
 def membrane_items(spec) -> list[Item]:
@@ -93,9 +102,10 @@ def membrane_items(spec) -> list[Item]:
         triangles = [[i, i + 1, count + 1 + i] for i in range(count)]
         triangles += [[i + 1, count + 2 + i, count + 1 + i] for i in range(count)]
         region = mesh(np.vstack((inner, outer)), triangles, TISSUE)
+    where = tissue_entity(spec.name, "membrane")
     return [
-        ("world/tissue/membrane/path", (strips([line], PATH, 0.0001),)),
-        ("world/tissue/membrane/region", (region,)),
+        (f"{where}/path", (strips([line], PATH, 0.0001),)),
+        (f"{where}/region", (region,)),
     ]
 
 

@@ -83,8 +83,9 @@ class Session:
     def _record(self, config: SessionConfig) -> None:
         """The trace's channels, their derivations per chunk and the 3D scene (a failure here is
         a set-up failure too, with its event in the trace)."""
-        self.trace.names.update(series_names(self.tissue))
-        self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries)))
+        self.trace.names.update(series_names(self.tissues))
+        colliding = self.slave.phantom_body is not None
+        self.frame = self.trace.frame(frame_layout(self.tissues, bool(self.boundaries), colliding))
         self.channels = {"scaling/force_limit": self.trace.channel("scaling/force_limit", 1)}
         limit = config.scaling.limit
         self.derived = ChunkDerivation(self.trace, limit.f_max if limit else None, self.supervisor)
@@ -97,8 +98,8 @@ class Session:
     def _plot_channels(self, config: SessionConfig) -> None:
         """The layout's plot channels (teleop/plot_channels.py), in a ring of their own, derived
         after the force limit they read."""
-        tissue = None if self.tissue is None else self.tissue.channel
-        plots = plot_channels(tissue, bool(self.boundaries), config.mode == "teleop")
+        records = tuple(tissue.channel for tissue in self.tissues)
+        plots = plot_channels(records, bool(self.boundaries), config.mode == "teleop")
         self.trace.frame(tuple((plot.entity, plot.width) for plot in plots))
         self.trace.names.update({plot.entity: list(plot.names) for plot in plots})
         self.trace.on_chunk(PlotDerivation(plots, self.trace.channels))
@@ -141,6 +142,6 @@ class Session:
         self.boundaries = tuple(c for c in constraints if c.measures_clearance)
         self.paths = self._task_paths(config, constraints)
         self.speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
-        self.tissue = self.slave.tissue
+        self.tissues = self.slave.tissues  # their forces add on the tip; each records its own channel
         self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model
         self.physics_steps = 0  # counted when the run ends

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from sims.tissue import Tissue
 from teleop.controller import SolveStatus
 
@@ -25,16 +27,20 @@ FRAME = (
 )
 
 
-def frame_layout(tissue: Tissue | None, boundaries: bool) -> tuple[tuple[str, int], ...]:
-    """FRAME, then the tissue's own record (its channel and width; no tissue, no record), then
-    the clearance to the anatomy when the controller has boundaries that measure it."""
-    tissue_record = () if tissue is None else ((tissue.channel, len(tissue.labels)),)
+def frame_layout(
+    tissues: Sequence[Tissue], boundaries: bool, phantom_contact: bool = False
+) -> tuple[tuple[str, int], ...]:
+    """FRAME, then each tissue's own record in the session's order (its channel and width; no
+    tissue, no record), then the clearance to the anatomy when the controller has boundaries
+    that measure it, then the phantom's contact forces when it collides."""
+    records = tuple((tissue.channel, len(tissue.labels)) for tissue in tissues)
     clearance = (("controller/clearance", 1),) if boundaries else ()
-    return (*FRAME, *tissue_record, *clearance)
+    contact = (("phantom/contact", 2),) if phantom_contact else ()
+    return (*FRAME, *records, *clearance, *contact)
 
 
-def series_names(tissue: Tissue | None) -> dict[str, list[str]]:
-    return SERIES_NAMES if tissue is None else {**SERIES_NAMES, tissue.channel: list(tissue.labels)}
+def series_names(tissues: Sequence[Tissue]) -> dict[str, list[str]]:
+    return {**SERIES_NAMES, **{tissue.channel: list(tissue.labels) for tissue in tissues}}
 
 
 # Teleoperation's every-tick channels, likewise in one buffer (`TeleopPipeline.record_master`).
@@ -64,6 +70,7 @@ SERIES_NAMES = {
     "master/passivity_energy": ["E [J]"],
     "master/passivity_damping": ["alpha [N s/m]"],
     "controller/clearance": ["shaft to anatomy [m]"],
+    "phantom/contact": ["on the tip bead [N] (tip sensor)", "on shaft and handle [N] (handle sensor only)"],
     "task/path_distance": ["tip to path [m]"],
 }
 STATUS_CODE = {SolveStatus.OPTIMAL: 0.0, SolveStatus.RELAXED: 1.0, SolveStatus.HELD: 2.0}

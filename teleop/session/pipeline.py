@@ -46,11 +46,14 @@ class Pipeline:
         dof = session.model.nv  # dq is a tangent vector
         self.solution = ControlSolution(np.zeros(dof), np.zeros(dof), SolveStatus.OPTIMAL, 0.0, 0.0)
         self.twist_values: tuple[float, ...] = (0.0,) * 6
-        self.tissue = session.tissue
-        self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
-        self.faults_seen = 0  # the tissue's failures (tears) already reported
+        self.tissues = session.tissues
+        self.tissue_state: tuple[float, ...] = self._tissue_states()
+        self.faults_seen = [0] * len(self.tissues)  # each tissue's failures (tears) already reported
         self.boundaries = session.boundaries
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
+        self.colliding = self.slave.phantom_body is not None  # a phantom in the physics
+        self.contact_row: tuple[float, ...] = (0.0, 0.0) if self.colliding else ()
+        self.phantom_contacts = 0  # episodes of the phantom's walls pushing on the tool
         self._target = Targets(tip=self.target_tip)  # the tip target updated in place
         self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
 
@@ -122,12 +125,16 @@ class Pipeline:
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:
         """The tick's row of every-tick channels (in the order of `channels.frame_layout`)."""
         session = self.session
-        tissue = self.tissue
-        if tissue is not None:
-            self.tissue_state = tissue.state()
-            if tissue.faults > self.faults_seen:
-                self.faults_seen = tissue.faults
-                session.trace.event(k, tissue.fault_text(), "ERROR")
+        if self.tissues:
+            self.tissue_state = self._tissue_states()
+            seen = self.faults_seen
+            for i, tissue in enumerate(self.tissues):
+                if tissue.faults > seen[i]:
+                    seen[i] = tissue.faults
+                    text = tissue.fault_text()
+                    session.trace.event(k, text if tissue.name is None else f"{tissue.name}: {text}", "ERROR")
+        if self.colliding:
+            self._phantom_contact(k)
         status, solution, slave = self.scaler.status, self.solution, self.slave
         exact = slave.tip_wrench
         session.frame[k % self.rows] = (
@@ -149,8 +156,29 @@ class Pipeline:
             *self.operator.target_xyz,
             *self.tissue_state,
             *self.clearance_row,
+            *self.contact_row,
         )
         session.scene.record(k, k % self.rows, self.q)
+
+    def _phantom_contact(self, k: int) -> None:
+        """The phantom's contact forces on the tool this tick, and an event when its walls start
+        or stop pushing (a WARN: the anatomy touched, on the tip bead or on the shaft)."""
+        was = self.contact_row[0] > 0.0 or self.contact_row[1] > 0.0
+        self.contact_row = on_tip, on_rest = self.slave.phantom_contact()
+        now = on_tip > 0.0 or on_rest > 0.0
+        if now and not was:
+            self.phantom_contacts += 1
+            where = f"{on_tip * 1e3:.3g} mN on the tip bead, {on_rest * 1e3:.3g} mN on shaft and handle"
+            self.session.trace.event(k, f"phantom contact: {where}", "WARN")
+        elif was and not now:
+            self.session.trace.event(k, "phantom contact ended", "INFO")
+
+    def _tissue_states(self) -> tuple[float, ...]:
+        """The tissues' records, one after the other (the frame's order)."""
+        tissues = self.tissues
+        if len(tissues) == 1:
+            return tissues[0].state()
+        return tuple(value for tissue in tissues for value in tissue.state())
 
     def set_target(self, twist: Sequence[float]) -> None:
         """The controller's tip target: the twist (6 values, m/s and rad/s) over one controller

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from teleop.admission import Admission, admit, force_loop, loop_period
+from teleop.admission import Admission, admit, force_loops, loop_period
 from teleop.session.build import Session, build_session
 from teleop.session.config import TICK_S, SessionConfig, SessionConfigError
 from teleop.session.cooperative import CooperativePipeline
@@ -126,7 +126,7 @@ def _admission(config: SessionConfig, unchecked: bool) -> Admission:
     if limit is not None:
         speed = (
             limit.spring_speed
-            or force_loop(config).largest_spring_speed(limit.f_spring)
+            or min(loop.largest_spring_speed(limit.f_spring) for loop in force_loops(config))
             or config.sim.max_tip_speed
         )
         speed = min(speed, config.sim.max_tip_speed)

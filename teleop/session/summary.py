@@ -14,7 +14,7 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
     """The figures of a run of `tick` ticks that took `wall` s: what it simulated, the peak true
     tissue force, the limit and how close the sensed force came to it, the faults, the safety
     events and violations, the tissue's own figures, the wall time per stage."""
-    config, supervisor, tissue = session.config, session.supervisor, session.tissue
+    config, supervisor = session.config, session.supervisor
     peak = float(session.derived.peak_force) if tick else 0.0  # over every chunk written
     limit, watched, margin = config.scaling.limit, supervisor.f_max, session.admission.gain_margin
     log = supervisor.log
@@ -30,9 +30,10 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "max_tracking_error_m": pipeline.max_tracking_error(),
         "spring_speed_m_s": session.admission.spring_speed,
         "force_loop_gain_margin": None if margin is None else round(margin, 3),
-        "tears": None,  # null unless the tissue can tear or peel: a slab reports none, not 0
-        "peeled_length_m": None,
-        **(tissue.summary() if tissue is not None else {}),
+        **tissue_figures(session.tissues),
+        # the largest contact force of a phantom in the physics on the tip bead (which the tip
+        # sensor measures) and on the shaft and handle (the handle sensor's only); null: none
+        **_phantom_figures(session.slave, pipeline),
         # the phantom as the controller knew it (sim.registration): null without a registration
         "registration_fre_m": None,
         "registration_tre_rms_m": None,
@@ -54,4 +55,31 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
             "cpu_s": round(session.trace.writer_cpu_s, 3),
             "peak_rss_mb": round(session.trace.writer_peak_rss_mb, 1),
         },
+    }
+
+
+def tissue_figures(tissues) -> dict[str, Any]:
+    """Each tissue's own figures (a named one's prefixed `<name>_`), and `tears`: every tissue's
+    that can tear, added (null unless one can tear or peel: a slab reports none, not 0), with
+    `peeled_length_m` the unnamed membrane's (null without one)."""
+    figures: dict[str, Any] = {"tears": None, "peeled_length_m": None}
+    tears = None
+    for tissue in tissues:
+        own = tissue.summary()
+        if "tears" in own:
+            tears = (tears or 0) + own["tears"]
+        figures.update(tissue.named_summary())
+    figures["tears"] = tears
+    return figures
+
+
+def _phantom_figures(slave, pipeline: Pipeline) -> dict[str, float | None]:
+    """The colliding phantom's largest contact forces (N) and its contact episodes (events)."""
+    if slave.phantom_body is None:
+        return {"phantom_peak_tip_force_n": None, "phantom_peak_tool_force_n": None, "phantom_contacts": None}
+    on_tip, on_rest = slave.phantom_peak
+    return {
+        "phantom_peak_tip_force_n": on_tip,
+        "phantom_peak_tool_force_n": on_rest,
+        "phantom_contacts": pipeline.phantom_contacts,
     }
