@@ -280,8 +280,16 @@ def test_sinus_walls_hold_the_shaft_off(tmp_path: Path) -> None:
     from core.mesh import MeshQuery, TriangleMesh
 
     config = load_session(ROOT / "configs" / "sessions" / "sinus_forbidden_region.yaml")
+    assert config.sim.phantom.collide and config.sim.phantom.port is not None  # the walls push back
     record: dict = {}
-    run_session(config, tmp_path / "sinus.rrd", record=record)
+    summary = run_session(config, tmp_path / "sinus.rrd", record=record)
+    assert not any(summary["faults"].values()) and summary["safety_events"] == 0
+    assert summary["controller_failures"] == 0
+    # The controller kept the shaft off the walls: the physics' walls never had to push
+    # (tests/test_phantom_collision.py: they do when the tool is driven into them).
+    assert np.all(record["phantom/contact"] == 0.0)
+    assert summary["phantom_peak_tip_force_n"] == 0.0 and summary["phantom_peak_tool_force_n"] == 0.0
+    assert summary["phantom_contacts"] == 0  # no contact event either
     geometry = config.sim.phantom_geometry()
     surface = MeshQuery(TriangleMesh(geometry["vertices"], geometry["triangles"]))
     signed = [surface.signed_distance(tip) for tip in record["tip/position"][::10]]
