@@ -78,6 +78,7 @@ class FreehandTool:
             flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
         )
         client.enableJointForceTorqueSensor(self.body, _TIP, True)
+        self.tip_link = _TIP  # a link's index is its parent joint's (contacts on the bead)
         self.mass = tool_mass(tool)
         self.grip = Grip(grip or GripParams(), self.mass, -GRAVITY[2], HELD_DOWN)
         # The tool's centre of mass below the grip (the handle's), along the tool z axis.

@@ -86,10 +86,11 @@ class Session:
     def _record(self, config: SessionConfig) -> None:
         """The trace's channels, their derivations per chunk and the 3D scene (a failure here is
         a set-up failure too, with its event in the trace)."""
-        self.trace.names.update(series_names(self.tissue))
+        self.trace.names.update(series_names(self.tissues))
         # Without a controller, none of its channels (nor the scaler's twist and factors).
         base = FRAME if self.controller is not None else FREEHAND_FRAME
-        self.frame = self.trace.frame(frame_layout(self.tissue, bool(self.boundaries), base))
+        colliding = self.slave.phantom_body is not None
+        self.frame = self.trace.frame(frame_layout(self.tissues, bool(self.boundaries), colliding, base))
         self.channels = {"scaling/force_limit": self.trace.channel("scaling/force_limit", 1)}
         limit = config.limit
         self.derived = ChunkDerivation(self.trace, limit.f_max if limit else None, self.supervisor)
@@ -102,8 +103,8 @@ class Session:
     def _plot_channels(self, config: SessionConfig) -> None:
         """The layout's plot channels (teleop/plot_channels.py), in a ring of their own, derived
         after the force limit they read."""
-        tissue = None if self.tissue is None else self.tissue.channel
-        plots = plot_channels(tissue, bool(self.boundaries), config.mode == "teleop")
+        records = tuple(tissue.channel for tissue in self.tissues)
+        plots = plot_channels(records, bool(self.boundaries), config.mode == "teleop")
         self.trace.frame(tuple((plot.entity, plot.width) for plot in plots))
         self.trace.names.update({plot.entity: list(plot.names) for plot in plots})
         self.trace.on_chunk(PlotDerivation(plots, self.trace.channels))
@@ -144,7 +145,7 @@ class Session:
         self.control_dt = TICK_S * config.control_every
         self.phantom = sim.phantom_geometry()  # once, the true one: the physics' and the scene's
         self.registered = sim.known_phantom(self.phantom)  # what the controller knows, if registered
-        self.tissue = self.slave.tissue
+        self.tissues = self.slave.tissues  # their forces add on the tip; each records its own channel
         self.physics_steps = 0  # counted when the run ends
         self.controller = self.model = self.speed = None  # no robot: nothing commands the tool
         if config.controller is not None:

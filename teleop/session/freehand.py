@@ -86,4 +86,5 @@ class FreehandPipeline(Pipeline):
             *tip_quaternion,
             *self.operator.target_xyz,
             *self.tissue_state,
+            *self.contact_row,
         )

@@ -32,9 +32,12 @@ class Pipeline:
         self.substeps = config.physics_substeps
         self.watch = Stopwatch()
         self.failures: int | None = None  # controller cycles that were not optimal (None: no controller)
-        self.tissue = session.tissue
-        self.tissue_state: tuple[float, ...] = () if self.tissue is None else self.tissue.state()
-        self.faults_seen = 0  # the tissue's failures (tears) already reported
+        self.tissues = session.tissues
+        self.tissue_state: tuple[float, ...] = self._tissue_states()
+        self.faults_seen = [0] * len(self.tissues)  # each tissue's failures (tears) already reported
+        self.colliding = self.slave.phantom_body is not None  # a phantom in the physics
+        self.contact_row: tuple[float, ...] = (0.0, 0.0) if self.colliding else ()
+        self.phantom_contacts = 0  # episodes of the phantom's walls pushing on the tool
         self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
 
     def tick(self, k: int) -> None:
@@ -60,13 +63,38 @@ class Pipeline:
             self.slave.step(handle_wrench)
 
     def record_tissue(self, k: int) -> None:
-        """The tissue's record of this tick, and an event for each new failure (a tear)."""
-        tissue = self.tissue
-        if tissue is not None:
-            self.tissue_state = tissue.state()
-            if tissue.faults > self.faults_seen:
-                self.faults_seen = tissue.faults
-                self.session.trace.event(k, tissue.fault_text(), "ERROR")
+        """The tissues' records of this tick, an event for each new failure (a tear), and the
+        phantom's contact forces when it collides."""
+        if self.tissues:
+            self.tissue_state = self._tissue_states()
+            seen = self.faults_seen
+            for i, tissue in enumerate(self.tissues):
+                if tissue.faults > seen[i]:
+                    seen[i] = tissue.faults
+                    text = tissue.fault_text()
+                    self.session.trace.event(k, text if tissue.name is None else f"{tissue.name}: {text}", "ERROR")
+        if self.colliding:
+            self._phantom_contact(k)
+
+    def _phantom_contact(self, k: int) -> None:
+        """The phantom's contact forces on the tool this tick, and an event when its walls start
+        or stop pushing (a WARN: the anatomy touched, on the tip bead or on the shaft)."""
+        was = self.contact_row[0] > 0.0 or self.contact_row[1] > 0.0
+        self.contact_row = on_tip, on_rest = self.slave.phantom_contact()
+        now = on_tip > 0.0 or on_rest > 0.0
+        if now and not was:
+            self.phantom_contacts += 1
+            where = f"{on_tip * 1e3:.3g} mN on the tip bead, {on_rest * 1e3:.3g} mN on shaft and handle"
+            self.session.trace.event(k, f"phantom contact: {where}", "WARN")
+        elif was and not now:
+            self.session.trace.event(k, "phantom contact ended", "INFO")
+
+    def _tissue_states(self) -> tuple[float, ...]:
+        """The tissues' records, one after the other (the frame's order)."""
+        tissues = self.tissues
+        if len(tissues) == 1:
+            return tissues[0].state()
+        return tuple(value for tissue in tissues for value in tissue.state())
 
 
 class RobotPipeline(Pipeline):
@@ -166,6 +194,7 @@ class RobotPipeline(Pipeline):
             *self.operator.target_xyz,
             *self.tissue_state,
             *self.clearance_row,
+            *self.contact_row,
         )
         session.scene.record(k, k % self.rows, self.q)
 
