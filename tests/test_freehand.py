@@ -21,6 +21,7 @@ from sims.grip import GripParams, rotation_error, rotation_error_reference, samp
 from sims.operator import HandParams, ScriptedOperator, Segment
 from sims.sensor import SensorModel, SensorParams
 from sims.slave import SlaveSide
+from sims.tissue import Tissue
 from sims.urdf import DEFAULT_TOOL
 from sims.world import World
 from teleop.session import load_session, run_session
@@ -30,7 +31,7 @@ G = 9.81
 STILL = HandParams(tremor_amplitude=0.0, reaction_delay=0.0)  # a hand that only holds
 
 
-class ConstantForce:
+class ConstantForce(Tissue):
     """A tissue stub: the same force on the tool (N, world) wherever the tip is."""
 
     def __init__(self, force: tuple[float, float, float]) -> None:
