@@ -1,133 +1,101 @@
-"""A scripted operator: jerk-limited hand targets (ruckig), a hand impedance, tremor, delay.
+"""A human operator: a plan, a hand that looks at the tip and corrects what it sees, tremor,
+drift and a force ceiling (docs/operator.md has the equations and every default's source).
 
-The hand pulls the handle it holds toward its target with a spring and damper, so forces the
-device or robot renders push the hand off its intent as a real hand would be. Targets come
-from a script of segments chained state to state with ruckig (intermediate waypoints need the
-cloud API: docs/references.md, "Libraries"). Physiological tremor is band-limited to 8-12 Hz (a sum of seeded
-sinusoids in the band); the reaction delay shifts the target by a fixed number of ticks.
+Every tick, with r(t) the plan (sims/plan.py), p the handle and y the tip (the same frame):
+
+  seen tip      y_s(t) = y(t - tau_v)                        (visual delay tau_v)
+  seen error    e(t)   = r(t - tau_v) - y_s(t)               (the error of tau_v ago)
+  correction    c(t + dt) = c(t) + dt sat(K e(t), v_c)       (gain K, norm at most v_c)
+  hand point    h(t)   = r(t - tau_r) + c(t) + n_tremor(t) + n_drift(t)   (reaction delay tau_r)
+  hand force    F      = k (h - p) + b (r_dot(t - tau_r) + c_dot - p_dot) + F_push
+                F     <- F min(1, F_max / |F|)               (the force ceiling, counted)
+
+The correction is an integrator on the seen error: a constant disturbance (the tool held back,
+the hand's own drift, the admittance's lag behind a moving plan) is driven out, which an open
+loop (K = 0) leaves in. With a unit plant the loop is McRuer's crossover model, K e^(-s tau_v) /
+s (docs/operator.md, "Closed loop"). While the ceiling binds, and while the hand is off the
+handle or clutching, c does not integrate (no wind-up). The speed-accuracy rule slows a path's
+progress by 1 / (1 + |e| / accuracy) (Fitts-like; `speed_accuracy: false` switches it off).
+
+The pipelines call `step(handle_position, handle_velocity, tip_position)` every tick (floats or
+arrays); without `tip_position` the hand looks at the handle itself.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
 
 import numpy as np
-from ruckig import InputParameter, OutputParameter, Result, Ruckig
 
-from core import schema as js
-from core.checks import bounded, check_bounds
-from core.config import Kinds, Reader
-from sims.errors import SimError
+from sims.hand import PUSH_N, REACH_M, SEGMENT_S, SPEED_M_S, HandParams
+from sims.hand_noise import Drift, Tremor
+from sims.plan import Plan
+from sims.script import (
+    MOVES,
+    PATHS,
+    SEGMENTS,
+    Script,
+    ScriptStep,
+    Segment,
+    parse_script,
+    read_script,
+    script_schema,
+)
 
 Vec3 = tuple[float, float, float]
 _NO_WRENCH = (0.0,) * 6
+_NOISE_STREAM = 0x4F50  # the operator's random stream, apart from the session's others
 
 
-# What a script may ask of a hand (docs/safety.md, "Input bounds"): farther, faster, longer or
-# harder than this is a typo, not an experiment, and the trajectory generator fails on it.
-REACH_M = 2.0  # any coordinate or displacement (m)
-SPEED_M_S = 10.0  # a move's speed (m/s)
-SEGMENT_S = 86400.0  # a segment's duration (s)
-PUSH_N = 100.0  # a push's force per axis (N)
-
-
-@dataclass(frozen=True)
-class HandParams:
-    """stiffness (N/m) and damping (N s/m) of the hand holding the handle; tremor_amplitude (m,
-    per axis, RMS) in the 8-12 Hz band; reaction_delay (s); jerk-limited target motion:
-    max_velocity (m/s), max_acceleration (m/s^2), max_jerk (m/s^3)."""
-
-    stiffness: float = bounded(200.0, low=0.0, high=1e4, unit="N/m")
-    damping: float = bounded(5.0, low=0.0, high=1e3, unit="N s/m")
-    tremor_amplitude: float = bounded(2e-5, low=0.0, high=1e-3, unit="m")
-    reaction_delay: float = bounded(0.05, low=0.0, high=2.0, unit="s")
-    max_velocity: float = bounded(0.005, low=0.0, strict=True, high=SPEED_M_S, unit="m/s")
-    max_acceleration: float = bounded(0.05, low=0.0, strict=True, high=1e3, unit="m/s^2")
-    max_jerk: float = bounded(1.0, low=0.0, strict=True, high=1e6, unit="m/s^3")
-
-    def __post_init__(self) -> None:
-        # Upper bounds an order of magnitude past any human hand (docs/safety.md, "Input
-        # bounds"): beyond them a number is a typo, and 1e308 N/m overflows the spring to NaN.
-        check_bounds(self, "operator.hand", error=SimError)
-
-
-@dataclass(frozen=True)
-class Segment:
-    """One step of the script: `move` (to target, m, at up to speed m/s), `hold` (duration s),
-    `push` (add force N for duration s while holding), `release` (let go for duration s),
-    `clutch` (press the clutch for duration s while holding)."""
-
-    kind: str
-    target: np.ndarray | None = None
-    speed: float | None = None
-    duration: float = 0.0
-    force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+def _floats(value: np.ndarray | Vec3) -> Vec3:
+    return value.tolist() if isinstance(value, np.ndarray) else value
 
 
 class ScriptedOperator:
     def __init__(
         self, script: list[Segment], start: np.ndarray, params: HandParams, seed: int, dt: float = 0.001
     ) -> None:
-        if not script:
-            raise SimError("operator.script: expected at least one segment")
-        self.script, self.params, self.dt = list(script), params, dt
-        self._otg = Ruckig(3, dt)
-        self._input, self._output = InputParameter(3), OutputParameter(3)
-        start = np.asarray(start, dtype=float)
-        self._input.current_position = start.tolist()
-        self._input.current_velocity = [0.0, 0.0, 0.0]
-        self._input.current_acceleration = [0.0, 0.0, 0.0]
-        self._target = tuple(start.tolist())
-        self._target_velocity = (0.0, 0.0, 0.0)
-        rng = np.random.default_rng(seed)
-        # Tremor: 6 sinusoids per axis, 8-12 Hz, random phases; scaled to the RMS asked for.
-        self._tremor_frequency = rng.uniform(8.0, 12.0, size=(6, 3))
-        self._tremor_phase = rng.uniform(0.0, 2 * np.pi, size=(6, 3))
-        self._tremor_gain = params.tremor_amplitude * math.sqrt(2.0 / 6.0)
-        self._tremor_block: list[list[float]] = []
-        self._tremor_index = 0
-        delay = round(params.reaction_delay / dt)
-        at_rest = (tuple(start.tolist()), (0.0, 0.0, 0.0))
-        self._delayed: deque[tuple[tuple[float, ...], tuple[float, ...]]] = deque(
-            [at_rest] * (delay + 1), maxlen=delay + 1
+        self.params, self.dt = params, dt
+        self.plan = Plan(script, start, params, dt)
+        rng = np.random.default_rng([_NOISE_STREAM, seed])
+        self._tremor = Tremor(params.tremor_amplitude, dt, np.random.default_rng(rng.integers(2**63)))
+        self._drift = Drift(
+            params.drift_sigma, params.drift_time_constant, dt, np.random.default_rng(rng.integers(2**63))
         )
-        self._segment, self._segment_start, self._ticks = 0, 0, 0
-        self._begin_segment()
+        here = self.plan.position
+        self.visual_ticks = round(params.visual_delay / dt)
+        # (plan, tip) pairs: the seen one is the oldest, visual_ticks old
+        self._view: deque[tuple[Vec3, Vec3]] = deque(
+            [(here, here)] * (self.visual_ticks + 1), maxlen=self.visual_ticks + 1
+        )
+        reaction = round(params.reaction_delay / dt)
+        self._reaction: deque[tuple[Vec3, Vec3]] = deque(
+            [(here, (0.0, 0.0, 0.0))] * (reaction + 1), maxlen=reaction + 1
+        )
+        self.correction: list[float] = [0.0, 0.0, 0.0]  # c (m)
+        self.correction_rate: Vec3 = (0.0, 0.0, 0.0)  # c_dot (m/s)
+        self.seen_tip: Vec3 = here
+        self.seen_error = 0.0  # |e| (m)
+        self.slow = 1.0  # the speed-accuracy factor of this tick
+        self.ceiling_ticks = 0  # ticks the force ceiling bound
+        self.ceiling_episodes = 0  # runs of such ticks
+        self.ceiling_bound = False
+        self._target: Vec3 = here
         self.clutch = False
         self.holding = True
-        self.finished = False
 
-    def _begin_segment(self) -> None:
-        self._segment_start = self._ticks
-        segment = self.script[self._segment]
-        if segment.kind == "move":
-            speed = segment.speed or self.params.max_velocity
-            self._input.target_position = segment.target.tolist()
-            self._input.target_velocity = [0.0, 0.0, 0.0]
-            self._input.target_acceleration = [0.0, 0.0, 0.0]
-            self._input.max_velocity = [min(speed, self.params.max_velocity)] * 3
-            self._input.max_acceleration = [self.params.max_acceleration] * 3
-            self._input.max_jerk = [self.params.max_jerk] * 3
+    @property
+    def finished(self) -> bool:
+        return self.plan.finished
 
-    def _advance_target(self) -> bool:
-        """Move the intended target one tick; True when the segment is over."""
-        segment = self.script[self._segment]
-        if segment.kind == "move":
-            result = self._otg.update(self._input, self._output)
-            if result not in (Result.Working, Result.Finished):
-                raise SimError(f"operator.script[{self._segment}]: ruckig failed with {result}")
-            self._target = tuple(self._output.new_position)
-            self._target_velocity = tuple(self._output.new_velocity)
-            self._output.pass_to_input(self._input)
-            return result == Result.Finished
-        self._target_velocity = (0.0, 0.0, 0.0)
-        return (self._ticks - self._segment_start) * self.dt >= segment.duration
+    @property
+    def segment(self) -> Segment:
+        return self.plan.segment
 
     @property
     def target(self) -> np.ndarray:
-        """The intended hand position now (m, world), before delay and tremor."""
+        """The hand's intended point now (m), before tremor and drift: r(t - tau_r) + c."""
         return np.array(self._target)
 
     @property
@@ -135,210 +103,95 @@ class ScriptedOperator:
         """`target` as 3 floats."""
         return self._target
 
-    @property
-    def target_velocity(self) -> np.ndarray:
-        return np.array(self._target_velocity)
-
-    def _tremor(self) -> list[float]:
-        """The tremor displacement (m, 3) at the current tick, evaluated 1024 ticks at a time."""
-        if self._tremor_index == len(self._tremor_block):
-            first = self._ticks
-            t = (first + np.arange(1024))[:, None, None] * self.dt
-            phases = 2 * np.pi * self._tremor_frequency * t + self._tremor_phase
-            self._tremor_block = (self._tremor_gain * np.sin(phases).sum(axis=1)).tolist()
-            self._tremor_index = 0
-        value = self._tremor_block[self._tremor_index]
-        self._tremor_index += 1
-        return value
-
-    @property
-    def segment(self) -> Segment:
-        return self.script[min(self._segment, len(self.script) - 1)]
-
     def step(
-        self, handle_position: np.ndarray | Vec3, handle_velocity: np.ndarray | Vec3
+        self,
+        handle_position: np.ndarray | Vec3,
+        handle_velocity: np.ndarray | Vec3,
+        tip_position: np.ndarray | Vec3 | None = None,
     ) -> tuple[float, ...]:
-        """The hand's wrench on the handle this tick (6 floats), world frame, N and N m, from
-        the handle's position (m) and velocity (m/s), arrays or floats."""
-        if not self.finished and self._advance_target():
-            if self._segment + 1 < len(self.script):
-                self._segment += 1
-                self._begin_segment()
-            else:
-                self.finished = True
-        self._ticks += 1
-        segment = self.segment
+        """The hand's wrench on the handle this tick (6 floats, N and N m, the handle's frame),
+        from the handle's position (m) and velocity (m/s) and the tip's position (m) the eye
+        looks at (None: the handle's)."""
+        handle = _floats(handle_position)
+        self._look(handle if tip_position is None else _floats(tip_position))
+        plan = self.plan
+        plan.advance(self.slow, self.seen_tip)
+        segment = plan.segment
         self.clutch = segment.kind == "clutch"
         self.holding = segment.kind != "release"
-        self._delayed.append((self._target, self._target_velocity))
-        (tx, ty, tz), (ux, uy, uz) = self._delayed[0]
-        ex, ey, ez = self._tremor()
+        self._reaction.append((plan.position, plan.velocity))
+        (rx, ry, rz), (ux, uy, uz) = self._reaction[0]
+        (cx, cy, cz), (wx, wy, wz) = self.correction, self.correction_rate
+        self._target = (rx + cx, ry + cy, rz + cz)
+        (ax, ay, az), (dx, dy, dz) = self._tremor.next(), self._drift.next()
         if not self.holding:
+            self.ceiling_bound = False
             return _NO_WRENCH
-        k, c = self.params.stiffness, self.params.damping
-        px, py, pz = handle_position.tolist() if isinstance(handle_position, np.ndarray) else handle_position
-        vx, vy, vz = handle_velocity.tolist() if isinstance(handle_velocity, np.ndarray) else handle_velocity
-        fx = k * (tx + ex - px) + c * (ux - vx)
-        fy = k * (ty + ey - py) + c * (uy - vy)
-        fz = k * (tz + ez - pz) + c * (uz - vz)
+        k, b = self.params.stiffness, self.params.damping
+        (px, py, pz), (vx, vy, vz) = handle, _floats(handle_velocity)
+        fx = k * (rx + cx + ax + dx - px) + b * (ux + wx - vx)
+        fy = k * (ry + cy + ay + dy - py) + b * (uy + wy - vy)
+        fz = k * (rz + cz + az + dz - pz) + b * (uz + wz - vz)
         if segment.kind == "push":
             gx, gy, gz = segment.force.tolist()
             fx, fy, fz = fx + gx, fy + gy, fz + gz
+        return self._ceiling(fx, fy, fz)
+
+    def _look(self, tip: Vec3) -> None:
+        """What the eye sees this tick (the plan and the tip of tau_v ago), the correction it
+        makes and the speed-accuracy factor."""
+        self._view.append((self.plan.position, tip))
+        (rx, ry, rz), seen = self._view[0]
+        sx, sy, sz = seen
+        ex, ey, ez = rx - sx, ry - sy, rz - sz
+        error = math.sqrt(ex * ex + ey * ey + ez * ez)
+        params = self.params
+        if not math.isfinite(error):  # nothing seen (a non-finite tip): no correction, no slowing
+            self.correction_rate, self.slow = (0.0, 0.0, 0.0), 1.0
+            return
+        self.seen_tip, self.seen_error = seen, error
+        self.slow = 1.0 / (1.0 + error / params.accuracy) if params.speed_accuracy else 1.0
+        kind = self.plan.segment.kind
+        if self.ceiling_bound or kind in ("release", "clutch") or params.correction_gain == 0.0:
+            self.correction_rate = (0.0, 0.0, 0.0)  # no wind-up: the hand is held, off or clutching
+            return
+        gain, rate = params.correction_gain, params.correction_gain * error
+        if rate > params.correction_speed:
+            gain *= params.correction_speed / rate
+        self.correction_rate = (gain * ex, gain * ey, gain * ez)
+        c, dt = self.correction, self.dt
+        c[0] += dt * gain * ex
+        c[1] += dt * gain * ey
+        c[2] += dt * gain * ez
+
+    def _ceiling(self, fx: float, fy: float, fz: float) -> tuple[float, ...]:
+        """The force within the hand's ceiling (norm, direction kept), counted when it binds."""
+        ceiling = self.params.force_ceiling
+        size = math.sqrt(fx * fx + fy * fy + fz * fz)
+        bound = size > ceiling
+        if bound:
+            self.ceiling_ticks += 1
+            self.ceiling_episodes += not self.ceiling_bound
+            scale = ceiling / size
+            fx, fy, fz = fx * scale, fy * scale, fz * scale
+        self.ceiling_bound = bound
         return (fx, fy, fz, 0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
-class ScriptStep:
-    """One entry of the script as written (start-independent): `kind` is its key (hold,
-    move_by, move_to, follow, peel, push, release, clutch); `duration` (s), `force` (N, push),
-    `speed` (m/s, a move's; None: the hand's), `vector` (m: move_by's displacement, move_to's
-    target, peel's direction), `points` (m, follow's path), `distance` (m, peel's)."""
-
-    kind: str
-    duration: float = 0.0
-    force: np.ndarray | None = None
-    speed: float | None = None
-    vector: np.ndarray | None = None
-    points: tuple[np.ndarray, ...] = ()
-    distance: float | None = None
-
-    @property
-    def moves(self) -> bool:
-        return self.kind in MOVES
-
-
-MOVES = ("move_by", "move_to", "follow", "peel")
-
-
-@dataclass(frozen=True)
-class Script:
-    """An operator script, parsed once; `place(start)` chains its moves from a start point."""
-
-    steps: tuple[ScriptStep, ...]
-
-    def place(self, start: np.ndarray) -> list[Segment]:
-        """The segments the operator runs, relative moves resolved from `start` (m, world)."""
-        segments, position = [], np.asarray(start, dtype=float).copy()
-        for step in self.steps:
-            if step.kind in ("hold", "release", "clutch"):
-                segments.append(Segment(step.kind, duration=step.duration))
-                continue
-            if step.kind == "push":
-                segments.append(Segment("push", force=step.force, duration=step.duration))
-                continue
-            if step.kind == "follow":
-                targets = list(step.points)
-            elif step.kind == "peel":
-                direction = step.vector
-                targets = [position + direction / float(np.linalg.norm(direction)) * step.distance]
-            else:
-                targets = [position + step.vector if step.kind == "move_by" else step.vector]
-            for target in targets:
-                position = target
-                segments.append(Segment("move", target=position.copy(), speed=step.speed))
-        return segments
-
-
-def _bounded(reader: Reader, value: object, key: str, bound: float, unit: str) -> np.ndarray:
-    """A 3-vector whose components are within +-bound (unit)."""
-    vector = reader.vector(value, key, unit=unit)
-    if np.max(np.abs(vector)) > bound:
-        raise reader.fail(key, value, f"components within +-{bound:g} {unit}")
-    return vector
-
-
-def _duration(reader: Reader, value: object, key: str) -> float:
-    return reader.number(value, key, minimum=0.0, maximum=SEGMENT_S, unit="s")
-
-
-def _timed(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
-    return ScriptStep(kind, duration=_duration(reader, entry[kind], f"{key}.{kind}"))
-
-
-def _push(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
-    duration = _duration(reader, entry.get("duration", 1.0), f"{key}.duration")
-    return ScriptStep(
-        "push", duration=duration, force=_bounded(reader, entry["push"], f"{key}.push", PUSH_N, "N")
-    )
-
-
-def _move(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
-    speed = entry.get("speed")
-    if speed is not None:
-        speed = reader.number(speed, f"{key}.speed", positive=True, maximum=SPEED_M_S, unit="m/s")
-    value = entry[kind]
-    if kind == "follow":
-        points = reader.sequence(value, f"{key}.follow", "[x, y, z] points", empty=False)
-        targets = tuple(_bounded(reader, p, f"{key}.follow[{j}]", REACH_M, "m") for j, p in enumerate(points))
-        return ScriptStep(kind, speed=speed, points=targets)
-    if kind != "peel":
-        return ScriptStep(kind, speed=speed, vector=_bounded(reader, value, f"{key}.{kind}", REACH_M, "m"))
-    direction = reader.direction(value, f"{key}.peel")
-    if "distance" not in entry:
-        raise reader.fail(f"{key}.distance", None, "a distance (m): how far to peel")
-    distance = reader.number(entry["distance"], f"{key}.distance", minimum=0.0, maximum=REACH_M, unit="m")
-    return ScriptStep(kind, speed=speed, vector=direction, distance=distance)
-
-
-def _within(bound: float, unit: str, note: str = "") -> js.Schema:
-    """`_bounded`: 3 numbers within +-bound."""
-    return {
-        **js.vector(3, unit=unit, note=note),
-        "items": {"type": "number", "minimum": -bound, "maximum": bound},
-    }
-
-
-_DURATION = js.number(minimum=0.0, maximum=SEGMENT_S, unit="s")
-_SPEED = {
-    **js.number(positive=True, maximum=SPEED_M_S, unit="m/s", note="Null: the hand's max_velocity."),
-    "type": ["number", "null"],
-}
-SEGMENTS = Kinds("segment")
-for _name in ("hold", "release", "clutch"):
-    SEGMENTS.add(_name, _timed, fields={_name: _DURATION})
-SEGMENTS.add("move_by", _move, fields={"move_by": _within(REACH_M, "m", "A displacement."), "speed": _SPEED})
-SEGMENTS.add(
-    "move_to", _move, fields={"move_to": _within(REACH_M, "m", "A target (world)."), "speed": _SPEED}
-)
-SEGMENTS.add(
-    "follow",
-    _move,
-    fields={"follow": {"type": "array", "items": _within(REACH_M, "m"), "minItems": 1}, "speed": _SPEED},
-)
-SEGMENTS.add(
-    "peel",
-    _move,
-    fields={
-        "peel": js.direction("Pull along it."),
-        "distance": js.number(minimum=0.0, maximum=REACH_M, unit="m", note="How far to peel."),
-        "speed": _SPEED,
-    },
-    also={"required": ["peel", "distance"]},  # `_move` requires it
-)
-SEGMENTS.add(
-    "push",
-    _push,
-    fields={
-        "push": _within(PUSH_N, "N", "A force added while holding."),
-        "duration": {**_DURATION, "default": 1.0},
-    },
-)
-
-
-def script_schema() -> js.Schema:
-    """The JSON Schema of `operator.script`: a non-empty list of segments, each told by its key."""
-    return {"type": "array", "items": SEGMENTS.schema(keyed=True), "minItems": 1}
-
-
-def read_script(reader: Reader, data: object, key: str = "operator.script") -> Script:
-    """Segments from YAML: {hold: s} | {move_by: [dx, dy, dz], speed: m/s} |
-    {move_to: [x, y, z], speed} | {follow: [[x, y, z], ...], speed} (a path, chained state to
-    state) | {peel: [dx, dy, dz], distance: m, speed} (pull along a direction) |
-    {push: [fx, fy, fz], duration: s} | {release: s} | {clutch: s}."""
-    entries = reader.sequence(data, key, "segments", empty=False)
-    return Script(tuple(SEGMENTS.read_keyed(reader, entry, f"{key}[{i}]") for i, entry in enumerate(entries)))
-
-
-def parse_script(data: object, file: str, start: np.ndarray, key: str = "operator.script") -> list[Segment]:
-    """`read_script` of `file`, placed at `start` (m, world)."""
-    return read_script(Reader(file), data, key).place(start)
+__all__ = [
+    "MOVES",
+    "PATHS",
+    "PUSH_N",
+    "REACH_M",
+    "SEGMENTS",
+    "SEGMENT_S",
+    "SPEED_M_S",
+    "HandParams",
+    "Script",
+    "ScriptStep",
+    "ScriptedOperator",
+    "Segment",
+    "parse_script",
+    "read_script",
+    "script_schema",
+]

@@ -1,0 +1,309 @@
+"""The operator's script (`operator.script`): its segments as written, read through a `Kinds`
+registry (errors name the key), and placed at the hand's start into the segments it runs.
+
+Written segments (docs/operator.md, "Script"):
+  {hold: s} | {release: s} | {clutch: s} | {push: [fx, fy, fz], duration: s}
+  {move_by: [dx, dy, dz], speed} | {move_to: [x, y, z], speed} | {follow: [[x, y, z], ...], speed}
+      planned moves (ruckig, per-axis speed), the seen error corrected on top;
+  {trace_path: [[x, y, z], ...] | wire, offset: m, length: m, speed} | {approach: [x, y, z], speed}
+      a path followed at a path speed, slowed by the speed-accuracy rule; `wire`: the phantom's
+      wire as the operator sees it (the registered model when the session registers), `offset`
+      m outward from the phantom's centre, from its point nearest the hand forward, `length` m
+      of it (null: to its end);
+  {peel: [dx, dy, dz], distance: m, speed}
+      a pull along a direction at a path speed until the *seen* tip has moved `distance` along it.
+Speeds are m/s; null: the hand's max_velocity (times its speed_factor, at most max_velocity).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core import schema as js
+from core.config import Kinds, Reader
+from sims.errors import SimError
+from sims.hand import PUSH_N, REACH_M, SEGMENT_S, SPEED_M_S
+
+MOVES = ("move_by", "move_to", "follow", "peel", "trace_path", "approach")
+PATHS = ("peel", "trace_path", "approach")  # speed along the path, not per axis
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One placed step the operator runs: `move` (to `target`, m, ruckig at up to `speed` m/s per
+    axis), `path` (along the polyline `points`, m, at up to `speed` m/s along it; a peel's
+    `direction` and seen `distance`, m, end it), `hold`, `push` (`force` N added), `release`,
+    `clutch`, each for `duration` s."""
+
+    kind: str
+    target: np.ndarray | None = None
+    speed: float | None = None
+    duration: float = 0.0
+    force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    points: np.ndarray | None = None
+    direction: np.ndarray | None = None
+    distance: float | None = None
+
+
+@dataclass(frozen=True)
+class ScriptStep:
+    """One entry of the script as written (start-independent): `kind` is its key; `duration`
+    (s), `force` (N, push), `speed` (m/s; None: the hand's), `vector` (m: move_by's displacement,
+    move_to's and approach's target, peel's direction), `points` (m, follow's and trace_path's
+    path), `distance` (m, peel's), `wire` (trace_path: the phantom's wire), `offset` (m, off it),
+    `length` (m, how much of the wire; None: to its end)."""
+
+    kind: str
+    duration: float = 0.0
+    force: np.ndarray | None = None
+    speed: float | None = None
+    vector: np.ndarray | None = None
+    points: tuple[np.ndarray, ...] = ()
+    distance: float | None = None
+    wire: bool = False
+    offset: float = 0.0
+    length: float | None = None
+
+    @property
+    def moves(self) -> bool:
+        return self.kind in MOVES
+
+
+def seen_wire(geometry: dict[str, np.ndarray], offset: float) -> np.ndarray:
+    """The phantom's wire (m, world) `offset` m outward from the centre of its vertices, as the
+    phantom_wire constraint places its curve."""
+    wire = geometry["wire"]
+    outward = wire - geometry["vertices"].mean(axis=0)
+    return wire + offset * outward / np.linalg.norm(outward, axis=1, keepdims=True)
+
+
+def wire_ahead(wire: np.ndarray, position: np.ndarray, length: float | None) -> np.ndarray:
+    """The part of the polyline `wire` (m) from its point nearest `position`, forward (toward its
+    last point), `length` m along it (None: to its end)."""
+    starts, pieces = wire[:-1], np.diff(wire, axis=0)
+    squared = np.maximum(np.einsum("ij,ij->i", pieces, pieces), 1e-300)
+    t = np.clip(np.einsum("ij,ij->i", position - starts, pieces) / squared, 0.0, 1.0)
+    nearest = starts + t[:, None] * pieces
+    j = int(np.argmin(np.linalg.norm(nearest - position, axis=1)))
+    path = np.vstack([nearest[j], wire[j + 1 :]])
+    if length is None:
+        return path
+    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
+    end = int(np.searchsorted(arc, length))
+    if end >= len(path):
+        return path  # the wire is shorter: its end
+    share = (length - arc[end - 1]) / (arc[end] - arc[end - 1])
+    return np.vstack([path[:end], path[end - 1] + share * (path[end] - path[end - 1])])
+
+
+@dataclass(frozen=True)
+class Script:
+    """An operator script, parsed once; `place(start)` chains its moves from a start point."""
+
+    steps: tuple[ScriptStep, ...]
+
+    @property
+    def wire_steps(self) -> tuple[int, ...]:
+        """The indices of the steps that trace the phantom's wire."""
+        return tuple(i for i, step in enumerate(self.steps) if step.wire)
+
+    def place(self, start: np.ndarray, geometry: dict[str, np.ndarray] | None = None) -> list[Segment]:
+        """The segments the operator runs, relative moves resolved from `start` (m, world or the
+        master's frame); `geometry`: the phantom as the operator sees it (trace_path: wire)."""
+        segments, position = [], np.asarray(start, dtype=float).copy()
+        for index, step in enumerate(self.steps):
+            if step.kind in ("hold", "release", "clutch", "push"):
+                force = step.force if step.force is not None else np.zeros(3)
+                segments.append(Segment(step.kind, duration=step.duration, force=force))
+            elif step.kind in PATHS:
+                points = self._path(index, step, position, geometry)
+                segments.append(
+                    Segment(
+                        "path",
+                        speed=step.speed,
+                        points=points,
+                        direction=step.vector if step.kind == "peel" else None,
+                        distance=step.distance,
+                    )
+                )
+                position = points[-1].copy()
+            else:
+                targets = list(step.points) if step.kind == "follow" else [step.vector]
+                if step.kind == "move_by":
+                    targets = [position + step.vector]
+                for target in targets:
+                    position = np.asarray(target, dtype=float).copy()
+                    segments.append(Segment("move", target=position.copy(), speed=step.speed))
+        return segments
+
+    def _path(self, index: int, step: ScriptStep, position: np.ndarray, geometry) -> np.ndarray:
+        """The polyline (m) a path step follows from `position`."""
+        if step.kind == "peel":
+            unit = step.vector / float(np.linalg.norm(step.vector))
+            ahead = [position + unit * step.distance]
+        elif step.kind == "approach":
+            ahead = [step.vector]
+        elif step.wire:
+            if geometry is None or "wire" not in geometry:
+                raise SimError(f"operator.script[{index}].trace_path: wire needs a phantom with a wire")
+            ahead = list(wire_ahead(seen_wire(geometry, step.offset), position, step.length))
+        else:
+            ahead = list(step.points)
+        points = np.vstack([position, *ahead])
+        keep = np.r_[True, np.linalg.norm(np.diff(points, axis=0), axis=1) > 0.0]
+        return points[keep]  # repeated points make no zero-length piece
+
+
+def _bounded(reader: Reader, value: object, key: str, bound: float, unit: str) -> np.ndarray:
+    """A 3-vector whose components are within +-bound (unit)."""
+    vector = reader.vector(value, key, unit=unit)
+    if np.max(np.abs(vector)) > bound:
+        raise reader.fail(key, value, f"components within +-{bound:g} {unit}")
+    return vector
+
+
+def _duration(reader: Reader, value: object, key: str) -> float:
+    return reader.number(value, key, minimum=0.0, maximum=SEGMENT_S, unit="s")
+
+
+def _timed(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    return ScriptStep(kind, duration=_duration(reader, entry[kind], f"{key}.{kind}"))
+
+
+def _push(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    duration = _duration(reader, entry.get("duration", 1.0), f"{key}.duration")
+    return ScriptStep(
+        "push", duration=duration, force=_bounded(reader, entry["push"], f"{key}.push", PUSH_N, "N")
+    )
+
+
+def _speed(reader: Reader, entry: dict, key: str) -> float | None:
+    speed = entry.get("speed")
+    if speed is None:
+        return None
+    return reader.number(speed, f"{key}.speed", positive=True, maximum=SPEED_M_S, unit="m/s")
+
+
+def _points(reader: Reader, value: object, key: str) -> tuple[np.ndarray, ...]:
+    points = reader.sequence(value, key, "[x, y, z] points", empty=False)
+    return tuple(_bounded(reader, p, f"{key}[{j}]", REACH_M, "m") for j, p in enumerate(points))
+
+
+def _move(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    speed, value = _speed(reader, entry, key), entry[kind]
+    if kind == "follow":
+        return ScriptStep(kind, speed=speed, points=_points(reader, value, f"{key}.follow"))
+    return ScriptStep(kind, speed=speed, vector=_bounded(reader, value, f"{key}.{kind}", REACH_M, "m"))
+
+
+def _peel(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    direction = reader.direction(entry["peel"], f"{key}.peel")
+    if "distance" not in entry:
+        raise reader.fail(f"{key}.distance", None, "a distance (m): how far to peel")
+    distance = reader.number(entry["distance"], f"{key}.distance", positive=True, maximum=REACH_M, unit="m")
+    return ScriptStep(kind, speed=_speed(reader, entry, key), vector=direction, distance=distance)
+
+
+def _trace_path(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    value, speed = entry["trace_path"], _speed(reader, entry, key)
+    offset = reader.number(entry.get("offset", 0.0), f"{key}.offset", minimum=-0.1, maximum=0.1, unit="m")
+    length = entry.get("length")
+    if length is not None:
+        length = reader.number(length, f"{key}.length", positive=True, maximum=REACH_M, unit="m")
+    if value == "wire":
+        return ScriptStep(kind, speed=speed, wire=True, offset=offset, length=length)
+    if isinstance(value, str) or "offset" in entry or "length" in entry:
+        what = "a list of [x, y, z] points (m), or wire (with its offset and length)"
+        raise reader.fail(f"{key}.trace_path", value, what)
+    return ScriptStep(kind, speed=speed, points=_points(reader, value, f"{key}.trace_path"))
+
+
+def _within(bound: float, unit: str, note: str = "") -> js.Schema:
+    """`_bounded`: 3 numbers within +-bound."""
+    return {
+        **js.vector(3, unit=unit, note=note),
+        "items": {"type": "number", "minimum": -bound, "maximum": bound},
+    }
+
+
+_DURATION = js.number(minimum=0.0, maximum=SEGMENT_S, unit="s")
+_SPEED = {
+    **js.number(positive=True, maximum=SPEED_M_S, unit="m/s", note="Null: the hand's max_velocity."),
+    "type": ["number", "null"],
+}
+_PATH = {"type": "array", "items": _within(REACH_M, "m"), "minItems": 1}
+SEGMENTS = Kinds("segment")
+for _name in ("hold", "release", "clutch"):
+    SEGMENTS.add(_name, _timed, fields={_name: _DURATION})
+SEGMENTS.add("move_by", _move, fields={"move_by": _within(REACH_M, "m", "A displacement."), "speed": _SPEED})
+SEGMENTS.add(
+    "move_to", _move, fields={"move_to": _within(REACH_M, "m", "A target (world)."), "speed": _SPEED}
+)
+SEGMENTS.add("follow", _move, fields={"follow": _PATH, "speed": _SPEED})
+SEGMENTS.add(
+    "approach",
+    _move,
+    fields={"approach": _within(REACH_M, "m", "A point to reach, closed loop."), "speed": _SPEED},
+)
+SEGMENTS.add(
+    "trace_path",
+    _trace_path,
+    fields={
+        "trace_path": {
+            "oneOf": [_PATH, {"const": "wire", "description": "The phantom's wire, as the operator sees it."}]
+        },
+        "offset": {
+            **js.number(minimum=-0.1, maximum=0.1, unit="m", note="Outward off the wire."),
+            "default": 0.0,
+        },
+        "length": {
+            **js.number(
+                positive=True, maximum=REACH_M, unit="m", note="How much of the wire; null: to its end."
+            ),
+            "type": ["number", "null"],
+        },
+        "speed": _SPEED,
+    },
+)
+SEGMENTS.add(
+    "peel",
+    _peel,
+    fields={
+        "peel": js.direction("Pull along it."),
+        "distance": js.number(positive=True, maximum=REACH_M, unit="m", note="How far the seen tip moves."),
+        "speed": _SPEED,
+    },
+    also={"required": ["peel", "distance"]},  # `_peel` requires it
+)
+SEGMENTS.add(
+    "push",
+    _push,
+    fields={
+        "push": _within(PUSH_N, "N", "A force added while holding."),
+        "duration": {**_DURATION, "default": 1.0},
+    },
+)
+
+
+def script_schema() -> js.Schema:
+    """The JSON Schema of `operator.script`: a non-empty list of segments, each told by its key."""
+    return {"type": "array", "items": SEGMENTS.schema(keyed=True), "minItems": 1}
+
+
+def read_script(reader: Reader, data: object, key: str = "operator.script") -> Script:
+    """The script from YAML (the module docstring lists the segments)."""
+    entries = reader.sequence(data, key, "segments", empty=False)
+    return Script(tuple(SEGMENTS.read_keyed(reader, entry, f"{key}[{i}]") for i, entry in enumerate(entries)))
+
+
+def parse_script(
+    data: object,
+    file: str,
+    start: np.ndarray,
+    key: str = "operator.script",
+    geometry: dict[str, np.ndarray] | None = None,
+) -> list[Segment]:
+    """`read_script` of `file`, placed at `start` (m, world)."""
+    return read_script(Reader(file), data, key).place(start, geometry)
