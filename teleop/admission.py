@@ -28,6 +28,7 @@ from scaling.force_filter import design_force_filter
 from scaling.limiting import LIMIT_MARGIN, guard_for
 from scaling.local_minimization import effective_lateral_gain
 from scaling.stability import FilterGains, Impedance, TipPath, admitted, gain_margin, largest_gain
+from sims.script import PATHS
 
 if TYPE_CHECKING:  # the session's config module imports admission when it loads a session
     from sims.operator import ScriptStep
@@ -57,6 +58,7 @@ def admit(config: SessionConfig) -> Admission:
     _check_speeds(config)
     _check_approach(config)
     _check_feedback_noise(config)
+    _check_pushes(config)
     return Admission(loop_period(config), spring_speed, margin)
 
 
@@ -260,28 +262,51 @@ def _check_feedback_noise(config: SessionConfig) -> None:
         )
 
 
+def _check_pushes(config: SessionConfig) -> None:
+    """A scripted push the hand's force ceiling would cut is refused: the script asks for a force
+    the hand does not give (the ceiling binds on tremor or drift, counted; never on the script)."""
+    ceiling = config.hand.force_ceiling
+    for index, step in enumerate(config.script.steps):
+        if step.kind == "push" and math.hypot(*step.force) > ceiling:
+            raise SessionConfigError(
+                config.file,
+                f"operator.script[{index}].push",
+                step.force.tolist(),
+                f"a force of at most {ceiling:g} N (norm), the hand's force_ceiling (operator.hand)",
+            )
+
+
 def _path_speed(step: ScriptStep, axis_speed: float) -> float:
-    """The hand's largest speed along a scripted move: ruckig limits each axis to the segment's
+    """The plan's largest speed along a scripted move: ruckig limits each axis to the segment's
     speed and synchronizes them, so a diagonal move runs |d| / max|d_i| times faster (up to
-    sqrt 3); a move_to or a path, whose direction depends on where it starts, counts as the
-    worst diagonal."""
-    direction = step.vector if step.kind in ("move_by", "peel") else None
+    sqrt 3); a move_to or a follow, whose direction depends on where it starts, counts as the
+    worst diagonal. A path (trace_path, approach, peel) is planned at its speed along the path."""
+    if step.kind in PATHS:
+        return axis_speed
+    direction = step.vector if step.kind == "move_by" else None
     if direction is not None and max(map(abs, direction)) > 0:
         return axis_speed * math.hypot(*direction) / max(map(abs, direction))
     return axis_speed * math.sqrt(3.0)
 
 
+def _hand_speed(config: SessionConfig, step: ScriptStep) -> tuple[float, float]:
+    """The planned speed (per axis, or along a path) of a move, and the hand's largest speed on
+    it (m/s): the plan's, plus the seen error's correction at its speed limit (sims/operator.py)."""
+    hand = config.hand
+    axis = hand.speed(step.speed)
+    return axis, _path_speed(step, axis) + hand.correction_speed
+
+
 def _approach_speed(config: SessionConfig) -> float:
     """The fastest tip speed (m/s) the script asks for: the hand's path speed (times the
     mapping's scale, plus the pose correction's speed, in teleoperation), at most the robot's."""
-    teleop, hand = config.teleop, config.hand
+    teleop = config.teleop
     scale = teleop.mapping.scale if teleop is not None else 1.0
     correction = teleop.mapping.correction_speed if teleop is not None else 0.0
     fastest = 0.0
     for step in config.script.steps:
         if step.moves:
-            axis = min(step.speed, hand.max_velocity) if step.speed is not None else hand.max_velocity
-            fastest = max(fastest, _path_speed(step, axis))
+            fastest = max(fastest, _hand_speed(config, step)[1])
     return min(fastest * scale + correction, config.sim.max_tip_speed)
 
 
@@ -309,34 +334,39 @@ def _check_approach(config: SessionConfig) -> None:
 
 
 def _check_speeds(config: SessionConfig) -> None:
+    """A scripted move's hand speed (the plan's, plus the correction's) within the robot's tip
+    speed bound (over the mapping's scale) and below the master's brake velocity."""
     teleop, file, hand = config.teleop, config.file, config.hand
     bound = config.sim.max_tip_speed
     scale = teleop.mapping.scale if teleop is not None else 1.0
+    correction = hand.correction_speed
     for index, step in enumerate(config.script.steps):
         if not step.moves:
             continue
         given = step.speed is not None
-        axis = min(step.speed, hand.max_velocity) if given else hand.max_velocity
-        speed = _path_speed(step, axis)
+        axis, speed = _hand_speed(config, step)
+        ratio = (speed - correction) / axis  # the plan's speed per unit of the scripted one
         key = f"operator.script[{index}].speed" if given else "operator.hand.max_velocity"
         value = step.speed if given else hand.max_velocity
-        along = f" (the move's path speed is {speed / axis:.3g} x the per-axis speed)" if speed > axis else ""
+        along = f" (the move's path speed is {ratio:.3g} x the per-axis speed)" if ratio > 1 else ""
+        plus = f", plus the hand's correction_speed {correction:g} m/s" if correction else ""
         if speed * scale > bound * (1 + 1e-9):
             what = "the tool" if teleop is None else f"the master, times the mapping's scale {scale:g},"
             raise SessionConfigError(
                 file,
                 key,
                 value,
-                f"at most {bound / scale * axis / speed:.4g} m/s: {what} would outrun the robot's tip"
-                f" speed bound {bound:g} m/s (sim.robot.max_tip_speed){along}",
+                f"at most {(bound / scale - correction) / ratio / hand.speed_factor:.4g} m/s: {what} would"
+                f" outrun the robot's tip speed bound {bound:g} m/s (sim.robot.max_tip_speed){along}{plus}",
             )
         if teleop is not None and speed >= teleop.safety.brake_velocity:
             raise SessionConfigError(
                 file,
                 key,
                 value,
-                f"below {teleop.safety.brake_velocity * axis / speed:.4g} m/s: the master brakes at"
-                f" {teleop.safety.brake_velocity:g} m/s (master.safety.brake_velocity){along}",
+                f"below {(teleop.safety.brake_velocity - correction) / ratio / hand.speed_factor:.4g} m/s:"
+                f" the master brakes at {teleop.safety.brake_velocity:g} m/s"
+                f" (master.safety.brake_velocity){along}{plus}",
             )
     if teleop is not None:
         rate, step = teleop.mapping.correction_rate, config.control_every * TICK_S

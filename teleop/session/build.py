@@ -119,9 +119,11 @@ class Session:
         return tuple(paths)
 
     def operator_from(self, start: np.ndarray) -> ScriptedOperator:
-        """The scripted hand, its script placed at `start` (m, world): where the hand holds."""
+        """The scripted hand, its script placed at `start` (m): where the hand holds. It sees the
+        phantom as registered when the session registers (what the operator knows of it)."""
         config = self.config
-        return ScriptedOperator(config.script.place(start), start, config.hand, self.seed, TICK_S)
+        seen = self.phantom if self.registered is None else self.registered.geometry
+        return ScriptedOperator(config.script.place(start, seen), start, config.hand, self.seed, TICK_S)
 
     def _build(self, config: SessionConfig, sim, seed: int, admission: Admission) -> None:
         self.slave = sim.build()

@@ -24,6 +24,7 @@ from scaling.config import schema as scaling_schema
 from sims.config import SimConfig, parse_sim
 from sims.config import schema as sim_schema
 from sims.operator import HandParams, Script, read_script, script_schema
+from sims.subjects import MAX_SUBJECT, subject_hand
 from sims.world import WorldParams
 from teleop import fault_schedule
 from teleop.controller import config as controller_config
@@ -82,6 +83,7 @@ class SessionConfig:
     controller: ControllerConfig
     hand: HandParams
     script: Script  # parsed once; placed at the start point when the session is built
+    subject: int | None = None  # operator.subject: the hand's drawn parameters (sims/subjects.py)
     teleop: TeleopSections | None = None
     trace_chunk_ticks: int = round(TRACE_CHUNK_S / TICK_S)  # ticks between trace writes
     control_every: int = 1  # ticks per controller cycle
@@ -253,6 +255,28 @@ def _check_phantom_needs(reader: Reader, controller: ControllerConfig, sim: SimC
         raise reader.fail("sim.phantom", None, "a phantom: a phantom_boundary constraint needs its mesh")
 
 
+def _hand(reader: Reader, operator: dict) -> tuple[int | None, HandParams]:
+    """`operator.subject` (None without one) and the hand: the subject's drawn parameters
+    (sims/subjects.py), the keys of `operator.hand` over them."""
+    subject = operator.get("subject")
+    if subject is not None:
+        subject = reader.integer(subject, "operator.subject", minimum=0)
+        if subject > MAX_SUBJECT:
+            raise reader.fail("operator.subject", subject, f"an integer <= {MAX_SUBJECT}")
+    drawn = subject_hand(subject) if subject is not None else None
+    return subject, reader.params(HandParams, operator.get("hand"), "operator.hand", drawn)
+
+
+def _check_wire(reader: Reader, script: Script, sim: SimConfig, mode: str) -> None:
+    """A trace_path of the wire needs the skull phantom, in the robot's frame (cooperative)."""
+    for index in script.wire_steps:
+        key = f"operator.script[{index}].trace_path"
+        if sim.phantom is None or sim.phantom.kind != "skull":
+            raise reader.fail(key, "wire", "a path of points: the wire is the skull phantom's (sim.phantom)")
+        if mode != "cooperative":
+            raise reader.fail(key, "wire", "a path of points: the master's frame is not the phantom's")
+
+
 def _rates(reader: Reader, head: dict, sim: SimConfig) -> tuple[Rates, int, int, int]:
     """The session's rates, and the ticks per master-loop and controller cycle, physics steps
     per tick."""
@@ -299,7 +323,12 @@ def _read_session(path: str | Path) -> SessionConfig:
         raise reader.fail("scaling.mode", scaling.mode, f"the session's mode, {mode}")
     controller = parse_controller(sections["controller"], file)
     _check_phantom_needs(reader, controller, sim)
-    operator = reader.mapping(sections["operator"], "operator", ("script",), ("hand",), none_is_empty=True)
+    operator = reader.mapping(
+        sections["operator"], "operator", ("script",), ("hand", "subject"), none_is_empty=True
+    )
+    subject, hand = _hand(reader, operator)
+    script = read_script(reader, operator["script"])
+    _check_wire(reader, script, sim, mode)
     return SessionConfig(
         teleop=_teleop_sections(reader, document, rates) if mode == "teleop" else None,
         name=_name(reader, head, file),
@@ -313,8 +342,9 @@ def _read_session(path: str | Path) -> SessionConfig:
         sim=sim,
         scaling=scaling,
         controller=controller,
-        hand=reader.params(HandParams, operator.get("hand"), "operator.hand"),
-        script=read_script(reader, operator["script"]),
+        hand=hand,
+        script=script,
+        subject=subject,
         faults=parse_faults(reader, document.get("faults"), mode, duration),
         rates=rates,
         trace_chunk_ticks=_trace_chunk(reader, head),
@@ -401,7 +431,21 @@ def schema() -> js.Schema:
         "sim": sim_schema(),
         "scaling": scaling_schema(),
         "controller": controller_config.schema(),
-        "operator": js.mapping({"script": script_schema(), "hand": js.params(HandParams)}, ("script",)),
+        "operator": js.mapping(
+            {
+                "script": script_schema(),
+                "hand": js.params(HandParams),
+                "subject": {
+                    **js.integer(
+                        minimum=0,
+                        note="An individual operator: its hand drawn from documented distributions"
+                        " (docs/operator.md); operator.hand keys override.",
+                    ),
+                    "maximum": MAX_SUBJECT,
+                },
+            },
+            ("script",),
+        ),
         **_teleop_schemas(),
         "faults": fault_schedule.schema(),
     }

@@ -3,7 +3,8 @@ drives the robot through uForce admittance (seed slides 91-93).
 
 A tick, in this order:
   1. the injected faults of this tick are applied to the sensors;
-  2. the operator's hand wrench from its target and the handle (tip) state of the last tick;
+  2. the operator's hand wrench from its plan, what it sees of the tip (delayed) and the
+     handle (tip) state of the last tick;
   3. the slave side steps: hand wrench on the handle, tissue force on the tip, physics, sensors;
      the tip reading goes into the tip-force filters, the handle's into its miss count;
   4. on master-loop cycles: uForce scaling, the speed bound and tip-force limiting turn the
@@ -41,6 +42,7 @@ class CooperativePipeline(Pipeline):
         self.inject(k)
         watch.skip()
         hand = self.hand(tip_xyz)
+        self.hand_ceiling(k)
         watch.lap(OPERATOR)
         self.physics(hand)
         watch.lap(PHYSICS)
@@ -53,10 +55,11 @@ class CooperativePipeline(Pipeline):
         watch.lap(TRACE)
 
     def hand(self, tip_xyz: tuple[float, float, float]) -> tuple[float, ...]:
-        """The operator's wrench on the handle, from the handle's (tip's) pose and velocity."""
+        """The operator's wrench on the handle, from the handle's (tip's) pose and velocity; the
+        eye looks at the tip."""
         (x, y, z), (px, py, pz), rate = tip_xyz, self.previous_tip, self.rate
         self.previous_tip = tip_xyz
-        return self.operator.step(tip_xyz, ((x - px) * rate, (y - py) * rate, (z - pz) * rate))
+        return self.operator.step(tip_xyz, ((x - px) * rate, (y - py) * rate, (z - pz) * rate), tip_xyz)
 
     def sense(self, k: int) -> None:
         """The tick's readings into the tip-force filters and the handle's miss count; the

@@ -18,6 +18,8 @@ from teleop.session.build import Session
 from teleop.session.channels import STATUS_CODE
 from teleop.session.stopwatch import Stopwatch
 
+CEILING_EVENTS = 20  # the hand-force-ceiling episodes given an event each
+
 
 class Pipeline:
     def __init__(
@@ -53,6 +55,7 @@ class Pipeline:
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
         self._target = Targets(tip=self.target_tip)  # the tip target updated in place
         self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
+        self.ceiling_seen = 0  # the hand's force-ceiling episodes already in the trace's events
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -70,6 +73,24 @@ class Pipeline:
         self.slave.handle_sensor.dead = schedule.handle_sensor_dead
         self.slave.tip_sensor.offset = schedule.tip_sensor_bias
         self.supervisor.biased(k, schedule.tip_sensor_biased)
+
+    def hand_ceiling(self, k: int) -> None:
+        """An event when the hand's force ceiling begins to bind (the first EVENT_EPISODES of
+        them; the summary counts every one)."""
+        operator = self.operator
+        if operator.ceiling_episodes == self.ceiling_seen:
+            return
+        self.ceiling_seen = operator.ceiling_episodes
+        if self.ceiling_seen <= CEILING_EVENTS:
+            more = (
+                "; further episodes are counted in the summary only"
+                if self.ceiling_seen == CEILING_EVENTS
+                else ""
+            )
+            ceiling = operator.params.force_ceiling
+            self.session.trace.event(
+                k, f"hand force ceiling: the hand's force cut to {ceiling:g} N{more}", "WARN"
+            )
 
     def physics(self, handle_wrench: tuple[float, ...] | None = None) -> None:
         """The physics steps of one tick, with the hand's wrench on the handle (None: no hand)."""

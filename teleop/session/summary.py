@@ -38,6 +38,11 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "registration_tre_rms_m": None,
         "registration_tre_max_m": None,
         **(session.registered.summary() if session.registered is not None else {}),
+        # the hand (sims/operator.py): its subject, and the ticks and runs its force ceiling bound
+        "operator_subject": config.subject,
+        "hand_force_ceiling_n": config.hand.force_ceiling,
+        "hand_ceiling_ticks": pipeline.operator.ceiling_ticks,
+        "hand_ceiling_episodes": pipeline.operator.ceiling_episodes,
         "controller_failures": pipeline.failures,
         "physics_steps": session.physics_steps,
         "master_loop_cycles": -(-tick // config.master_every),

@@ -2,7 +2,8 @@
 
 A tick, in this order:
   1. the injected faults of this tick are applied to the sensors;
-  2. the hand's wrench on the master, its clutch and presence buttons;
+  2. the hand's wrench on the master (from what it sees of the slave's tip, mapped into the
+     master's frame), its clutch and presence buttons;
   3. the mapping's state machine: clutch pressed -> the slave holds; released -> engage;
   4. the master's dynamics step;
   5. on controller cycles: the intent twist from the latest master pose and twist (mapped
@@ -96,7 +97,8 @@ class TeleopPipeline(Pipeline):
         self.inject(k)
         watch.skip()
         master_position, master_rotation = device.measured_cp()
-        hand = self.hand(master_position)
+        hand = self.hand(master_position, tip_xyz)
+        self.hand_ceiling(k)
         watch.lap(OPERATOR)
         self.clutch(k, master_position, master_rotation, tip, tip_rotation)
         device.step(np.asarray(hand))
@@ -123,10 +125,14 @@ class TeleopPipeline(Pipeline):
         self.record(k, hand, tip_xyz, tip_quaternion)
         watch.lap(TRACE)
 
-    def hand(self, master_position: np.ndarray) -> tuple[float, ...]:
-        """The hand's wrench on the master, and its clutch and presence buttons."""
+    def hand(self, master_position: np.ndarray, tip_xyz: tuple[float, float, float]) -> tuple[float, ...]:
+        """The hand's wrench on the master, and its clutch and presence buttons. The eye looks
+        at the slave's tip, mapped into the master's frame (before the first engage, at the
+        master's own position)."""
         master_velocity, _ = self.device.measured_cv()
-        hand = self.operator.step(master_position, master_velocity)
+        mapping = self.mapping
+        seen = master_position if mapping.state is MappingState.CLUTCHED else mapping.slave_in_master(tip_xyz)
+        hand = self.operator.step(master_position, master_velocity, seen)
         buttons = (self.operator.clutch, self.operator.holding)
         if buttons != self.pressed:  # the hand's clutch, and its presence on the handle
             self.device.set_buttons(Buttons(clutch=buttons[0], operator_present=buttons[1]))
