@@ -10,7 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from core.config import Reader
 from haptics import PassivityController, PassivityParams
+from sims.operator import read_script
 from teleop.session import load_session, run_session
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,10 +53,26 @@ def test_the_controller_damps_what_the_channel_would_generate() -> None:
     assert port.scale == 0.0 and fx == 0.0  # and the force that would give more energy is cut
 
 
+# The scenario these runs were designed on: an open-loop hand with little tremor and no drift,
+# its script pressing 0.7 mm into the slab. The shipped session's closed-loop hand presses
+# 0.3 mm, where the channel without passivity control oscillates too, but grows more slowly
+# (gamma 1000: E down to -3.3 mJ, the swing x 1.19 over 4 s; docs/operator.md).
+PRESS = [
+    {"hold": 0.3},
+    {"move_by": [0.0, 0.0, -0.006], "speed": 0.005},
+    {"move_by": [0.02, 0.0, 0.0], "speed": 0.01},
+    {"clutch": 0.3},
+    {"move_by": [-0.02, 0.0, 0.0], "speed": 0.02},
+]
+
+
 def run_gamma(gamma: float, passive: bool, tmp_path: Path) -> dict:
     config = load_session(SURFACE)
+    hand = dataclasses.replace(config.hand, correction_gain=0.0, tremor_amplitude=2e-5, drift_sigma=0.0)
     config = dataclasses.replace(
         config,
+        hand=hand,
+        script=read_script(Reader(str(SURFACE)), PRESS),
         scaling=dataclasses.replace(
             config.scaling, feedback=dataclasses.replace(config.scaling.feedback, gamma=gamma)
         ),

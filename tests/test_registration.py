@@ -131,7 +131,9 @@ def test_a_registration_without_fiducials_is_refused(tmp_path) -> None:
 def test_a_hand_written_curve_is_measured_where_it_is(tmp_path) -> None:
     # A world-frame `curve` constraint is not registered: registering the phantom changes
     # nothing of a session guided by one, its path distance included (review: the curve was
-    # moved back by the registration's inverse, and the distance came out 3.6 x larger).
+    # moved back by the registration's inverse, and the distance came out 3.6 x larger). The
+    # operator's script is hand-written too: one that traces the wire would trace the
+    # registered model, which the operator sees (docs/operator.md), and differ on purpose.
     from conftest import session_variant
 
     from teleop.session import load_session, run_session
@@ -145,7 +147,8 @@ def test_a_hand_written_curve_is_measured_where_it_is(tmp_path) -> None:
     changes = {
         "controller.constraints": [
             {"kind": "curve", "name": "written", "points": curve.tolist(), "tolerance": 5e-5}
-        ]
+        ],
+        "operator.script": [{"hold": 0.1}, {"move_by": [0.03, 0.004, 0.0], "speed": 0.005}],
     }
     registered = {**changes, "sim.registration": {"fiducial_error": 0.0003, "seed": 2}}
     distances = []

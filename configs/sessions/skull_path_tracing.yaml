@@ -1,7 +1,8 @@
 # yaml-language-server: $schema=../schemas/session.schema.json
-# Steady-hand path tracing over the skull phantom: the operator pushes roughly along +x and a
-# guidance constraint (seed slide 62, move along a curve) keeps the tip 3 mm above the
-# embedded path wire, so the tool follows the curve wherever the hand leans.
+# Steady-hand path tracing over the skull phantom: the operator traces 3 cm of the embedded
+# path wire as it sees it, 3 mm above it, correcting what it sees of the tip (0.15 s late),
+# with tremor and drift, and a guidance constraint (seed slide 62, move along a curve) keeps
+# the tip on that curve wherever the hand leans (docs/operator.md).
 session:
   name: skull_path_tracing
   mode: cooperative
@@ -21,5 +22,5 @@ operator:
   hand: {stiffness: 150.0, damping: 5.0, max_velocity: 0.01}
   script:
     - {hold: 0.3}
-    - {move_by: [0.03, 0.004, 0.0], speed: 0.005}
+    - {trace_path: wire, offset: 0.003, length: 0.03, speed: 0.005}   # the wire as seen, 3 cm of it
     - {hold: 0.5}

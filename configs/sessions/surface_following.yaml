@@ -1,7 +1,9 @@
 # yaml-language-server: $schema=../schemas/session.schema.json
 # Teleoperated surface following: a Touch master drives the 7-DOF arm over a compliant slab;
 # a surface fixture on the master holds the hand on the slab's surface, the tip force comes
-# back scaled by 100 (norm-saturated at the Touch's 3.3 N).
+# back scaled by 100 (norm-saturated at the Touch's 3.3 N). The operator looks at the slave's
+# tip through the mapping (0.15 s late) and corrects what it sees: it presses to the depth its
+# script asks, 0.3 mm, and holds it against tremor and drift (docs/operator.md).
 session:
   name: surface_following
   mode: teleop
@@ -24,7 +26,7 @@ operator:
   hand: {stiffness: 200.0, damping: 5.0, max_velocity: 0.02, max_acceleration: 0.2, max_jerk: 5.0}
   script:
     - {hold: 0.3}
-    - {move_by: [0.0, 0.0, -0.006], speed: 0.005}
+    - {move_by: [0.0, 0.0, -0.004], speed: 0.005}   # 0.8 mm at the slave: 0.3 mm into the slab, 0.5 mm below
     - {move_by: [0.02, 0.0, 0.0], speed: 0.01}
     - {clutch: 0.3}
     - {move_by: [-0.02, 0.0, 0.0], speed: 0.02}
