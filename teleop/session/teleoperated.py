@@ -127,8 +127,8 @@ class TeleopPipeline(Pipeline):
 
     def hand(self, master_position: np.ndarray, tip_xyz: tuple[float, float, float]) -> tuple[float, ...]:
         """The hand's wrench on the master, and its clutch and presence buttons. The eye looks
-        at the slave's tip, mapped into the master's frame (before the first engage, at the
-        master's own position)."""
+        at the slave's tip, mapped into the master's frame (while clutched, and before the first
+        engage, at the master's own position: the correction does not act while clutching)."""
         master_velocity, _ = self.device.measured_cv()
         mapping = self.mapping
         seen = master_position if mapping.state is MappingState.CLUTCHED else mapping.slave_in_master(tip_xyz)
