@@ -27,6 +27,7 @@ from sims.config import SimConfig, parse_sim
 from sims.config import schema as sim_schema
 from sims.grip import GripParams
 from sims.operator import HandParams, Script, read_script, script_schema
+from sims.subjects import MAX_SUBJECT, subject_hand
 from sims.world import WorldParams
 from teleop import fault_schedule
 from teleop.controller import config as controller_config
@@ -123,6 +124,7 @@ class SessionConfig:
     controller: ControllerConfig | None  # None: no robot (freehand)
     hand: HandParams
     script: Script  # parsed once; placed at the start point when the session is built
+    subject: int | None = None  # operator.subject: the hand's drawn parameters (sims/subjects.py)
     teleop: TeleopSections | None = None
     freehand: FreehandSections | None = None
     trace_chunk_ticks: int = round(TRACE_CHUNK_S / TICK_S)  # ticks between trace writes
@@ -298,6 +300,29 @@ def _check_phantom_needs(reader: Reader, controller: ControllerConfig, sim: SimC
         raise reader.fail("sim.phantom", None, "a phantom: a phantom_boundary constraint needs its mesh")
 
 
+def _hand(reader: Reader, operator: dict) -> tuple[int | None, HandParams]:
+    """`operator.subject` (None without one) and the hand: the subject's drawn parameters
+    (sims/subjects.py), the keys of `operator.hand` over them."""
+    subject = operator.get("subject")
+    if subject is not None:
+        subject = reader.integer(subject, "operator.subject", minimum=0)
+        if subject > MAX_SUBJECT:
+            raise reader.fail("operator.subject", subject, f"an integer <= {MAX_SUBJECT}")
+    drawn = subject_hand(subject) if subject is not None else None
+    return subject, reader.params(HandParams, operator.get("hand"), "operator.hand", drawn)
+
+
+def _check_wire(reader: Reader, script: Script, sim: SimConfig, mode: str) -> None:
+    """A trace_path of the wire needs the skull phantom, in the world frame the tip moves in
+    (cooperative, freehand; not a master's)."""
+    for index in script.wire_steps:
+        key = f"operator.script[{index}].trace_path"
+        if sim.phantom is None or sim.phantom.kind != "skull":
+            raise reader.fail(key, "wire", "a path of points: the wire is the skull phantom's (sim.phantom)")
+        if mode == "teleop":
+            raise reader.fail(key, "wire", "a path of points: the master's frame is not the phantom's")
+
+
 def _rates(reader: Reader, head: dict, sim: SimConfig) -> tuple[Rates, int, int, int]:
     """The session's rates, and the ticks per master-loop and controller cycle, physics steps
     per tick."""
@@ -342,7 +367,12 @@ def _read_session(path: str | Path) -> SessionConfig:
     if sim.world.timestep != TICK_S / substeps:
         sim = dataclasses.replace(sim, world=dataclasses.replace(sim.world, timestep=TICK_S / substeps))
     scaling, controller = _robot_sections(reader, sections, mode, rates, sim)
-    operator = reader.mapping(sections["operator"], "operator", ("script",), ("hand",), none_is_empty=True)
+    operator = reader.mapping(
+        sections["operator"], "operator", ("script",), ("hand", "subject"), none_is_empty=True
+    )
+    subject, hand = _hand(reader, operator)
+    script = read_script(reader, operator["script"])
+    _check_wire(reader, script, sim, mode)
     return SessionConfig(
         teleop=_teleop_sections(reader, document, rates) if mode == "teleop" else None,
         freehand=_freehand_section(reader, sections["freehand"], sim) if mode == "freehand" else None,
@@ -357,8 +387,9 @@ def _read_session(path: str | Path) -> SessionConfig:
         sim=sim,
         scaling=scaling,
         controller=controller,
-        hand=reader.params(HandParams, operator.get("hand"), "operator.hand"),
-        script=read_script(reader, operator["script"]),
+        hand=hand,
+        script=script,
+        subject=subject,
         faults=parse_faults(reader, document.get("faults"), mode, duration),
         rates=rates,
         trace_chunk_ticks=_trace_chunk(reader, head),
@@ -527,7 +558,21 @@ def schema() -> js.Schema:
         "sim": sim_schema(),
         "scaling": scaling_schema(),
         "controller": controller_config.schema(),
-        "operator": js.mapping({"script": script_schema(), "hand": js.params(HandParams)}, ("script",)),
+        "operator": js.mapping(
+            {
+                "script": script_schema(),
+                "hand": js.params(HandParams),
+                "subject": {
+                    **js.integer(
+                        minimum=0,
+                        note="An individual operator: its hand drawn from documented distributions"
+                        " (docs/operator.md); operator.hand keys override.",
+                    ),
+                    "maximum": MAX_SUBJECT,
+                },
+            },
+            ("script",),
+        ),
         **_teleop_schemas(),
         "freehand": _freehand_schema(),
         "faults": fault_schedule.schema(),
