@@ -7,7 +7,8 @@ Every tick, with r(t) the plan (sims/plan.py), p the handle and y the tip (the s
   seen error    e(t)   = r(t - tau_v) - y_s(t)               (the error of tau_v ago)
   correction    c(t + dt) = c(t) + dt sat(K e(t), v_c)       (gain K, norm at most v_c)
   hand point    h(t)   = r(t - tau_r) + c(t) + n_tremor(t) + n_drift(t)   (reaction delay tau_r)
-  hand force    F      = k (h - p) + b (r_dot(t - tau_r) + c_dot - p_dot) + F_push
+  hand force    F      = k (h - p) + b (h_dot - p_dot) + F_push,
+                         h_dot = r_dot(t - tau_r) + c_dot + n_dot (the noise's rate: a step's difference)
                 F     <- F min(1, F_max / |F|)               (the force ceiling, counted)
 
 The correction is an integrator on the seen error: a constant disturbance (the tool held back,
@@ -82,6 +83,8 @@ class ScriptedOperator:
         self.ceiling_episodes = 0  # runs of such ticks
         self.ceiling_bound = False
         self._target: Vec3 = here
+        self._noise_last: Vec3 | None = None  # tremor + drift of the last tick (None: none yet)
+        self._rate = 1.0 / dt
         self.clutch = False
         self.holding = True
 
@@ -124,14 +127,18 @@ class ScriptedOperator:
         (cx, cy, cz), (wx, wy, wz) = self.correction, self.correction_rate
         self._target = (rx + cx, ry + cy, rz + cz)
         (ax, ay, az), (dx, dy, dz) = self._tremor.next(), self._drift.next()
+        nx, ny, nz = ax + dx, ay + dy, az + dz
+        # The noise moves the hand's point as a whole: its rate enters the damper as the plan's.
+        (lx, ly, lz), rate = self._noise_last or (nx, ny, nz), self._rate
+        self._noise_last = (nx, ny, nz)
         if not self.holding:
             self.ceiling_bound = False
             return _NO_WRENCH
         k, b = self.params.stiffness, self.params.damping
         (px, py, pz), (vx, vy, vz) = handle, _floats(handle_velocity)
-        fx = k * (rx + cx + ax + dx - px) + b * (ux + wx - vx)
-        fy = k * (ry + cy + ay + dy - py) + b * (uy + wy - vy)
-        fz = k * (rz + cz + az + dz - pz) + b * (uz + wz - vz)
+        fx = k * (rx + cx + nx - px) + b * (ux + wx + (nx - lx) * rate - vx)
+        fy = k * (ry + cy + ny - py) + b * (uy + wy + (ny - ly) * rate - vy)
+        fz = k * (rz + cz + nz - pz) + b * (uz + wz + (nz - lz) * rate - vz)
         if segment.kind == "push":
             gx, gy, gz = segment.force.tolist()
             fx, fy, fz = fx + gx, fy + gy, fz + gz

@@ -28,7 +28,8 @@ from teleop.session import load_session, run_session
 from teleop.trace import read_trace
 
 G = 9.81
-STILL = HandParams(tremor_amplitude=0.0, reaction_delay=0.0)  # a hand that only holds
+# A hand that only holds: no tremor, no drift, no correction of what it sees (open loop).
+STILL = HandParams(tremor_amplitude=0.0, reaction_delay=0.0, drift_sigma=0.0, correction_gain=0.0)
 
 
 class ConstantForce(Tissue):
@@ -162,9 +163,9 @@ def test_the_shipped_freehand_session_traces_the_wire_without_a_robot(tmp_path: 
     assert np.isnan(channels["tip/force_filtered"][1]).all()  # nothing filters the tip reading
     ticks, distance = channels["task/path_distance"]
     assert len(ticks) == 2000
-    # The script's points lie on the task path (the wire 3 mm out): the tip that follows them
-    # stays near it, far nearer than the 3 mm to the wire itself.
-    assert np.nanmax(distance) < 1e-3
+    # The hand traces the task path (the wire 3 mm out) as it sees it: with its drift (0.5 mm
+    # SD) and tremor the tip strays from it, but stays nearer to it than the wire itself is.
+    assert np.nanmax(distance) < 3e-3
     _, position = channels["tip/position"]
     assert position[-1, 0] > position[0, 0] + 0.003  # moving along the wire (+x)
     entities = {chunk.entity_path for chunk in RrdReader(trace).stream()}

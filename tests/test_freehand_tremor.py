@@ -53,13 +53,6 @@ def tremor(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
     return found
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="today's operator (sims/operator.py) trembles only its spring's rest point and damps the"
-    " tool's velocity against the target's, which leaves the tremor out: on the 51 g tool the tip"
-    " keeps 0.5-0.66 of it, 46/49/66 um per axis for 100 um (89/94/100 um in this band); the"
-    " rewrite of the operator's tremor decides it (docs/freehand.md)",
-)
 def test_a_freehand_hold_shows_the_tip_tremor_of_the_literature(tremor: dict[str, np.ndarray]) -> None:
     assert np.all((tremor["freehand"] >= 50e-6) & (tremor["freehand"] <= 200e-6)), tremor["freehand"]
 

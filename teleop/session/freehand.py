@@ -48,7 +48,7 @@ class FreehandPipeline(Pipeline):
         tip_xyz, tip_quaternion = tool.tip_xyz(), tool.tip_quaternion()
         self.inject(k)
         watch.skip()
-        hand = self.hand()
+        hand = self.hand(tip_xyz)
         watch.lap(OPERATOR)
         self.physics(hand)
         watch.lap(PHYSICS)
@@ -57,10 +57,11 @@ class FreehandPipeline(Pipeline):
         self.record(k, tool.hand_wrench, tip_xyz, tip_quaternion)
         watch.lap(TRACE)
 
-    def hand(self) -> tuple[float, ...]:
-        """The operator's wrench at the grip, from the grip's state seen as the tip it means."""
+    def hand(self, tip_xyz: tuple[float, float, float]) -> tuple[float, ...]:
+        """The operator's wrench at the grip, from the grip's state seen as the tip it means;
+        the eye looks at the tip itself (which the grip's tilt moves off that point)."""
         (gx, gy, gz), (ox, oy, oz) = self.tool.grip_xyz(), self.grip_to_tip
-        return self.operator.step((gx + ox, gy + oy, gz + oz), self.tool.grip_velocity())
+        return self.operator.step((gx + ox, gy + oy, gz + oz), self.tool.grip_velocity(), tip_xyz)
 
     def read(self, k: int) -> None:
         """The tick's tip reading, to the supervisor (a missing one counted, as a filter would)."""
