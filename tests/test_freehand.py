@@ -193,7 +193,11 @@ def test_the_shipped_freehand_session_traces_the_wire_without_a_robot(tmp_path: 
             "freehand",
         ),
         ({"faults": [{"kind": "slave_stall", "start": 0.1, "end": 0.2}]}, "faults[0].kind", "freehand"),
-        ({"sim.phantom": None, "operator.script": [{"hold": 1.0}]}, "freehand.wire_offset", "no skull phantom"),
+        (
+            {"sim.phantom": None, "operator.script": [{"hold": 1.0}]},
+            "freehand.wire_offset",
+            "no skull phantom",
+        ),
         ({"sim.phantom": None}, "operator.script[1].trace_path", "the wire is the skull phantom's"),
         ({"freehand.wire_offset": -0.001}, "freehand.wire_offset", ">= 0"),
         ({"freehand.grip": {"weight_support": 1.5}}, "freehand.grip.weight_support", "<= 1"),

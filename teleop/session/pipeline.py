@@ -93,7 +93,8 @@ class Pipeline:
                 if tissue.faults > seen[i]:
                     seen[i] = tissue.faults
                     text = tissue.fault_text()
-                    self.session.trace.event(k, text if tissue.name is None else f"{tissue.name}: {text}", "ERROR")
+                    named = text if tissue.name is None else f"{tissue.name}: {text}"
+                    self.session.trace.event(k, named, "ERROR")
         if self.colliding:
             self._phantom_contact(k)
 
