@@ -10,9 +10,11 @@ sim:
     tool: {shaft_length: 0.03, shaft_diameter: 0.0009}
     max_tip_speed: 0.05        # m/s; default by kind (docs/safety.md); at most what the joints reach
     max_tip_angular_speed: 1.0 # rad/s
-  tip_sensor: {noise: 0.00025, bias_drift: 0.0, quantization: 0.0, dropout_probability: 0.0,
-               spike_probability: 0.0, spike_magnitude: 0.005, range: 0.025}
-  handle_sensor: {noise: 0.01, range: 12.0}
+  tip_sensor:                  # per tool axis (docs/sensing.md): across the shaft and along it
+    transverse: {noise: 0.00025, bias_drift: 0.0, quantization: 0.0, range: 0.02}
+    axial: {noise: 0.002, bias_drift: 0.0, quantization: 0.0, range: 0.02}
+    dropout_probability: 0.0   # sensor-wide, as spike_probability and spike_magnitude (N)
+  handle_sensor: {transverse: {noise: 0.003125, range: 12.0}, axial: {noise: 0.003125, range: 17.0}}
   tissue:                      # absent or null: free space
     kind: slab                 # slab | sphere | membrane
     point: [0, 0, 0.139]       # slab: a point on the surface; normal: outward
@@ -50,7 +52,7 @@ from sims.robots import (
     make_steady_hand,
     reachable_tip_speed,
 )
-from sims.sensor import HANDLE_RANGE, SensorModel, SensorParams
+from sims.sensor import HANDLE_SENSOR, TIP_SENSOR, AxisParams, SensorModel, SensorParams
 from sims.slave import SlaveSide
 from sims.urdf import ToolParams, iiwa_tool_urdf, steady_hand_urdf
 from sims.world import World, WorldParams
@@ -346,8 +348,8 @@ def parse_sim(data: object, file: str, key: str = "sim") -> SimConfig:
         robot_kind=kind,
         q=q,
         tool=tool,
-        tip_sensor=reader.params(SensorParams, top.get("tip_sensor"), f"{key}.tip_sensor"),
-        handle_sensor=_handle_sensor(reader, top.get("handle_sensor"), f"{key}.handle_sensor"),
+        tip_sensor=read_sensor(reader, top.get("tip_sensor"), f"{key}.tip_sensor", TIP_SENSOR),
+        handle_sensor=read_sensor(reader, top.get("handle_sensor"), f"{key}.handle_sensor", HANDLE_SENSOR),
         tissue=None if tissue is None else TISSUES.read(reader, tissue, f"{key}.tissue"),
         phantom=None if phantom is None else PHANTOMS.read(reader, phantom, f"{key}.phantom"),
         file=file,
@@ -370,12 +372,57 @@ def _registration(reader: Reader, top: dict, key: str) -> RegistrationParams | N
     return params
 
 
-def _handle_sensor(reader: Reader, data: object, key: str) -> SensorParams:
-    """The handle's sensor: a Nano17's range unless the file gives one."""
-    params = reader.params(SensorParams, data, key)
-    if not (isinstance(data, dict) and "range" in data):
-        params = dataclasses.replace(params, range=HANDLE_RANGE)
-    return params
+_AXIS_KEYS = tuple(f.name for f in dataclasses.fields(AxisParams))
+_WIDE_KEYS = ("dropout_probability", "spike_probability", "spike_magnitude")
+
+
+def read_sensor(reader: Reader, data: object, key: str, base: SensorParams) -> SensorParams:
+    """A force sensor: `transverse` and `axial` sub-mappings of `AxisParams` keys, the
+    sensor-wide keys beside them, each default `base`'s. A flat axis key (`noise: 0.001`)
+    means both axes; the same key both flat and in an axis' mapping is refused."""
+    table = reader.mapping(
+        data, key, (), (*_AXIS_KEYS, "transverse", "axial", *_WIDE_KEYS), none_is_empty=True
+    )
+    both = {name: table[name] for name in _AXIS_KEYS if name in table}
+    reader.params(AxisParams, both, key)  # a bad flat value is reported at its own key
+    axes = {}
+    for axis in ("transverse", "axial"):
+        own = reader.mapping(table.get(axis), f"{key}.{axis}", (), _AXIS_KEYS, none_is_empty=True)
+        for name in own:
+            if name in both:
+                raise reader.fail(
+                    f"{key}.{axis}.{name}",
+                    own[name],
+                    f"no {name} here: {key}.{name} already sets it on both axes (give it flat or per axis)",
+                )
+        default = getattr(base, axis)
+        merged = {**both, **own}
+        # Read against the base's own values, so a key left out keeps the sensor's default.
+        overrides = {name: getattr(default, name) for name in _AXIS_KEYS if name not in merged}
+        axes[axis] = reader.params(AxisParams, merged, f"{key}.{axis}" if own else key, overrides)
+    wide = {name: table[name] for name in _WIDE_KEYS if name in table}
+    return reader.params(SensorParams, wide, key, axes)
+
+
+def sensor_schema(base: SensorParams, what: str) -> js.Schema:
+    """`read_sensor`'s keys: the axes' sub-mappings (defaults `base`'s), the flat axis keys
+    (both axes) and the sensor-wide ones."""
+    wide = _fields(SensorParams)  # its axes' entries are replaced below
+    flat = js.params(AxisParams)["properties"]
+    for name in flat:
+        flat[name] = {k: v for k, v in flat[name].items() if k != "default"}
+        flat[name]["description"] = f"{flat[name].get('description', '')} Both axes.".strip()
+    properties = {
+        "transverse": js.params(
+            AxisParams, defaults=dataclasses.asdict(base.transverse), note="Tool x, y: across the shaft."
+        ),
+        "axial": js.params(
+            AxisParams, defaults=dataclasses.asdict(base.axial), note="Tool z: along the shaft."
+        ),
+        **flat,
+        **{name: wide[name] for name in _WIDE_KEYS},
+    }
+    return js.mapping(properties, note=f"{what}, in the tool frame (docs/sensing.md).", null=True)
 
 
 def _tip_speeds(
@@ -435,8 +482,8 @@ def schema() -> js.Schema:
             "seed": js.integer(minimum=0, note="Sensor noise streams."),
             "world": js.params(WorldParams),
             "robot": _robot_schema(),
-            "tip_sensor": js.params(SensorParams),
-            "handle_sensor": js.params(SensorParams, defaults={"range": HANDLE_RANGE}),
+            "tip_sensor": sensor_schema(TIP_SENSOR, "The tip's FBG force sensor"),
+            "handle_sensor": sensor_schema(HANDLE_SENSOR, "The handle's 6-axis sensor (an ATI Nano17)"),
             "tissue": js.nullable(TISSUES.schema()),
             "phantom": js.nullable(PHANTOMS.schema()),
             "registration": js.params(

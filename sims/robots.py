@@ -17,7 +17,7 @@ from types import ModuleType
 import numpy as np
 import pinocchio as pin
 
-from core.so3 import rotation_rows
+from core.so3 import Rows, rotation_rows
 from sims.errors import SimError
 from sims.urdf import (
     DEFAULT_TOOL,
@@ -218,7 +218,9 @@ class SlaveRobot:
         tip_mz = g * u + h * v + i * w
         self._tip_wrench = (tip_fx, tip_fy, tip_fz, tip_mx, tip_my, tip_mz)
 
-        (a, b, c), (d, e, f), (g, h, i) = rotation_rows(*handle_state[1])
+        handle_rows = rotation_rows(*handle_state[1])
+        self._handle_rows = handle_rows
+        (a, b, c), (d, e, f), (g, h, i) = handle_rows
         ox, oy, oz = handle_state[2]  # sensor point -> handle's centre of mass, in the link
         cx, cy, cz = a * ox + b * oy + c * oz, d * ox + e * oy + f * oz, g * ox + h * oy + i * oz
         hx, hy, hz = handle_state[0]
@@ -292,6 +294,12 @@ class SlaveRobot:
             my + wx * weight + (tz * tip_fx - tx * tip_fz) + tip_my,
             mz + (tx * tip_fy - ty * tip_fx) + tip_mz,
         )
+
+    def sensor_rotations(self) -> tuple[Rows, Rows]:
+        """The tip's and the handle's world_R_link as rows of floats (each sensor's frame: z
+        along the shaft), from the same refresh as the forces (the slave side's hot path)."""
+        self._refresh()
+        return self._tip_rows, self._handle_rows
 
     def tip_and_handle_force(self) -> tuple[tuple[float, ...], tuple[float, float, float]]:
         """`measured_cf()` and the force part of `handle_cf()` as floats (the slave side's hot

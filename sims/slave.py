@@ -16,9 +16,11 @@ class SlaveSide:
     Order within `step()`: tip pose -> tip velocity (finite difference over the last step) ->
     tissue force -> operator wrench on the handle (if any) -> the servo setpoint's next
     interpolation step (if one runs) -> physics step -> exact sensor
-    wrenches -> sensor models. `tissue_force` is the true force ON the tissue (= -force on the
-    tool), `tip_force_sensed` the corrupted tip reading, `handle_force_sensed` the handle's,
-    `tip_wrench` the exact tip wrench (6), all world frame, N (N m), and all tuples of floats:
+    wrenches -> sensor models, each reading in its own link's frame (the tool frame: z along the
+    shaft; sims/sensor.py) and reported in the world frame. `tissue_force` is the true force ON
+    the tissue (= -force on the tool), `tip_force_sensed` the corrupted tip reading,
+    `handle_force_sensed` the handle's, `tip_wrench` the exact tip wrench (6), all world frame,
+    N (N m), and all tuples of floats:
     this runs at every physics step, where a small numpy array costs more to build than the
     arithmetic done on it. `step(handle_wrench)` takes the operator's wrench on the handle (an
     array or 6 floats; None when no hand holds the tool) for this step.
@@ -57,9 +59,10 @@ class SlaveSide:
         robot.advance_servo()
         self.world.step()
         tip_wrench, handle_force = robot.tip_and_handle_force()
+        tip_rows, handle_rows = robot.sensor_rotations()
         self.tip_wrench = tip_wrench
-        self.tip_force_sensed = self.tip_sensor.read(tip_wrench)
-        self.handle_force_sensed = self.handle_sensor.read(handle_force)
+        self.tip_force_sensed = self.tip_sensor.read(tip_wrench, tip_rows)
+        self.handle_force_sensed = self.handle_sensor.read(handle_force, handle_rows)
 
     @property
     def handle_wrench(self) -> np.ndarray:

@@ -29,7 +29,7 @@ from scaling.local_minimization import LateralParams
 from sims.contact import HuntCrossleyParams
 from sims.membrane import MembraneParams
 from sims.operator import HandParams
-from sims.sensor import SensorParams
+from sims.sensor import AxisParams, SensorParams
 from sims.urdf import ToolParams
 from sims.world import WorldParams
 from teleop import schema
@@ -160,6 +160,16 @@ BAD = [
         _set(["sim", "tip_sensor", "dropout_probability"], 1.5),
         "sim.tip_sensor.dropout_probability",
     ),
+    (
+        "sessions/membrane_peel.yaml",
+        _set(["sim", "tip_sensor", "axial", "noise"], -1.0),
+        "sim.tip_sensor.axial.noise",
+    ),
+    (
+        "sessions/membrane_peel.yaml",
+        _set(["sim", "tip_sensor", "axial", "gain"], 1.0),
+        "sim.tip_sensor.axial.gain",
+    ),
     ("sessions/membrane_peel.yaml", _set(["sim", "world"], {"gravity": 9.81}), "sim.world.gravity"),
     ("sessions/membrane_peel.yaml", _set(["master"], {}), "master"),
     (
@@ -273,6 +283,7 @@ PARAMS = (
     MembraneParams,
     ToolParams,
     SensorParams,
+    AxisParams,
     HandParams,
     AdmittanceParams,
     FilterParams,

@@ -8,11 +8,11 @@ import pytest
 
 from sims.contact import HuntCrossleyParams, SlabContact
 from sims.robots import STEADY_HAND_HOME, make_arm, make_steady_hand
-from sims.sensor import SensorModel, SensorParams
+from sims.sensor import AxisParams, SensorModel, SensorParams
 from sims.slave import SlaveSide
 from sims.world import World, WorldParams
 
-QUIET = SensorParams(noise=0.0)
+QUIET = SensorParams.isotropic(noise=0.0)
 
 
 def slave_on_slab(depth: float, seed: int = 0, params: SensorParams = QUIET) -> SlaveSide:
@@ -83,7 +83,8 @@ def test_tip_after_the_prismatic_stages_gets_rigid_contact_force() -> None:
 def run_session(
     seed: int, steps: int = 2000, params: SensorParams | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    params = params or SensorParams(bias_drift=0.001, dropout_probability=0.01, spike_probability=0.01)
+    drifting = AxisParams(bias_drift=0.001)
+    params = params or SensorParams(drifting, drifting, dropout_probability=0.01, spike_probability=0.01)
     side = slave_on_slab(0.0003, seed=seed, params=params)
     home = side.robot.measured_jp()
     joints, readings = [], []
@@ -111,17 +112,18 @@ def test_same_seed_gives_identical_states_and_readings() -> None:
 
 def test_sensor_model_corruptions() -> None:
     exact = np.array([0.001, -0.002, 0.003])
-    quantized = SensorModel(SensorParams(noise=0.0, quantization=0.0005), 0, 1e-3).read(exact)
+    quantized = SensorModel(SensorParams.isotropic(noise=0.0, quantization=0.0005), 0, 1e-3).read(exact)
     np.testing.assert_allclose(quantized, [0.001, -0.002, 0.003], atol=1e-15)
-    noisy = SensorModel(SensorParams(noise=0.00025), 0, 1e-3)
+    noisy = SensorModel(SensorParams.isotropic(noise=0.00025), 0, 1e-3)
     samples = np.array([noisy.read(exact) for _ in range(20000)])
     np.testing.assert_allclose(samples.std(axis=0), 0.00025, rtol=0.03)
     np.testing.assert_allclose(samples.mean(axis=0), exact, atol=0.00001)
-    spiky = SensorModel(SensorParams(noise=0.0, spike_probability=0.1, spike_magnitude=0.01), 0, 1e-3)
+    quiet = AxisParams(noise=0.0)
+    spiky = SensorModel(SensorParams(quiet, quiet, spike_probability=0.1, spike_magnitude=0.01), 0, 1e-3)
     spikes = np.array([spiky.read(exact) for _ in range(5000)])
     assert spiky.spikes == int(np.sum(np.any(np.abs(spikes - exact) > 0.005, axis=1)))
     assert 350 < spiky.spikes < 650
-    drifting = SensorModel(SensorParams(noise=0.0, bias_drift=0.001), 0, 1e-3)
+    drifting = SensorModel(SensorParams.isotropic(noise=0.0, bias_drift=0.001), 0, 1e-3)
     for _ in range(10000):
         drifting.read(exact)
     assert 0 < np.linalg.norm(drifting.bias) < 0.01  # a random walk of 0.001 N/sqrt(s) for 10 s
