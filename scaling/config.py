@@ -10,8 +10,9 @@ scaling:
           allow_below_noise: false}                    # accept f_max under 4 sensor noise SDs
   local_minimization: {gamma_lateral: 5000.0, sensitivity: 0.5}   # cooperative only
   feedback: {gamma: 500.0, max_force: 3.3}            # teleop: N at the master
-  filter: {measurement_noise: 0.00025, process_noise: 1.0, gate_sigma: 6.0,   # the limit's estimate
-           max_misses: 10, max_rejections: 5}
+  filter: {measurement_noise: 0.002, process_noise: 1.0, gate_sigma: 6.0,   # the limit's estimate
+           max_misses: 10, max_rejections: 5}     # measurement_noise: default the tip sensor's
+                                                  # noisiest axis (a session passes it)
   feedback_filter: {process_noise: 0.01}            # the smoother estimate the operator feels:
                                                     # the master's feedback, or uForce at the handle
 ```
@@ -32,6 +33,9 @@ from scaling.scalers import CooperativeScaler, TeleopScaler
 from scaling.speed_bound import SpeedBound
 
 MODES = ("cooperative", "teleop")
+# The filters' measurement noise a session with the default tip sensor gets: its axial noise
+# (sims.sensor.TIP_AXIAL, which a leaf cannot import; tests/test_sims_sensing.py checks it).
+DEFAULT_SESSION_NOISE = 0.002
 
 
 @dataclass(frozen=True)
@@ -66,10 +70,17 @@ class ScalingConfig:
 
 
 def parse_scaling(
-    data: object, file: str, key: str = "scaling", rates: Rates = DEFAULT_RATES
+    data: object,
+    file: str,
+    key: str = "scaling",
+    rates: Rates = DEFAULT_RATES,
+    measurement_noise: float | None = None,
 ) -> ScalingConfig:
     """Validate a parsed `scaling:` mapping; errors name the file and the key path. The
-    tip-force filters run at `rates.tick_hz`: they take every reading the slave delivers."""
+    tip-force filters run at `rates.tick_hz`: they take every reading the slave delivers.
+    `measurement_noise` (N): the filters' default `measurement_noise` (a session gives its
+    tip sensor's noisiest axis: each world axis' filter is designed for the worst it may get);
+    None: FilterParams' own."""
     reader = Reader(file)
     sections = ("mode", "admittance", "limit", "local_minimization", "feedback", "filter", "feedback_filter")
     table = reader.mapping(data, key, (), sections)
@@ -78,7 +89,9 @@ def parse_scaling(
     if lateral is not None and mode != "cooperative":
         raise reader.fail(f"{key}.local_minimization", lateral, "no local_minimization in teleop mode")
     limit = table.get("limit")
-    rate = {"rate_hz": rates.tick_hz}
+    rate: dict[str, float] = {"rate_hz": rates.tick_hz}
+    if measurement_noise is not None:
+        rate["measurement_noise"] = measurement_noise
     return ScalingConfig(
         mode=mode,
         admittance=reader.params(AdmittanceParams, table.get("admittance"), f"{key}.admittance"),
@@ -107,11 +120,20 @@ def schema() -> js.Schema:
             "limit": js.params(LimitParams, note="Null or absent: no limiting."),
             "local_minimization": js.params(LateralParams, note="Cooperative mode only."),
             "feedback": js.params(FeedbackParams),
-            "filter": js.params(FilterParams, note="The limit's tip-force estimate."),
+            "filter": js.params(
+                FilterParams,
+                defaults={"measurement_noise": DEFAULT_SESSION_NOISE},
+                note="The limit's tip-force estimate. measurement_noise: default the tip sensor's"
+                " noisiest axis (sim.tip_sensor).",
+            ),
             "feedback_filter": js.params(
                 FilterParams,
-                defaults={"process_noise": FEEDBACK_FILTER.process_noise},
-                note="The smoother estimate the operator feels.",
+                defaults={
+                    "process_noise": FEEDBACK_FILTER.process_noise,
+                    "measurement_noise": DEFAULT_SESSION_NOISE,
+                },
+                note="The smoother estimate the operator feels. measurement_noise: default the tip"
+                " sensor's noisiest axis.",
             ),
         },
         null=True,

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import KalmanFilter
 
@@ -82,6 +83,18 @@ def design_force_filter(params: FilterParams, max_iterations: int = 200_000) -> 
             return SteadyStateDesign(kf.F.copy(), kf.K[:, 0].copy(), innovation, iteration, estimate)
         previous = kf.P.copy()
     raise ScalingError(f"filter design: covariance did not converge in {max_iterations} steps")
+
+
+def noise_gain(design: SteadyStateDesign) -> float:
+    """The ratio of the force estimate's SD to the SD of white measurement noise through the
+    steady-state filter: the sum of its squared impulse response, sqrt(P[0, 0]) of
+    P = A P A^T + K K^T with A = (I - K H) F (the closed loop x+ = A x + K z). It depends on the
+    gains only, not on the noise the filter was designed for: a sensor noisier than the design
+    is smoothed by the same factor."""
+    gain = design.gain.reshape(2, 1)
+    closed = (np.eye(2) - gain @ np.array([[1.0, 0.0]])) @ design.transition
+    covariance = scipy.linalg.solve_discrete_lyapunov(closed, gain @ gain.T)
+    return math.sqrt(float(covariance[0, 0]))
 
 
 FEEDBACK_FILTER = FilterParams(process_noise=0.01)  # smooth: the force the operator feels

@@ -1,8 +1,11 @@
 """What a session must satisfy before it runs: configurations that cannot be honoured are
 refused with the reason, never run (docs/safety.md lists each rule and its source).
 
-- The tip-force limit must be measurable: at least 4 noise SDs of the tip sensor (unless
-  `scaling.limit.allow_below_noise`), and below the sensor's range.
+- The tip-force limit must be measurable: at least 4 SDs of the noise of the estimate it acts
+  on, for a force along the tip sensor's noisiest tool axis (the fast filter's noise gain times
+  that axis' reading SD; unless `scaling.limit.allow_below_noise`), and below the sensor's
+  smallest range. The filters must be designed for at least that axis' noise, or their gate
+  rejects honest readings (docs/sensing.md).
 - Every force-to-velocity loop must be stable at the session's rates with a gain margin of 2
   (`scaling.stability`): uForce and the limiter's spring against the declared tissue, and the
   cooperative admittance against the hand holding the handle. The limiter's spring speed is
@@ -24,7 +27,7 @@ from typing import TYPE_CHECKING
 
 from core.config import TICK_S
 from core.config import ConfigError as SessionConfigError
-from scaling.force_filter import design_force_filter
+from scaling.force_filter import design_force_filter, noise_gain
 from scaling.limiting import LIMIT_MARGIN, guard_for
 from scaling.local_minimization import effective_lateral_gain
 from scaling.stability import FilterGains, Impedance, TipPath, admitted, gain_margin, largest_gain
@@ -51,6 +54,7 @@ class Admission:
 
 def admit(config: SessionConfig) -> Admission:
     """Check `config`; raise SessionConfigError naming the key and the reason, or admit it."""
+    _check_filters_see_the_noise(config)
     _check_limit_is_measurable(config)
     _check_phantom(config)
     spring_speed, margin = _check_loops(config)
@@ -74,18 +78,49 @@ def loop_period(config: SessionConfig) -> float:
     return (master + control - 1) * TICK_S
 
 
+def _check_filters_see_the_noise(config: SessionConfig) -> None:
+    """Each filter's design noise at least the tip sensor's noisiest reading SD: its gate
+    (gate_sigma innovation SDs) is set from the design, and a filter designed for 0.25 mN on a
+    2 mN axis rejects about a third of the honest readings there (docs/sensing.md)."""
+    noisiest = config.sim.tip_sensor.worst_reading_sigma
+    for key, params in (
+        ("filter", config.scaling.filter),
+        ("feedback_filter", config.scaling.feedback_filter),
+    ):
+        if params.measurement_noise < noisiest * (1 - 1e-9):
+            raise SessionConfigError(
+                config.file,
+                f"scaling.{key}.measurement_noise",
+                params.measurement_noise,
+                f"at least {noisiest:.4g} N, the tip sensor's reading SD on its noisiest tool axis"
+                " (sim.tip_sensor): a filter designed for less noise gates honest readings out"
+                " (leave it out to take the sensor's)",
+            )
+
+
+def estimate_noise(config: SessionConfig) -> float:
+    """The SD (N) of the limit's estimate for a force along the tip sensor's noisiest tool
+    axis: the fast filter's noise gain times that axis' reading SD. A world axis' filter sees
+    the tool axes mixed by the tool's rotation, never more than the noisiest one."""
+    gain = noise_gain(design_force_filter(config.scaling.filter))
+    return gain * config.sim.tip_sensor.worst_reading_sigma
+
+
 def _check_limit_is_measurable(config: SessionConfig) -> None:
     limit, sensor, file = config.scaling.limit, config.sim.tip_sensor, config.file
     if limit is None:
         return
-    floor = NOISE_SIGMAS * sensor.noise
+    sigma = estimate_noise(config)
+    floor = NOISE_SIGMAS * sigma
     if limit.f_max < floor and not limit.allow_below_noise:
         raise SessionConfigError(
             file,
             "scaling.limit.f_max",
             limit.f_max,
-            f"at least {floor:.3g} N, 4 SDs of the tip sensor's noise ({sensor.noise:g} N), or the"
-            " limit drowns in it (set scaling.limit.allow_below_noise: true to run it anyway)",
+            f"at least {floor:.3g} N, 4 SDs of the limit's estimate ({sigma * 1e3:.3g} mN: the tip"
+            f" sensor's {sensor.worst_reading_sigma * 1e3:.3g} mN on its noisiest axis through the"
+            " filter), or the limit drowns in it (set scaling.limit.allow_below_noise: true to run"
+            " it anyway)",
         )
     guard = guard_for(limit.f_max, design_force_filter(config.scaling.filter).estimate_sigma)
     if limit.f_max <= guard:
@@ -102,7 +137,8 @@ def _check_limit_is_measurable(config: SessionConfig) -> None:
             "scaling.limit.f_max",
             limit.f_max,
             f"below {sensor.range / (1 + SAFETY_MARGIN):.3g} N: the tip sensor saturates at"
-            f" {sensor.range:g} N (sim.tip_sensor.range), so a larger force could not be seen",
+            f" {sensor.range:g} N on its smallest-range axis (sim.tip_sensor), so a larger force"
+            " could not be seen along it",
         )
 
 

@@ -294,7 +294,9 @@ def _read_session(path: str | Path) -> SessionConfig:
     rates, master_every, control_every, substeps = _rates(reader, head, sim)
     if sim.world.timestep != TICK_S / substeps:
         sim = dataclasses.replace(sim, world=dataclasses.replace(sim.world, timestep=TICK_S / substeps))
-    scaling = parse_scaling(sections["scaling"], file, rates=rates)
+    # The filters' design noise unless the file gives one; a noiseless sensor keeps their own.
+    noisiest = sim.tip_sensor.worst_reading_sigma or None
+    scaling = parse_scaling(sections["scaling"], file, rates=rates, measurement_noise=noisiest)
     if scaling.mode != mode:
         raise reader.fail("scaling.mode", scaling.mode, f"the session's mode, {mode}")
     controller = parse_controller(sections["controller"], file)
