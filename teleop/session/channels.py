@@ -10,6 +10,7 @@ from teleop.controller import SolveStatus
 FRAME = (
     ("hand/wrench", 6),
     ("tip/force_sensed", 3),
+    ("tip/sensor_saturated", 1),
     ("tip/force_filtered", 3),
     ("tip/force_exact", 3),
     ("tissue/force", 3),
@@ -56,6 +57,7 @@ TELEOP_FRAME = (
 SERIES_NAMES = {
     "hand/wrench": ["fx", "fy", "fz", "tx", "ty", "tz"],
     "tip/force_sensed": ["x", "y", "z"],
+    "tip/sensor_saturated": ["1: a reading of this tick was clipped at the range"],
     "tip/force_filtered": ["x", "y", "z"],
     "tip/force_exact": ["x", "y", "z"],
     "tissue/force": ["x", "y", "z"],

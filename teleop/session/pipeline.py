@@ -53,6 +53,7 @@ class Pipeline:
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
         self._target = Targets(tip=self.target_tip)  # the tip target updated in place
         self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
+        self.saturations_seen = 0  # the tip sensor's clipped readings already in the trace
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -130,9 +131,13 @@ class Pipeline:
                 session.trace.event(k, tissue.fault_text(), "ERROR")
         status, solution, slave = self.scaler.status, self.solution, self.slave
         exact = slave.tip_wrench
+        clipped = slave.tip_sensor.saturations
+        saturated = 1.0 if clipped > self.saturations_seen else 0.0  # any physics step of the tick
+        self.saturations_seen = clipped
         session.frame[k % self.rows] = (
             *hand,
             *slave.tip_force_sensed,
+            saturated,
             *status.filtered_force,
             exact[0],
             exact[1],

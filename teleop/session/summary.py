@@ -43,6 +43,8 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "master_loop_cycles": -(-tick // config.master_every),
         "controller_cycles": -(-tick // config.control_every),
         "faults": log.counts(),
+        # readings clipped at the tip sensor's range (each physics step's), beside its episodes
+        "tip_sensor_saturated_readings": session.slave.tip_sensor.saturations,
         "safety_events": sum(event.phase == "onset" for event in log.events),
         "safety_violations": supervisor.violations(tick),
         "trace": str(session.trace.path),
