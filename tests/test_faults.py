@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import session_variant
+from scipy.spatial.transform import Rotation
 
 from teleop.cli import EXIT_OK, EXIT_SAFETY, main
 from teleop.session import load_session, run_session
@@ -136,8 +137,12 @@ def test_a_tracking_error_past_its_bound_holds_until_the_next_clutch(tmp_path: P
 
 def test_speed_saturation_bounds_the_tip_speed(tmp_path: Path) -> None:
     # The operator leans on the handle with 3 N: alpha F_h = 6 mm/s against a 4 mm/s bound.
+    # An isotropic 0.25 mN sensor: with the FBG tool's 2 mN along the shaft the guard holds the
+    # 7 mN limit at 4.5 mN (docs/sensing.md), and the flap's pull reaches it within the window.
     changes = {
         "sim.robot.max_tip_speed": 0.004,
+        "sim.tip_sensor": {"noise": 0.00025},
+        "scaling.limit.spring_speed": None,  # the session's (the largest stable), not the peel's 5 mm/s
         "operator.script": [{"hold": 0.2}, {"push": [3.0, 0.0, 0.0], "duration": 0.6}, {"hold": 0.5}],
     }
     path = session_variant(tmp_path, "membrane_peel", changes)
@@ -146,7 +151,12 @@ def test_speed_saturation_bounds_the_tip_speed(tmp_path: Path) -> None:
     assert onset >= 200 and recovery is not None  # from the push on (tick 200)
     commanded = np.linalg.norm(record["tool/twist_command"][:, :3], axis=1)
     assert commanded.max() <= 0.004 * (1 + 1e-12)
-    assert commanded[onset + 20 : onset + 500].min() == pytest.approx(0.004, rel=2e-3)  # at the bound
+    # At the bound: the limiter then scales the lateral (y, z) components of uForce's response to
+    # the flap's pull, which takes up to 0.4 % off the norm on a few ticks (0.2 % in the
+    # isotropic world-frame sensor's realization): 99 % of the window within 0.2 %, all within 1 %.
+    window = commanded[onset + 20 : onset + 500]
+    assert np.quantile(window, 0.01) == pytest.approx(0.004, rel=2e-3)
+    assert window.min() >= 0.99 * 0.004
     assert np.diff(commanded).max() <= 0.1 * 0.004 * (1 + 1e-9)  # ramped: a tenth of it per cycle
     measured = np.linalg.norm(np.diff(record["tip/position"], axis=0), axis=1) / 0.001
     assert measured.max() <= 0.004 * 1.05  # the tool follows at most at the bound (servo overshoot)
@@ -194,14 +204,23 @@ def test_a_non_finite_intent_is_held_and_a_non_finite_feedback_renders_nothing(t
 
 
 def test_a_saturated_tip_sensor_reads_full_scale(tmp_path: Path) -> None:
-    # 50 mN spikes on a 25 mN sensor: clipped at full scale and flagged; the filter rejects them.
-    sensor = {"noise": 0.00025, "spike_probability": 0.01, "spike_magnitude": 0.05}
+    # 50 mN spikes on a 25 mN sensor: clipped at full scale on the tool axis they hit, and
+    # flagged; the filter rejects them.
+    sensor = {"noise": 0.00025, "range": 0.025, "spike_probability": 0.01, "spike_magnitude": 0.05}
     path = session_variant(tmp_path, "surface_following", {"sim.tip_sensor": sensor})
     summary, record, events = run(path, tmp_path, 1.0)
-    episode(events, "tip_sensor_saturated")
-    sensed = record["tip/force_sensed"]
-    assert np.nanmax(np.abs(sensed)) == pytest.approx(0.025)  # full scale, never beyond
+    onset, _ = episode(events, "tip_sensor_saturated")
+    # In the tool frame (the tick's rotation, read before its physics step: the arm turns by
+    # far less than 1e-4 rad in a tick), the largest axis reads the full scale, never beyond.
+    valid = ~np.isnan(record["tip/force_sensed"][:, 0])
+    world_R_tool = Rotation.from_quat(record["tip/rotation_xyzw"][valid]).as_matrix()
+    in_tool = np.einsum("kji,kj->ki", world_R_tool, record["tip/force_sensed"][valid])
+    assert np.abs(in_tool).max() == pytest.approx(0.025, rel=1e-4)
+    flagged = record["tip/sensor_saturated"][:, 0]
+    assert set(np.unique(flagged)) == {0.0, 1.0} and flagged[:onset].max() <= 1.0
+    np.testing.assert_array_equal(flagged[valid] == 1.0, np.abs(in_tool).max(axis=1) > 0.025 * (1 - 1e-4))
     assert summary["faults"]["tip_sensor_saturated"] >= 1
+    assert summary["tip_sensor_saturated_readings"] == int(flagged.sum())  # a physics step a tick
     assert np.abs(record["tip/force_filtered"]).max() < 0.002  # the filter's gate held
 
 
@@ -230,11 +249,11 @@ def test_a_stalled_cooperative_slave_is_reported(tmp_path: Path) -> None:
 
 def test_a_saturation_between_master_cycles_is_not_missed(tmp_path: Path) -> None:
     # A 100 Hz master loop reads the sensor's status every 10 readings: the status is latched.
-    sensor = {"noise": 0.00025, "spike_probability": 0.01, "spike_magnitude": 0.05}
+    sensor = {"noise": 0.00025, "range": 0.025, "spike_probability": 0.01, "spike_magnitude": 0.05}
     changes = {"sim.tip_sensor": sensor, "session.master_loop_rate_hz": 100}
     path = session_variant(tmp_path, "surface_following", changes)
     summary, record, _ = run(path, tmp_path, 1.0)
-    clipped = np.flatnonzero(np.nanmax(np.abs(record["tip/force_sensed"][:1000]), axis=1) >= 0.025)
+    clipped = np.flatnonzero(record["tip/sensor_saturated"][:1000, 0] == 1.0)
     # The master cycle at tick 10 n sees the readings of ticks 10 n - 9 to 10 n; cycles in a row
     # that saw one make one episode.
     cycles = sorted({-(-int(t) // 10) for t in clipped})
@@ -249,6 +268,7 @@ def test_a_dead_handle_sensor_still_lets_the_limit_back_off(tmp_path: Path) -> N
     changes = {
         "sim.tissue": {"kind": "slab", "point": [0.0, 0.0, 0.1395], "normal": [0, 0, 1]},
         "scaling.limit": {"f_max": 0.002, "f_spring": 0.0004},
+        "sim.tip_sensor": {"noise": 0.00025},  # a 2 mN limit along the shaft needs a finer axis than 2 mN
         "operator.script": [{"hold": 0.1}, {"move_by": [0.0, 0.0, -0.005], "speed": 0.005}],
         "faults": [{"kind": "handle_sensor_dead", "start": 1.0, "end": 1.4}],
     }

@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from scaling.force_filter import design_force_filter
+from scaling.limiting import guard_for
 from teleop.cli import main
 from teleop.report import summarize, write_report
 from teleop.session import SessionConfigError, load_session, run_session
@@ -33,7 +35,11 @@ def test_limited_peel_stays_under_the_limit_and_peels(peel_runs) -> None:
     assert limited["tears"] == 0
     assert limited["peeled_length_m"] > 0.005  # it peeled (more than 5 mm of front)
     assert limited["peak_tip_force_n"] <= f_max * (1 + MARGIN)
-    assert limited["peak_tip_force_n"] > 0.9 * f_max  # and it worked at the limit
+    # And it worked at the limit the estimate leaves: the guard holds it f_max - g lower, where
+    # 4 estimate SDs exceed the 10 % margin (2 mN along the shaft: g = 2.53 mN, docs/sensing.md).
+    guard = guard_for(f_max, design_force_filter(config.scaling.filter).estimate_sigma)
+    assert guard > 0.0
+    assert limited["peak_tip_force_n"] > 0.9 * (f_max - guard)
     assert limited["controller_failures"] == 0
 
 

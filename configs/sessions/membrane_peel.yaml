@@ -7,8 +7,15 @@
 # docs/tissue.md); clinical peeling runs at 0.1-0.5 mm/s. The
 # adhesion G_c w varies along the path (a lognormal field, mean 4 mN, CV 0.2), and the patch
 # (x6) lies 5.2 mm along it. There the front arrests and the tension rises: the limit holds it
-# below the 9 mN tensile strength (no tear, 5.2 mm peeled); without the limit
+# below the 9 mN tensile strength (no tear, 5.2 mm peeled, 4.57 mN at most); without the limit
 # (`scaling.limit: null`) the operator pulls on to 9 mN and tears the membrane (docs/tissue.md).
+# The tip sensor is the default FBG tool (docs/sensing.md): the flap pulls nearly along the
+# vertical shaft, where it reads 2 mN SD (0.25 mN across). The limit's estimate then has
+# 0.71 mN SD (4 SDs: 2.8 mN, under the 7 mN limit, so it is admitted) and the limit is held
+# with a guard of 4 estimate SDs less its 10 % margin: at 4.5 mN (docs/safety.md). Its
+# spring backs off at 5 mm/s at most, the speed ramp's step (a tenth of the stages' 50 mm/s
+# per cycle): at the loop's largest stable speed (24 mm/s) the estimate's noise drove
+# back-offs the ramp cut 290 times.
 session:
   name: membrane_peel
   mode: cooperative
@@ -16,7 +23,7 @@ session:
   seed: 1
 sim:
   robot: {kind: steady_hand}
-  tip_sensor: {noise: 0.00025}
+  tip_sensor: {transverse: {noise: 0.00025, range: 0.02}, axial: {noise: 0.002, range: 0.02}}  # the FBG tool's defaults
   handle_sensor: {noise: 0.005}
   tissue:
     kind: membrane
@@ -34,7 +41,7 @@ sim:
 scaling:
   mode: cooperative
   admittance: {alpha: 0.002, gamma: 250.0}
-  limit: {f_max: 0.007, f_spring: 0.0015}
+  limit: {f_max: 0.007, f_spring: 0.0015, spring_speed: 0.005}
 controller:
   objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.1}, joint_motion: {weight: 0.01}}
 operator:

@@ -9,7 +9,7 @@ session:
   seed: 2
 sim:
   robot: {kind: arm}
-  tip_sensor: {noise: 0.00025}
+  tip_sensor: {noise: 0.00025, range: 0.025}   # isotropic (both tool axes): a 0-25 mN tool, docs/sensing.md
   tissue: {kind: slab, point: [0.6107, 0.0, 0.3039], normal: [0, 0, 1]}
 scaling:
   mode: teleop
