@@ -130,6 +130,7 @@ class SensorModel:
         root = math.sqrt(timestep)
         transverse, axial = params.transverse, params.axial
         self._drift = (transverse.bias_drift * root, transverse.bias_drift * root, axial.bias_drift * root)
+        self._drifting = any(self._drift)
         self._sigma = (transverse.noise, transverse.noise, axial.noise)
         self._step = (transverse.quantization, transverse.quantization, axial.quantization)
         self._top = (transverse.range, transverse.range, axial.range)
@@ -173,10 +174,12 @@ class SensorModel:
         nx, ny, nz, dx, dy, dz = self._normals[self._next]
         dropout, spike, spike_axis, spike_sign = self._uniforms[self._next]
         self._next += 1
-        bias, (sx, sy, sz) = self._bias, self._drift
-        bias[0] += sx * dx
-        bias[1] += sy * dy
-        bias[2] += sz * dz
+        bias = self._bias
+        if self._drifting:
+            sx, sy, sz = self._drift
+            bias[0] += sx * dx
+            bias[1] += sy * dy
+            bias[2] += sz * dz
         (a, b, c), (d, e, f), (g, h, i) = world_R_tool
         ex, ey, ez = exact[:3].tolist() if isinstance(exact, np.ndarray) else exact[:3]
         ox, oy, oz = self.offset
