@@ -48,7 +48,8 @@ def test_admission_keeps_a_gain_margin_of_two() -> None:
 
 def test_the_peel_admittance_goes_unstable_where_the_model_says(tmp_path: Path) -> None:
     # The model admission builds (the hand's 200 N/m and 5 N s/m on the 51 g handle, uForce on
-    # the membrane) loses stability at alpha = 0.0087 m/(s N) at 1 kHz.
+    # the membrane) loses stability at alpha = 0.0091 m/(s N) at 1 kHz (0.0087 with the filters
+    # designed for 0.25 mN: designed for the FBG tool's 2 mN axis, uForce's is smoother).
     config = load_session(ROOT / "configs" / "sessions" / "membrane_peel.yaml")
     loop = force_loop(config)
 
@@ -56,7 +57,7 @@ def test_the_peel_admittance_goes_unstable_where_the_model_says(tmp_path: Path) 
         trial = dataclasses.replace(loop, alpha=alpha, uforce=alpha * 500.0)
         return spectral_radius(*trial.paths(), T, trial.ticks)
 
-    assert radius(0.0085) < 1.0 < radius(0.0089)
+    assert radius(0.0089) < 1.0 < radius(0.0093)
 
     def jitter(alpha: float) -> float:  # RMS change of the commanded twist per tick, m/s
         admittance = dataclasses.replace(config.scaling.admittance, alpha=alpha)
@@ -72,6 +73,7 @@ def test_the_peel_admittance_goes_unstable_where_the_model_says(tmp_path: Path) 
         return float(np.sqrt(np.mean(np.sum(np.diff(twist, axis=0) ** 2, axis=1))))
 
     # 10 % below the model's limit the simulation is steady; 20 % above it oscillates (it holds
-    # at 0.009 and oscillates at 0.010: the model errs on the safe side by 4-15 %).
-    assert jitter(0.0078) < 0.002
-    assert jitter(0.0104) > 0.01
+    # at 0.010, 1.2 mm/s RMS, and oscillates at 0.0109, 93 mm/s: the model errs on the safe side
+    # by 10-20 %).
+    assert jitter(0.0082) < 0.002
+    assert jitter(0.0109) > 0.01
