@@ -21,7 +21,7 @@ from types import ModuleType
 
 import numpy as np
 
-from core.so3 import rotation_rows
+from core.so3 import Rows, rotation_rows
 from sims.grip import Grip, GripParams
 from sims.robots import urdf_file
 from sims.urdf import DEFAULT_TOOL, TOOL_HEIGHT, ToolParams, freehand_tool_urdf
@@ -111,7 +111,7 @@ class FreehandTool:
         self._tip_position, self._tip_quaternion = tip_state[0], tip_state[1]
         # As sims/robots.py: the reaction in the bead's frame is minus its load (its weight and
         # the environment's push): to the world, less the weight.
-        (a, b, c), (d, e, f), (g, h, i) = rotation_rows(*tip_state[1])
+        self._tip_rows = (a, b, c), (d, e, f), (g, h, i) = rotation_rows(*tip_state[1])
         x, y, z, u, v, w = pybullet.getJointState(self.body, _TIP, physicsClientId=client_id)[2]
         self._tip_wrench = (
             a * x + b * y + c * z,
@@ -158,6 +158,12 @@ class FreehandTool:
         """The exact tip wrench on the environment (world, about the tip point), weight tared."""
         self._refresh()
         return np.array(self._tip_wrench)
+
+    def sensor_rotations(self) -> tuple[Rows, Rows]:
+        """The tip's and the grip's world_R_link as rows of floats (the sensors' frames, z along
+        the shaft: sims/sensor.py), from the same refresh as the forces."""
+        self._refresh()
+        return self._tip_rows, rotation_rows(*self._grip_quaternion)
 
     def tip_and_handle_force(self) -> tuple[tuple[float, ...], Vector]:
         self._refresh()

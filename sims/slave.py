@@ -18,9 +18,11 @@ class SlaveSide:
     Order within `step()`: tip pose -> tip velocity (finite difference over the last step) ->
     tissues' force (their sum: layers, docs/tissue.md) -> operator wrench on the handle (if
     any) -> the servo setpoint's next interpolation step (if one runs) -> physics step -> exact
-    sensor wrenches -> sensor models. `tissue_force` is the true force ON the tissue (= -force on the
-    tool), `tip_force_sensed` the corrupted tip reading, `handle_force_sensed` the handle's,
-    `tip_wrench` the exact tip wrench (6), all world frame, N (N m), and all tuples of floats:
+    sensor wrenches -> sensor models, each reading in its own link's frame (the tool frame: z
+    along the shaft; sims/sensor.py) and reported in the world frame. `tissue_force` is the true
+    force ON the tissue (= -force on the tool), `tip_force_sensed` the corrupted tip reading,
+    `handle_force_sensed` the handle's, `tip_wrench` the exact tip wrench (6), all world frame,
+    N (N m), and all tuples of floats:
     this runs at every physics step, where a small numpy array costs more to build than the
     arithmetic done on it. `tissues` are the session's tissues (a single one or None are taken as
     a tuple of it or of none). `step(handle_wrench)` takes the operator's wrench on the handle (an
@@ -86,9 +88,10 @@ class SlaveSide:
         robot.advance_servo()
         self.world.step()
         tip_wrench, handle_force = robot.tip_and_handle_force()
+        tip_rows, handle_rows = robot.sensor_rotations()
         self.tip_wrench = tip_wrench
-        self.tip_force_sensed = self.tip_sensor.read(tip_wrench)
-        self.handle_force_sensed = self.handle_sensor.read(handle_force)
+        self.tip_force_sensed = self.tip_sensor.read(tip_wrench, tip_rows)
+        self.handle_force_sensed = self.handle_sensor.read(handle_force, handle_rows)
 
     def _sum(self, tip: Vec3, velocity: Vec3) -> Vec3:
         """The layers' forces on the tool (N, world), each tissue stepped once, summed."""

@@ -402,7 +402,9 @@ def _robot_sections(
     """The scaling and the controller of a mode with a robot (none in freehand mode)."""
     if mode == "freehand":
         return None, None
-    scaling = parse_scaling(sections["scaling"], reader.file, rates=rates)
+    # The filters' design noise unless the file gives one; a noiseless sensor keeps their own.
+    noisiest = sim.tip_sensor.worst_reading_sigma or None
+    scaling = parse_scaling(sections["scaling"], reader.file, rates=rates, measurement_noise=noisiest)
     if scaling.mode != mode:
         raise reader.fail("scaling.mode", scaling.mode, f"the session's mode, {mode}")
     controller = parse_controller(sections["controller"], reader.file)

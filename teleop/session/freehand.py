@@ -78,6 +78,7 @@ class FreehandPipeline(Pipeline):
         session.frame[k % self.rows] = (
             *hand,
             *slave.tip_force_sensed,
+            self.saturated(),
             *_UNFILTERED,
             exact[0],
             exact[1],

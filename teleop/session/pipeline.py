@@ -42,6 +42,7 @@ class Pipeline:
         self.phantom_contacts = 0  # episodes of the phantom's walls pushing on the tool
         self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
         self.ceiling_seen = 0  # the hand's force-ceiling episodes already in the trace's events
+        self.saturations_seen = 0  # the tip sensor's clipped readings already in the trace
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -82,6 +83,13 @@ class Pipeline:
         """The physics steps of one tick, with the hand's wrench on the handle (None: no hand)."""
         for _ in range(self.substeps):
             self.slave.step(handle_wrench)
+
+    def saturated(self) -> float:
+        """`tip/sensor_saturated` of this tick: 1.0 when a reading of any of its physics steps was
+        clipped at the tip sensor's range."""
+        clipped = self.slave.tip_sensor.saturations
+        seen, self.saturations_seen = self.saturations_seen, clipped
+        return 1.0 if clipped > seen else 0.0
 
     def record_tissue(self, k: int) -> None:
         """The tissues' records of this tick, an event for each new failure (a tear), and the
@@ -197,9 +205,11 @@ class RobotPipeline(Pipeline):
         self.record_tissue(k)
         status, solution, slave = self.scaler.status, self.solution, self.slave
         exact = slave.tip_wrench
+        saturated = self.saturated()
         session.frame[k % self.rows] = (
             *hand,
             *slave.tip_force_sensed,
+            saturated,
             *status.filtered_force,
             exact[0],
             exact[1],
