@@ -47,7 +47,7 @@ def _held(grip: GripParams, hand: HandParams = STILL, tissue=None, seconds: floa
     grip position)."""
     world = World()
     tool = FreehandTool(world, DEFAULT_TOOL, grip)
-    exact = SensorParams(noise=0.0)
+    exact = SensorParams.isotropic(noise=0.0)
     side = SlaveSide(world, tool, tissue, SensorModel(exact, 0, 0.001), SensorModel(exact, 1, 0.001))
     start = np.array(tool.grip_xyz())
     operator = ScriptedOperator([Segment("hold", duration=1e3)], start, hand, 0)
@@ -103,7 +103,7 @@ def test_the_grip_restores_a_tilt_at_its_natural_frequency() -> None:
         held = np.array((1.0, 0.0, 0.0, 0.0))  # pointing down; tilted 0.05 rad about world y
         start = (Rotation.from_rotvec((0.0, tilt0, 0.0)) * Rotation.from_quat(held)).as_quat()
         world.client.resetBasePositionAndOrientation(tool.body, tool.grip_xyz(), start.tolist())
-        exact = SensorParams(noise=0.0)
+        exact = SensorParams.isotropic(noise=0.0)
         side = SlaveSide(world, tool, None, SensorModel(exact, 0, 0.001), SensorModel(exact, 1, 0.001))
         operator = ScriptedOperator([Segment("hold", duration=1e3)], np.array(tool.grip_xyz()), STILL, 0)
         angles = []

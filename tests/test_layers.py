@@ -27,7 +27,7 @@ from teleop.trace import read_events, read_trace
 
 PEEL = yaml.safe_load((SESSIONS / "membrane_peel.yaml").read_text())
 MEMBRANE = PEEL["sim"]["tissue"]  # the shipped flap: front 1 mm under the tip, path along +x
-QUIET = SensorParams(noise=0.0)
+QUIET = SensorParams.isotropic(noise=0.0)
 HOME_TIP_Z = 0.25 - 0.08 - 0.025  # the steady hand's tip with a 25 mm shaft (sims/urdf.py)
 
 

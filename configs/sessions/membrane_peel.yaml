@@ -32,6 +32,7 @@ sim:
     adhesion_hard: 0.004           # G_c w (N), the field's mean
     adhesion_soft: 0.004
     tensile_strength: 0.009
+    substrate: {stiffness: 754.247, exponent: 1.5, damping: 2.0, normal: [0, 0, 1]}   # the retina under it (docs/tissue.md)
     adhesion_field:
       cv: 0.2
       correlation_length: 0.001
