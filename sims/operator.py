@@ -8,7 +8,7 @@ Every tick, with r(t) the plan (sims/plan.py), p the handle and y the tip (the s
   correction    c(t + dt) = c(t) + dt sat(K e(t), v_c)       (gain K, norm at most v_c)
   hand point    h(t)   = r(t - tau_r) + c(t) + n_tremor(t) + n_drift(t)   (reaction delay tau_r)
   hand force    F      = k (h - p) + b (h_dot - p_dot) + F_push,
-                         h_dot = r_dot(t - tau_r) + c_dot + n_dot (the noise's rate: a step's difference)
+                         h_dot = r_dot(t - tau_r) + c_dot + tremor_dot (a step's difference; not the drift's)
                 F     <- F min(1, F_max / |F|)               (the force ceiling, counted)
 
 The correction is an integrator on the seen error: a constant disturbance (the tool held back,
@@ -83,7 +83,7 @@ class ScriptedOperator:
         self.ceiling_episodes = 0  # runs of such ticks
         self.ceiling_bound = False
         self._target: Vec3 = here
-        self._noise_last: Vec3 | None = None  # tremor + drift of the last tick (None: none yet)
+        self._noise_last: Vec3 | None = None  # the tremor of the last tick (None: none yet)
         self._rate = 1.0 / dt
         self.clutch = False
         self.holding = True
@@ -128,17 +128,19 @@ class ScriptedOperator:
         self._target = (rx + cx, ry + cy, rz + cz)
         (ax, ay, az), (dx, dy, dz) = self._tremor.next(), self._drift.next()
         nx, ny, nz = ax + dx, ay + dy, az + dz
-        # The noise moves the hand's point as a whole: its rate enters the damper as the plan's.
-        (lx, ly, lz), rate = self._noise_last or (nx, ny, nz), self._rate
-        self._noise_last = (nx, ny, nz)
+        # The tremor moves the hand's point as a whole: its rate enters the damper as the plan's.
+        # Not the drift's: an Ornstein-Uhlenbeck path has white increments (22 mm/s of rate per
+        # 1 ms step at the defaults), which no hand's slow wander has.
+        (lx, ly, lz), rate = self._noise_last or (ax, ay, az), self._rate
+        self._noise_last = (ax, ay, az)
         if not self.holding:
             self.ceiling_bound = False
             return _NO_WRENCH
         k, b = self.params.stiffness, self.params.damping
         (px, py, pz), (vx, vy, vz) = handle, _floats(handle_velocity)
-        fx = k * (rx + cx + nx - px) + b * (ux + wx + (nx - lx) * rate - vx)
-        fy = k * (ry + cy + ny - py) + b * (uy + wy + (ny - ly) * rate - vy)
-        fz = k * (rz + cz + nz - pz) + b * (uz + wz + (nz - lz) * rate - vz)
+        fx = k * (rx + cx + nx - px) + b * (ux + wx + (ax - lx) * rate - vx)
+        fy = k * (ry + cy + ny - py) + b * (uy + wy + (ay - ly) * rate - vy)
+        fz = k * (rz + cz + nz - pz) + b * (uz + wz + (az - lz) * rate - vz)
         if segment.kind == "push":
             gx, gy, gz = segment.force.tolist()
             fx, fy, fz = fx + gx, fy + gy, fz + gz

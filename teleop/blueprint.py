@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import rerun as rr
 import rerun.blueprint as rrb
 
-from teleop.plot_channels import CLEARANCE, CONTACT, FORCE, PATH, PEEL, TELEOP, PlotChannel
+from teleop.plot_channels import CLEARANCE, CONTACT, FORCE, PATH, PEEL, TELEOP, PlotChannel, tissue_plots
 
 TIMELINE = "sim_time"
 SCENE_ORIGIN = "/world"  # where the 3D scene lives (the scene's writer logs under it)
@@ -98,6 +98,15 @@ def contact_views() -> list:
     ]
 
 
+def substrate_views() -> list:
+    """A membrane's substrate (the retina under it): its depth and normal force, as a contact's."""
+    depth, force = tissue_plots("tissue/substrate")
+    return [
+        plot_view("Substrate depth [mm]", depth, ((140, 86, 75),)),
+        plot_view("Substrate normal force [mN]", force, ((214, 39, 40),)),
+    ]
+
+
 def path_views() -> list:
     return [plot_view("Tip to path [mm]", PATH[0], ((148, 103, 189),))]
 
@@ -150,6 +159,7 @@ class Kind:
 KINDS = (
     Kind("peel", ("tissue/peel",), peel_views),
     Kind("contact", ("tissue/contact",), contact_views),
+    Kind("substrate", ("tissue/substrate",), substrate_views),
     Kind("path_distance", ("task/path_distance",), path_views),
     Kind("clearance", ("controller/clearance",), clearance_views),
     Kind("master", ("master/position", "master/feedback_force", "mapping/slave_in_master"), master_views),

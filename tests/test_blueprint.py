@@ -319,7 +319,7 @@ def test_a_plot_whose_source_is_missing_stays_nan() -> None:
 
 # Each shipped session: its kinds and its force limit (mN; NaN: it runs without limiting).
 SHIPPED = {
-    "membrane_peel": ({"peel"}, 7.0),
+    "membrane_peel": ({"peel", "substrate"}, 7.0),
     "skull_path_tracing": ({"path_distance"}, np.nan),
     "freehand_path_tracing": ({"path_distance"}, np.nan),
     "surface_following": ({"contact", "master"}, 20.0),

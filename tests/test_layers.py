@@ -26,7 +26,9 @@ from teleop.session import load_session, run_session
 from teleop.trace import read_events, read_trace
 
 PEEL = yaml.safe_load((SESSIONS / "membrane_peel.yaml").read_text())
-MEMBRANE = PEEL["sim"]["tissue"]  # the shipped flap: front 1 mm under the tip, path along +x
+# The shipped flap (front 1 mm under the tip, path along +x) without its substrate: each test
+# adds the layers it is about.
+MEMBRANE = {key: value for key, value in PEEL["sim"]["tissue"].items() if key != "substrate"}
 QUIET = SensorParams.isotropic(noise=0.0)
 HOME_TIP_Z = 0.25 - 0.08 - 0.025  # the steady hand's tip with a 25 mm shaft (sims/urdf.py)
 
@@ -201,9 +203,19 @@ def test_admission_takes_every_layer_the_tip_can_touch(tmp_path: Path) -> None:
     assert stiffnesses == pytest.approx([flap, retina, flap + retina], rel=1e-12)
     assert _tissue_compliance(config).stiffness == pytest.approx(flap + retina, rel=1e-12)
     admit(config)  # the retina is soft: the shipped limit holds on it
-    # A stiff substrate makes the same script's approach too fast for the limiter's band: the
-    # file is refused for the substrate (loading admits it), though the membrane alone is not.
+    # A stiff substrate: the peel's 5 mm/s spring speed keeps no gain margin of 2 against it
+    # (the stiffness is the substrate's and the flap's), so the file is refused for the
+    # substrate (loading admits it), though the membrane alone is not.
     stiff = _peel_with(tmp_path, {"tissues": [{**MEMBRANE, "substrate": {"stiffness": 1e6}}]}, "stiff")
+    with pytest.raises(ConfigError) as caught:
+        load_session(stiff)
+    assert caught.value.key == "scaling.limit.spring_speed"
+    assert "gain margin of 2" in caught.value.expected
+    # Left to the session, the spring speed is chosen for it, and the approach is then too fast
+    # for the limiter's band.
+    stiff = _peel_with(tmp_path, {"tissues": [{**MEMBRANE, "substrate": {"stiffness": 1e6}}]}, "chosen")
+    text = stiff.read_text().replace("spring_speed: 0.005", "spring_speed: null")
+    stiff.write_text(text)
     with pytest.raises(ConfigError) as caught:
         load_session(stiff)
     assert caught.value.key == "scaling.limit.f_spring"

@@ -289,7 +289,13 @@ def test_sinus_walls_hold_the_shaft_off(tmp_path: Path) -> None:
     assert config.sim.phantom.collide and config.sim.phantom.port is not None  # the walls push back
     record: dict = {}
     summary = run_session(config, tmp_path / "sinus.rrd", record=record)
-    assert not any(summary["faults"].values()) and summary["safety_events"] == 0
+    # One fault, and only at the start: the tip-force filter starts from its first reading, 2 mN
+    # of axial noise (docs/sensing.md) that uForce (gamma 500) turns into 5 mm/s along the
+    # shaft on the first tick, past the robot's bound, which scales it down (an event).
+    faults = {name: count for name, count in summary["faults"].items() if count}
+    assert faults == {"speed_saturation": 1} and summary["safety_events"] == 1
+    events = read_events(tmp_path / "sinus.rrd")
+    assert [tick for tick, text in events if text.startswith("speed_saturation:")] == [0]
     assert summary["controller_failures"] == 0
     # The controller kept the shaft off the walls: the physics' walls never had to push
     # (tests/test_phantom_collision.py: they do when the tool is driven into them).
