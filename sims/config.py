@@ -422,9 +422,28 @@ class SimConfig:
         body = None
         if self.phantom is not None and self.phantom.collide:
             body = load_into(world, self.collision_mesh(), tuple(self.phantom.position))
+            self._check_start_clear(world, robot, body)
         side = SlaveSide(world, robot, build_tissues(self.tissues, robot), tip_sensor, handle_sensor)
         side.phantom_body = body
         return side
+
+    def _check_start_clear(self, world: World, robot, body: int) -> None:
+        """A colliding phantom must not cross the tool where it starts: the physics would push
+        it out at once, with a force of newtons (a port missing or misplaced). Refused before
+        the run, the world closed."""
+        overlaps = world.client.getClosestPoints(robot.body, body, 0.0)
+        moving = [point for point in overlaps if point[3] >= 0 or not robot.fixed_base]  # linkIndexA
+        depth = min((point[8] for point in moving), default=0.0)  # contactDistance: < 0 inside
+        if depth < 0.0:
+            world.close()
+            port = self.phantom.port
+            raise SimConfigError(
+                self.file,
+                "sim.phantom.port" if port is not None else "sim.phantom.collide",
+                port if port is not None else True,
+                f"a phantom clear of the tool at its start pose: its collision mesh crosses the tool"
+                f" by {-depth * 1e3:.3g} mm (open a port where the shaft enters, or collide: false)",
+            )
 
     @property
     def tissue(self) -> TissueSpec | None:

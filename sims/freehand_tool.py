@@ -63,6 +63,8 @@ def tool_mass(tool: ToolParams) -> float:
 class FreehandTool:
     """The free instrument in the hand; `grip` holds its orientation and carries its weight."""
 
+    fixed_base = False  # its base link (-1) is the handle, free in the hand
+
     def __init__(self, world: World, tool: ToolParams = DEFAULT_TOOL, grip: GripParams | None = None) -> None:
         global pybullet
         import pybullet

@@ -15,8 +15,8 @@ The correction is an integrator on the seen error: a constant disturbance (the t
 the hand's own drift, the admittance's lag behind a moving plan) is driven out, which an open
 loop (K = 0) leaves in. With a unit plant the loop is McRuer's crossover model, K e^(-s tau_v) /
 s (docs/operator.md, "Closed loop"). While the ceiling binds, and while the hand is off the
-handle or clutching, c does not integrate (no wind-up). The speed-accuracy rule slows a path's
-progress by 1 / (1 + |e| / accuracy) (Fitts-like; `speed_accuracy: false` switches it off).
+handle, clutching or pushing, c does not integrate (no wind-up). The speed-accuracy rule slows
+a path's progress by 1 / (1 + |e| / accuracy) (Fitts-like; `speed_accuracy: false` switches it off).
 
 The pipelines call `step(handle_position, handle_velocity, tip_position)` every tick (floats or
 arrays); without `tip_position` the hand looks at the handle itself.
@@ -161,8 +161,10 @@ class ScriptedOperator:
         self.seen_tip, self.seen_error = seen, error
         self.slow = 1.0 / (1.0 + error / params.accuracy) if params.speed_accuracy else 1.0
         kind = self.plan.segment.kind
-        if self.ceiling_bound or kind in ("release", "clutch") or params.correction_gain == 0.0:
-            self.correction_rate = (0.0, 0.0, 0.0)  # no wind-up: the hand is held, off or clutching
+        # No wind-up: the hand is held (its ceiling), off, clutching, or pushing on purpose (the
+        # push moves the tool off the plan; correcting it would erode the scripted force).
+        if self.ceiling_bound or kind in ("release", "clutch", "push") or params.correction_gain == 0.0:
+            self.correction_rate = (0.0, 0.0, 0.0)
             return
         gain, rate = params.correction_gain, params.correction_gain * error
         if rate > params.correction_speed:

@@ -61,6 +61,8 @@ class SlaveRobot:
     the URDF's effort limits); targets outside the URDF limits raise SimError.
     """
 
+    fixed_base = True  # its base link (-1) never moves: what it touches is no contact
+
     def __init__(self, world: World, urdf: str, initial_q: np.ndarray, tool: ToolParams) -> None:
         global pybullet
         import pybullet

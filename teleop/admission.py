@@ -78,6 +78,17 @@ def _admit_freehand(config: SessionConfig) -> Admission:
     from sims.freehand_tool import grip_inertia, tool_mass
     from sims.grip import sampled_margin
 
+    if config.sim.tissues:
+        # The tip against a tissue on the free tool is a loop of its own (the tissue's stiffness
+        # on the tool's mass at the tip, sampled at the physics step): unchecked, a stiff slab
+        # reached 112 N in review, a numerical blow-up reported as a result.
+        raise SessionConfigError(
+            config.file,
+            "sim.tissues",
+            f"{len(config.sim.tissues)} tissue(s)",
+            "no tissue in freehand mode (yet): the free tool's contact with a tissue has no"
+            " stability check; freehand sessions trace paths over phantoms (docs/freehand.md)",
+        )
     tool, hand, grip = config.sim.tool, config.hand, config.freehand.grip
     inertia = min(grip_inertia(tool))
     timestep = TICK_S / config.physics_substeps
@@ -153,6 +164,17 @@ def _check_limit_is_measurable(config: SessionConfig) -> None:
     limit, sensor, file = config.scaling.limit, config.sim.tip_sensor, config.file
     if limit is None:
         return
+    for axis, own in (("transverse", sensor.transverse), ("axial", sensor.axial)):
+        if own.quantization > 2.0 * own.noise:
+            # Coarser than that, a reading's error is deterministic (up to q / 2 on a still
+            # force) and no filter averages it away: the estimate's SD says nothing of it.
+            raise SessionConfigError(
+                file,
+                f"sim.tip_sensor.{axis}.quantization",
+                own.quantization,
+                f"at most 2 noise SDs of that axis ({2.0 * own.noise:.3g} N) under a tip-force"
+                " limit: a coarser resolution's error is no noise the filter averages",
+            )
     sigma = estimate_noise(config)
     floor = NOISE_SIGMAS * sigma
     if limit.f_max < floor and not limit.allow_below_noise:

@@ -104,3 +104,18 @@ def test_a_limit_the_smallest_range_cannot_see_is_refused(tmp_path: Path) -> Non
     with pytest.raises(SessionConfigError) as refused:
         load_session(path)
     assert refused.value.key == "scaling.limit.f_max" and "smallest-range axis" in str(refused.value)
+
+
+@pytest.mark.parametrize("axis", ["transverse", "axial"])
+def test_a_resolution_coarser_than_two_noise_sds_is_refused_under_a_limit(tmp_path: Path, axis: str) -> None:
+    # 12 mN steps on a noiseless axis against a 7 mN limit: the error of a still force is
+    # deterministic, up to 6 mN, and no filter averages it (found in review).
+    sensor = {axis: {"noise": 0.0, "quantization": 0.012}}
+    path = session_variant(tmp_path, "membrane_peel", {"sim.tip_sensor": sensor})
+    with pytest.raises(SessionConfigError) as error:
+        load_session(path)
+    assert error.value.key == f"sim.tip_sensor.{axis}.quantization"
+    assert "at most 2 noise SDs" in error.value.expected
+    # Twice the noise SD is still a noise the filter averages: admitted.
+    fine = {axis: {"noise": 0.002, "quantization": 0.004}}
+    load_session(session_variant(tmp_path, "membrane_peel", {"sim.tip_sensor": fine}, "fine"))

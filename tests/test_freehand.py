@@ -198,6 +198,11 @@ def test_the_shipped_freehand_session_traces_the_wire_without_a_robot(tmp_path: 
             "freehand.wire_offset",
             "no skull phantom",
         ),
+        (
+            {"sim.tissue": {"kind": "slab", "point": [0.0, 0.0, 0.139], "normal": [0, 0, 1]}},
+            "sim.tissues",
+            "no tissue in freehand mode",
+        ),
         ({"sim.phantom": None}, "operator.script[1].trace_path", "the wire is the skull phantom's"),
         ({"freehand.wire_offset": -0.001}, "freehand.wire_offset", ">= 0"),
         ({"freehand.grip": {"weight_support": 1.5}}, "freehand.grip.weight_support", "<= 1"),

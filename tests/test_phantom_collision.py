@@ -127,6 +127,8 @@ def test_without_its_boundary_the_sinus_session_meets_the_walls_and_says_so(tmp_
     assert contact[:, 0].max() > 1.0 and summary["faults"]["tip_sensor_saturated"] >= 1
     assert not (contact[:, 1] > 0.0).any()  # the bead touched, never the shaft
     assert summary["phantom_peak_tip_force_n"] == pytest.approx(contact[:, 0].max())
+    # The headline figure is the true tip force, the wall's on the bead included.
+    assert summary["peak_tip_force_n"] == pytest.approx(contact[:, 0].max())
     events = [text for _, text in read_events(tmp_path / "walls.rrd") if text.startswith("phantom contact:")]
     assert len(events) == summary["phantom_contacts"]
     exact = np.linalg.norm(record["tip/force_exact"][touching], axis=1)
@@ -137,3 +139,22 @@ def test_without_its_boundary_the_sinus_session_meets_the_walls_and_says_so(tmp_
     surface = MeshQuery(TriangleMesh(geometry["vertices"], geometry["triangles"]))
     lowest = min(surface.signed_distance(tip) for tip in record["tip/position"][::10])
     assert lowest > BEAD - 1e-4  # the bead never sank into the wall
+
+
+@pytest.mark.parametrize(
+    ("port", "key"),
+    [(None, "sim.phantom.collide"), ({"point": [0.012, 0.0, 0.143], "radius": 0.009}, "sim.phantom.port")],
+)
+def test_a_phantom_crossing_the_tool_where_it_starts_is_refused_before_the_run(tmp_path, port, key) -> None:
+    # No port, or one 12 mm off the shaft: the roof crosses the 60 mm shaft at its start pose,
+    # which the physics would push out at once with newtons (found in review: 1.1 kN on the shaft).
+    from conftest import session_variant
+
+    from core.config import ConfigError
+    from teleop.session import load_session, run_session
+
+    path = session_variant(tmp_path, "sinus_forbidden_region", {"sim.phantom.port": port})
+    with pytest.raises(ConfigError) as error:
+        run_session(load_session(path), tmp_path / "crossing.rrd", duration=0.01)
+    assert error.value.key == key
+    assert "clear of the tool at its start pose" in error.value.expected

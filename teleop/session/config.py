@@ -323,6 +323,18 @@ def _check_wire(reader: Reader, script: Script, sim: SimConfig, mode: str) -> No
             raise reader.fail(key, "wire", "a path of points: the master's frame is not the phantom's")
 
 
+def _check_speeds(reader: Reader, script: Script, hand: HandParams) -> None:
+    """A scripted speed the hand cannot reach is a contradiction in the file, not a speed to cut
+    down quietly to `operator.hand.max_velocity`."""
+    for index, step in enumerate(script.steps):
+        if step.speed is not None and step.speed > hand.max_velocity:
+            raise reader.fail(
+                f"operator.script[{index}].speed",
+                step.speed,
+                f"at most operator.hand.max_velocity, {hand.max_velocity:g} m/s (the hand's top speed)",
+            )
+
+
 def _rates(reader: Reader, head: dict, sim: SimConfig) -> tuple[Rates, int, int, int]:
     """The session's rates, and the ticks per master-loop and controller cycle, physics steps
     per tick."""
@@ -373,6 +385,7 @@ def _read_session(path: str | Path) -> SessionConfig:
     subject, hand = _hand(reader, operator)
     script = read_script(reader, operator["script"])
     _check_wire(reader, script, sim, mode)
+    _check_speeds(reader, script, hand)
     return SessionConfig(
         teleop=_teleop_sections(reader, document, rates) if mode == "teleop" else None,
         freehand=_freehand_section(reader, sections["freehand"], sim) if mode == "freehand" else None,

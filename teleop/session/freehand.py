@@ -11,7 +11,8 @@ other modes.
 
 A tick, in this order:
   1. the injected faults of this tick are applied to the tip sensor;
-  2. the operator's hand wrench from its target and the grip's state of the last tick;
+  2. the operator's hand wrench from its target and the grip's state of the last tick (an
+     event when the hand's force ceiling starts to bind);
   3. the tool steps: the hand's wrench and the grip's at the grip, the tissue's force on the
      tip, physics, the tip sensor;
   4. the supervisor reads the tip sensor (dead, saturated; nothing acts on it);
@@ -49,6 +50,7 @@ class FreehandPipeline(Pipeline):
         self.inject(k)
         watch.skip()
         hand = self.hand(tip_xyz)
+        self.hand_ceiling(k)
         watch.lap(OPERATOR)
         self.physics(hand)
         watch.lap(PHYSICS)
