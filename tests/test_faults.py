@@ -218,6 +218,7 @@ def test_a_saturated_tip_sensor_reads_full_scale(tmp_path: Path) -> None:
     assert np.abs(in_tool).max() == pytest.approx(0.025, rel=1e-4)
     flagged = record["tip/sensor_saturated"][:, 0]
     assert set(np.unique(flagged)) == {0.0, 1.0}  # a flag: 1 on the ticks that clipped, else 0
+    assert not flagged[:onset].any()  # nothing clipped before the fault's onset
     np.testing.assert_array_equal(flagged[valid] == 1.0, np.abs(in_tool).max(axis=1) > 0.025 * (1 - 1e-4))
     assert summary["faults"]["tip_sensor_saturated"] >= 1
     assert summary["tip_sensor_saturated_readings"] == int(flagged.sum())  # a physics step a tick

@@ -169,7 +169,9 @@ def test_each_layer_records_its_channels_and_its_tear(tmp_path: Path) -> None:
     assert len(tears) == 1 and tears[0].startswith("ilm: membrane torn")
     assert summary["ilm_tears"] == 1 and summary["tears"] == 1
     # The substrate's peak is its record's (the lift never presses it: 0 here, and the record says so).
-    assert summary["ilm_substrate_peak_force_n"] == pytest.approx(channels["tissue/ilm/substrate"][1][:, 1].max())
+    assert summary["ilm_substrate_peak_force_n"] == pytest.approx(
+        channels["tissue/ilm/substrate"][1][:, 1].max()
+    )
     assert "ilm_peeled_length_m" in summary and summary["peeled_length_m"] is None
 
 

@@ -12,7 +12,8 @@ from teleop.session.pipeline import Pipeline
 
 def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dict[str, Any]:
     """The figures of a run of `tick` ticks that took `wall` s: what it simulated, the peak true
-    tip force (the tissues' and a colliding phantom's on the tip bead), the limit and how close the sensed force came to it, the faults, the safety
+    tip force (the tissues' and a colliding phantom's on the tip bead), the limit and how close
+    the sensed force came to it, the faults, the safety
     events and violations, the tissue's own figures, the wall time per stage."""
     config, supervisor = session.config, session.supervisor
     peak = float(session.derived.peak_force) if tick else 0.0  # over every chunk written
