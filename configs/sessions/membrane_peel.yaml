@@ -1,13 +1,13 @@
 # yaml-language-server: $schema=../schemas/session.schema.json
 # Cooperative membrane peel on the steady-hand robot: the flap, lifted at about 90 degrees,
-# peels at about 0.5 mm/s up to a strongly attached patch, where the 7 mN tip-force limit keeps
+# peels at about 0.4 mm/s up to a strongly attached patch, where the 7 mN tip-force limit keeps
 # it from tearing (the same script without the limit tears it). SI units. uForce scaling
 # (gamma 250) and the limit act on the operator's handle force. The flap, 50 % strained as it
 # peels, does so below G_c w / (1 - cos theta), the inextensible threshold (Kendall's balance,
 # docs/tissue.md); clinical peeling runs at 0.1-0.5 mm/s. The
 # adhesion G_c w varies along the path (a lognormal field, mean 4 mN, CV 0.2), and the patch
 # (x6) lies 5.2 mm along it. There the front arrests and the tension rises: the limit holds it
-# below the 9 mN tensile strength (no tear, 5.2 mm peeled, 4.57 mN at most); without the limit
+# below the 9 mN tensile strength (no tear, 5.2 mm peeled, 4.78 mN at most); without the limit
 # (`scaling.limit: null`) the operator pulls on to 9 mN and tears the membrane (docs/tissue.md).
 # The tip sensor is the default FBG tool (docs/sensing.md): the flap pulls nearly along the
 # vertical shaft, where it reads 2 mN SD (0.25 mN across). The limit's estimate then has
@@ -19,7 +19,7 @@
 session:
   name: membrane_peel
   mode: cooperative
-  duration: 24.0
+  duration: 32.0
   seed: 1
 sim:
   robot: {kind: steady_hand}
@@ -49,5 +49,5 @@ operator:
   hand: {stiffness: 200.0, damping: 5.0, tremor_amplitude: 2.0e-5, reaction_delay: 0.05}
   script:
     - {hold: 0.5}
-    - {move_by: [0.010, 0.0, 0.022], speed: 0.001}   # up and forward, over the advancing front
+    - {move_by: [0.010, 0.0, 0.022], speed: 0.00045}   # up and over the front: 0.40-0.44 mm/s of peel
     - {hold: 1.0}
