@@ -62,7 +62,7 @@ class Pipeline:
         self.supervisor.biased(k, schedule.tip_sensor_biased)
 
     def hand_ceiling(self, k: int) -> None:
-        """An event when the hand's force ceiling begins to bind (the first EVENT_EPISODES of
+        """An event when the hand's force ceiling begins to bind (the first CEILING_EVENTS of
         them; the summary counts every one)."""
         operator = self.operator
         if operator.ceiling_episodes == self.ceiling_seen:
