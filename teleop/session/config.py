@@ -241,7 +241,15 @@ def load_session(path: str | Path, *, admit: bool = True) -> SessionConfig:
     """Read and validate a session file; every error names the file and the key path. With
     `admit` (the default) a configuration the run could not honour is refused too
     (`teleop.admission`)."""
-    config = _read_session(path)
+    return load_session_document(read_yaml(path), str(path), admit=admit)
+
+
+def load_session_document(document: object, file: str | Path, *, admit: bool = True) -> SessionConfig:
+    """Validate a session document already in memory (a study's base session with its overrides)
+    as if it were the file `file`: relative references resolve from `file`'s folder and every
+    error names `file` and the key path. `admit` as in `load_session`. The document is not
+    modified."""
+    config = _parse_session(document, str(file))
     if admit:
         from teleop.admission import admit as check  # admission reads SessionConfig
 
@@ -365,10 +373,10 @@ def _has_head(document: object) -> bool:
     return isinstance(document, dict) and isinstance(document.get("session"), dict)
 
 
-def _read_session(path: str | Path) -> SessionConfig:
-    file = str(path)
+def _parse_session(document: object, file: str) -> SessionConfig:
+    """The session a parsed document describes; `file` names it in errors and is the folder
+    its relative references are read from."""
     reader = Reader(file)
-    document = read_yaml(path)
     mode = document.get("session", {}).get("mode", "cooperative") if _has_head(document) else "cooperative"
     sections = _sections(reader, document, mode)
     head, mode, duration, seed = _head(reader, sections)
@@ -604,4 +612,5 @@ __all__ = [
     "SessionErrors",
     "TeleopSections",
     "load_session",
+    "load_session_document",
 ]
