@@ -1,4 +1,4 @@
-"""The `teleop` command line: run sessions, report traces, validate configs, inspect fixtures."""
+"""The `teleop` command line: run sessions and studies, report traces, validate configs, inspect fixtures."""
 
 from __future__ import annotations
 
@@ -238,6 +238,79 @@ def command_schema(arguments: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _study_arguments(arguments: argparse.Namespace) -> tuple[tuple[int, ...] | None, int] | str:
+    """The parsed `--seeds` and `--workers`, or the usage error's message."""
+    from teleop.study.runner import parse_seeds
+
+    workers = os.cpu_count() or 1 if arguments.workers is None else arguments.workers
+    if workers < 1:
+        return f"--workers: got {workers}, expected an integer >= 1"
+    if arguments.trace_every is not None and arguments.trace_every < 1:
+        return f"--trace-every: got {arguments.trace_every}, expected an integer >= 1"
+    if arguments.ray_address is not None and arguments.executor != "ray":
+        return "--ray-address: only with --executor ray"
+    try:
+        seeds = None if arguments.seeds is None else parse_seeds(arguments.seeds)
+    except ValueError as exc:
+        return str(exc)
+    return seeds, workers
+
+
+def command_study(arguments: argparse.Namespace) -> int:
+    """Run a study's missing trials, then summarize, compare and report them (docs/studies.md)."""
+    from teleop.study.config import load_study
+    from teleop.study.executor import ExecutorError
+    from teleop.study.results import ForeignResultsError
+    from teleop.study.runner import run_study
+
+    parsed = _study_arguments(arguments)
+    if isinstance(parsed, str):
+        print(f"ERROR {parsed}", file=sys.stderr)
+        return EXIT_USAGE
+    seeds, workers = parsed
+    try:
+        study = load_study(shipped.resolve(arguments.study))
+    except (ConfigError, SessionConfigError, shipped.UnknownConfigError) as exc:
+        print(f"ERROR {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    out = Path(arguments.out) if arguments.out else Path("out") / "studies" / study.name
+    try:
+        result = run_study(
+            study, out, workers=workers, executor=arguments.executor, ray_address=arguments.ray_address,
+            seeds=seeds, trace_every=arguments.trace_every, force=arguments.force, progress=True,
+        )  # fmt: skip
+    except (ExecutorError, ForeignResultsError) as exc:
+        print(f"ERROR {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: the finished trials are in {out}; run again to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    _print_study(arguments, result)
+    return EXIT_INVALID if result.failed else EXIT_OK
+
+
+def _print_study(arguments: argparse.Namespace, result) -> None:
+    """The main table (or, `--json`, one JSON summary of the run) and the failed trials."""
+    failed = [row for row in result.rows if row["status"] != "ok"]
+    if arguments.json:
+        paths = {k: [str(p) for p in v] if isinstance(v, list) else str(v) for k, v in result.paths.items()}
+        summary = {"rows": len(result.rows), "failed": len(failed), "ran": result.ran}
+        print(json.dumps({**summary, "skipped": result.skipped, "paths": paths}))
+    elif result.table is not None:
+        print(result.table)
+    for row in failed:
+        print(
+            f"FAILED {row['condition']} subject {row['subject']} seed {row['seed']}: {row['message']}",
+            file=sys.stderr,
+        )
+    if not arguments.json:
+        print(
+            f"{len(result.rows)} trials ({result.ran} run now, {len(failed)} failed)"
+            f" in {result.paths['out']}",
+            file=sys.stderr,
+        )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="teleop", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -266,6 +339,17 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--out", help="stem of the PNG files (default: next to the trace)")
     report.add_argument("--json", action="store_true")
     report.set_defaults(run=command_report)
+    study = commands.add_parser("study", help="run a study: conditions x subjects x seeds, resumable")
+    study.add_argument("study", metavar="STUDY.yaml", help="a study file (docs/studies.md)")
+    study.add_argument("--out", help="results folder (default out/studies/<name>)")
+    study.add_argument("--workers", type=int, help="processes, or a local Ray's CPUs (default: the cores)")
+    study.add_argument("--executor", choices=("local", "ray"), default="local")
+    study.add_argument("--ray-address", help="a Ray cluster (host:port, ray://host:port, auto)")
+    study.add_argument("--seeds", help="the seeds to run instead of the study's, e.g. 1-5,9")
+    study.add_argument("--trace-every", type=int, metavar="K", help="keep every K-th trial's trace")
+    study.add_argument("--force", action="store_true", help="delete another study's rows in --out")
+    study.add_argument("--json", action="store_true", help="print one JSON summary of the run")
+    study.set_defaults(run=command_study)
     listing = commands.add_parser("list", help="list the shipped configs")
     listing.set_defaults(run=command_list)
     schemas = commands.add_parser("schema", help="print the JSON Schema of a config file kind")

@@ -1,0 +1,123 @@
+"""A study's results folder (docs/studies.md, "Outputs", "Resume"): each finished trial's row
+as its own Parquet file, `DIR/trials/<trial key>.parquet`, written to a temporary name and
+renamed (`os.replace`: atomic), so a study killed at any point leaves only whole rows, and
+running it again runs only the trials without one. `DIR/study.json` names the study. A folder
+holding rows of another study (keys this study does not give its trials) is refused unless
+forced: its rows would be read as this study's, or overwritten."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from teleop.study.config import StudyConfig
+from teleop.study.trial import Trial, trial_key
+
+SUFFIX = ".parquet"
+_TEMP = ".tmp"  # a row being written: never read, removed by the next run
+
+
+class ForeignResultsError(RuntimeError):
+    """The results folder holds trials of another study (or of another version of this one)."""
+
+
+def row_schema(factors: Sequence[str], metrics: Sequence[str]) -> pa.Schema:
+    """The columns of a row (docs/studies.md): the trial's, one string per factor, one double
+    per metric."""
+    fields = [
+        ("study", pa.string()), ("condition", pa.string()), ("subject", pa.int64()),
+        ("seed", pa.int64()), ("trial_key", pa.string()), ("status", pa.string()),
+        ("message", pa.string()), ("wall_s", pa.float64()), ("trace", pa.string()),
+    ]  # fmt: skip
+    fields += [(name, pa.string()) for name in factors]
+    fields += [(name, pa.float64()) for name in metrics]
+    return pa.schema(fields)
+
+
+class Results:
+    """The folder `out` of `study`'s results."""
+
+    def __init__(self, out: str | Path, study: StudyConfig) -> None:
+        self.out = Path(out)
+        self.trials = self.out / "trials"
+        self.study = study
+        self.schema = row_schema(study.factors, study.metrics)
+
+    def path(self, key: str) -> Path:
+        return self.trials / f"{key}{SUFFIX}"
+
+    def done(self) -> set[str]:
+        """The keys with a finished row."""
+        if not self.trials.is_dir():
+            return set()
+        return {p.name.removesuffix(SUFFIX) for p in self.trials.glob(f"*{SUFFIX}")}
+
+    def claim(self, trials: Sequence[Trial], *, force: bool = False) -> list[Path]:
+        """Make the folder this study's: refuse (ForeignResultsError) one holding another study's
+        rows unless `force`, which deletes them (returned); write study.json."""
+        keys = {trial.key for trial in trials}
+        foreign = [self.path(key) for key in sorted(self.done() - keys) if not self._ours(key)]
+        if foreign and not force:
+            raise ForeignResultsError(
+                f"{self.out}: holds {len(foreign)} trial(s) not of study {self.study.name}"
+                f" ({self.study.file}), e.g. {foreign[0].name}: written by another study file or another"
+                " version of this one; choose another --out, or --force to delete them"
+            )
+        self.trials.mkdir(parents=True, exist_ok=True)
+        for path in [*foreign, *self.trials.glob(f"*{_TEMP}")]:
+            path.unlink(missing_ok=True)
+        record = {"name": self.study.name, "file": self.study.file, "keys": sorted(keys)}
+        _atomic_write(self.out / "study.json", json.dumps(record, indent=1).encode())
+        return foreign
+
+    def _ours(self, key: str) -> bool:
+        """Whether the row `key` is one of this study's trials at a seed of another run (`--seeds`):
+        its condition and subject give that key at its seed."""
+        try:
+            row = self.read_row(key)
+            condition = self.study.condition(row["condition"])
+        except (OSError, KeyError, IndexError, pa.ArrowException):
+            return False
+        if row["subject"] not in self.study.subjects or not isinstance(row["seed"], int):
+            return False
+        return trial_key(self.study.document(condition, row["subject"]), row["seed"]) == key
+
+    def write(self, row: dict[str, Any]) -> Path:
+        """The row as its own Parquet file, whole or not at all."""
+        table = pa.Table.from_pylist([row], schema=self.schema)
+        path = self.path(row["trial_key"])
+        temp = path.with_name(f"{path.name}.{os.getpid()}{_TEMP}")
+        pq.write_table(table, temp)
+        _sync_replace(temp, path)
+        return path
+
+    def read_row(self, key: str) -> dict[str, Any]:
+        return pq.read_table(self.path(key)).to_pylist()[0]
+
+    def read(self, keys: Sequence[str]) -> list[dict[str, Any]]:
+        """The rows of `keys` that are finished, in the order of `keys`."""
+        done = self.done()
+        return [self.read_row(key) for key in keys if key in done]
+
+
+def _sync_replace(temp: Path, path: Path) -> None:
+    """`temp` flushed to the disk, then renamed to `path` (atomic on POSIX)."""
+    with open(temp, "rb") as handle:
+        os.fsync(handle.fileno())
+    os.replace(temp, path)
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temp = path.with_name(f"{path.name}.{os.getpid()}{_TEMP}")
+    temp.write_bytes(data)
+    _sync_replace(temp, path)
+
+
+__all__ = ["SUFFIX", "ForeignResultsError", "Results", "row_schema"]

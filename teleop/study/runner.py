@@ -1,0 +1,151 @@
+"""`run_study`: a study's trials -> an executor -> one Parquet row each as they finish -> the
+summaries, the comparisons and the report (docs/studies.md). Trials with a row already are not
+run again (resume); traces are kept for a few trials only (`trace_every`)."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from teleop.study.config import StudyConfig
+from teleop.study.executor import Executor, LocalExecutor, RayExecutor
+from teleop.study.progress import Progress
+from teleop.study.results import Results
+from teleop.study.trial import Trial, expand_trials, run_trial
+
+EXECUTORS = ("local", "ray")
+_SEED_ITEM = re.compile(r"(\d+)(?:-(\d+))?")
+
+
+def parse_seeds(text: str) -> tuple[int, ...]:
+    """`--seeds` text: comma-separated integers >= 0 and inclusive ranges `a-b` (a <= b), e.g.
+    `1-5,9` -> (1, 2, 3, 4, 5, 9); each seed once. Anything else: ValueError saying what."""
+    seeds: list[int] = []
+    for item in text.split(","):
+        match = _SEED_ITEM.fullmatch(item.strip())
+        if not match:
+            raise ValueError(f"--seeds {text!r}: {item!r} is not a seed or a range a-b (e.g. 1-5,9)")
+        first = int(match.group(1))
+        last = first if match.group(2) is None else int(match.group(2))
+        if last < first:
+            raise ValueError(f"--seeds {text!r}: the range {item!r} ends before it starts")
+        if last - first >= 100_000:
+            raise ValueError(f"--seeds {text!r}: the range {item!r} is more than 100000 seeds")
+        for seed in range(first, last + 1):
+            if seed in seeds:
+                raise ValueError(f"--seeds {text!r}: seed {seed} is given twice")
+            seeds.append(seed)
+    return tuple(seeds)
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """A run of a study: every trial's row (this run's and the earlier runs'), the files written
+    (name -> path, or paths), how many trials ran now, were already done, failed; the main table
+    (None until the report module exists)."""
+
+    rows: list[dict[str, Any]]
+    paths: dict[str, Any]
+    ran: int
+    skipped: int
+    failed: int
+    table: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def trace_paths(trials: Sequence[Trial], out: Path, every: int | None) -> dict[str, str]:
+    """The trials whose trace is kept (key -> DIR/traces/<condition>/<subject>-<seed>.rrd):
+    every `every`-th trial (the 1st, the (K+1)th...), or by default each condition's first."""
+    if every is not None and (isinstance(every, bool) or not isinstance(every, int) or every < 1):
+        raise ValueError(f"--trace-every: got {every!r}, expected an integer >= 1")
+    kept: dict[str, str] = {}
+    seen: set[str] = set()
+    for index, trial in enumerate(trials):
+        keep = index % every == 0 if every is not None else trial.condition not in seen
+        seen.add(trial.condition)
+        if keep:
+            subject = "none" if trial.subject is None else trial.subject
+            kept[trial.key] = str(
+                (out / "traces" / trial.condition / f"{subject}-{trial.seed}.rrd").resolve()
+            )
+    return kept
+
+
+def make_executor(kind: str, workers: int, ray_address: str | None = None) -> Executor:
+    """`local`: a pool of `workers` processes; `ray`: Ray tasks on the cluster at `ray_address`,
+    or on a local Ray of `workers` CPUs. An unreachable cluster raises ExecutorError here."""
+    if kind == "local":
+        if ray_address is not None:
+            raise ValueError("--ray-address: only with --executor ray")
+        return LocalExecutor(workers)
+    if kind == "ray":
+        return RayExecutor(ray_address, None if ray_address is not None else workers)
+    raise ValueError(f"--executor: got {kind!r}, expected one of {', '.join(EXECUTORS)}")
+
+
+def run_study(
+    config: StudyConfig,
+    out: str | Path,
+    *,
+    workers: int,
+    executor: str = "local",
+    ray_address: str | None = None,
+    seeds: Sequence[int] | None = None,
+    trace_every: int | None = None,
+    force: bool = False,
+    progress: bool = True,
+) -> StudyResult:
+    """Run the study's missing trials into `out` and report them all (docs/studies.md).
+    Raises ExecutorError (Ray missing or unreachable) and ForeignResultsError (`out` holds
+    another study's rows and not `force`) before any trial runs."""
+    out = Path(out)
+    trials = expand_trials(config, seeds)
+    pool = make_executor(executor, workers, ray_address)  # an unreachable cluster: before any file
+    results = Results(out, config)
+    removed = results.claim(trials, force=force)
+    done = results.done()
+    pending = [trial for trial in trials if trial.key not in done]
+    kept = trace_paths(trials, out, trace_every)
+    bar = Progress(len(trials), len(trials) - len(pending), enabled=progress)
+    bar.show()
+    failed = 0
+    try:
+        if pending:
+            work = [(trial, kept.get(trial.key), config.metrics) for trial in pending]
+            for row in pool.map_unordered(run_trial, work):
+                results.write(row)
+                failed += row["status"] != "ok"
+                bar.advance(failed=row["status"] != "ok")
+    finally:
+        bar.close()
+    rows = results.read([trial.key for trial in trials])
+    paths: dict[str, Any] = {"out": out, "study": out / "study.json", "trials": results.trials}
+    paths["traces"] = sorted(row["trace"] for row in rows if row["trace"])
+    table = _analyse(config, out, rows, paths)
+    extra = {"removed": [str(p) for p in removed]}
+    return StudyResult(rows, paths, len(pending), len(trials) - len(pending), failed, table, extra)
+
+
+def _analyse(config: StudyConfig, out: Path, rows: list[dict], paths: dict[str, Any]) -> str | None:
+    """The summaries, comparisons and report (teleop.study.stats, teleop.study.report) into
+    `paths`; the main table. Either module missing: that step is skipped."""
+    try:
+        from teleop.study import stats
+    except ImportError:  # TODO(lead): teleop/study/stats.py lands with the analysis branch
+        return None
+    names = [condition.name for condition in config.conditions]
+    summaries = stats.summarize(rows, names, config.metrics)
+    comparisons = stats.compare(rows, config.comparisons, config.metrics)
+    paths["summary_csv"], paths["summary_json"] = stats.write_summary(out, summaries, comparisons)
+    try:
+        from teleop.study import report
+    except ImportError:  # TODO(lead): teleop/study/report.py lands with the analysis branch
+        return None
+    paths["report"] = report.write_report(out, config, rows, summaries, comparisons)
+    return report.main_table(config, summaries)
+
+
+__all__ = ["EXECUTORS", "StudyResult", "make_executor", "parse_seeds", "run_study", "trace_paths"]
