@@ -93,6 +93,7 @@ class Results:
         table = pa.Table.from_pylist([row], schema=self.schema)
         path = self.path(row["trial_key"])
         temp = path.with_name(f"{path.name}.{os.getpid()}{_TEMP}")
+        self.trials.mkdir(parents=True, exist_ok=True)
         pq.write_table(table, temp)
         _sync_replace(temp, path)
         return path

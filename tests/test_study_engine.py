@@ -1,0 +1,189 @@
+"""`teleop study` (teleop/study/, docs/studies.md): rows written as trials finish, resumed after a
+SIGKILL without rerunning finished trials, the Ray executor's rows and traces identical to the
+process pool's, a failed trial a row, and the usage errors (exit 2). Trials are 0.2 s sessions."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from teleop.cli import EXIT_OK, EXIT_USAGE, main
+from teleop.study.config import load_study
+from teleop.study.results import Results
+from teleop.study.runner import parse_seeds, run_study
+from teleop.study.trial import expand_trials, run_trial
+from teleop.trace import read_trace
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = ROOT / "configs" / "sessions" / "skull_path_tracing.yaml"
+METRICS = ("path_error_mean_m", "completion_s")
+WALL_TIME = {"controller/solve_us"}  # the solver's wall time (tests/test_determinism.py): not the run's
+
+
+def study_file(tmp_path: Path, trials: int = 2, name: str = "tiny", stiffness: float = 150.0) -> Path:
+    """A study of `trials` 0.2 s trials: one condition, seeds 1..trials."""
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(
+        f"study: {{name: {name}, base: {BASE}, duration: 0.2, trials: {trials}}}\n"
+        f"conditions:\n  guided: {{set: {{operator.hand.stiffness: {stiffness}}}}}\n"
+        f"metrics: [{', '.join(METRICS)}]\n"
+    )
+    return path
+
+
+def test_seeds_parse_ranges_and_lists() -> None:
+    assert parse_seeds("1-5,9") == (1, 2, 3, 4, 5, 9)
+    assert parse_seeds(" 3 ") == (3,)
+
+
+@pytest.mark.parametrize("text", ["1-", "a", "5-1", "1,1", "1;2", ""])
+def test_bad_seeds_are_a_usage_error(tmp_path: Path, capsys, text: str) -> None:
+    assert (
+        main(["study", str(study_file(tmp_path)), "--seeds", text, "--out", str(tmp_path / "o")])
+        == EXIT_USAGE
+    )
+    assert f"ERROR --seeds {text!r}: " in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()  # refused before anything was written
+
+
+def test_an_unreachable_ray_address_is_a_usage_error(tmp_path: Path, capsys) -> None:
+    pytest.importorskip("ray", reason="ray is not installed (the cluster extra)")
+    out = tmp_path / "o"
+    code = main(
+        [
+            "study",
+            str(study_file(tmp_path)),
+            "--executor",
+            "ray",
+            "--ray-address",
+            "127.0.0.1:1",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == EXIT_USAGE
+    assert "ERROR --ray-address 127.0.0.1:1: no Ray cluster answers there" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_config_error_names_the_study_file(tmp_path: Path, capsys) -> None:
+    path = study_file(tmp_path)
+    path.write_text(path.read_text().replace("operator.hand.stiffness", "operator.hand.stifness"))
+    assert main(["study", str(path), "--out", str(tmp_path / "o")]) == 1
+    assert f"ERROR {path}: conditions.guided: set: operator.hand.stifness: " in capsys.readouterr().err
+
+
+def test_a_foreign_results_folder_is_refused_unless_forced(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "o"
+    other = load_study(study_file(tmp_path, trials=1, name="other", stiffness=140.0))
+    (trial,) = expand_trials(other)
+    row = {"study": "other", "condition": "guided", "subject": None, "seed": 1, "trial_key": trial.key,
+           "status": "ok", "message": None, "wall_s": 1.0, "trace": None, "path_error_mean_m": 0.001, "completion_s": 2.0}  # fmt: skip
+    foreign = Results(out, other).write(row)
+    path = study_file(tmp_path, trials=1)
+    assert main(["study", str(path), "--out", str(out), "--workers", "1", "--json"]) == EXIT_USAGE
+    error = capsys.readouterr().err
+    assert f"ERROR {out}: holds 1 trial(s) not of study tiny ({path}), e.g. {foreign.name}" in error
+    assert foreign.is_file()
+    assert main(["study", str(path), "--out", str(out), "--workers", "1", "--json", "--force"]) == EXIT_OK
+    summary = json.loads(capsys.readouterr().out)
+    assert (summary["rows"], summary["ran"], summary["failed"]) == (1, 1, 0)
+    assert not foreign.exists()
+    (ours,) = expand_trials(load_study(path))
+    assert sorted(p.name for p in (out / "trials").iterdir()) == [f"{ours.key}.parquet"]
+    assert json.loads((out / "study.json").read_text()) == {
+        "name": "tiny",
+        "file": str(path),
+        "keys": [ours.key],
+    }
+
+
+def _cli(*arguments: str) -> list[str]:
+    return [sys.executable, "-m", "teleop.cli", "study", *arguments]
+
+
+def test_a_killed_study_resumes_without_rerunning_finished_trials(tmp_path: Path) -> None:
+    path, out = study_file(tmp_path, trials=3), tmp_path / "o"
+    trials = out / "trials"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # its own process group: the kill reaches the pool's workers too, as a killed terminal's would
+    run = subprocess.Popen(_cli(str(path), "--out", str(out), "--workers", "1"), env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not list(trials.glob("*.parquet")) and run.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+    finally:
+        os.killpg(run.pid, signal.SIGKILL)
+        run.wait()
+    finished = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in trials.glob("*.parquet")}
+    assert 1 <= len(finished) < 3
+    again = subprocess.run(_cli(str(path), "--out", str(out), "--workers", "1", "--json"), env=env,
+                           capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
+    summary = json.loads(again.stdout)
+    assert (summary["rows"], summary["skipped"], summary["ran"]) == (3, len(finished), 3 - len(finished))
+    assert len(list(trials.glob("*.parquet"))) == 3
+    for file, (data, mtime) in finished.items():
+        assert (file.read_bytes(), file.stat().st_mtime_ns) == (data, mtime)  # not rewritten
+    assert not list(trials.glob("*.tmp"))
+
+
+def _same(a: object, b: object) -> bool:
+    """Equal, NaN equal to NaN."""
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
+
+
+def test_ray_gives_the_rows_and_traces_of_the_process_pool(tmp_path: Path) -> None:
+    pytest.importorskip("ray", reason="ray is not installed (the cluster extra)")
+    study = load_study(study_file(tmp_path, trials=2))
+    local = run_study(study, tmp_path / "local", workers=1, trace_every=1, progress=False)
+    ray = run_study(study, tmp_path / "ray", workers=2, executor="ray", trace_every=1, progress=False)
+    assert (local.ran, ray.ran, local.failed, ray.failed) == (2, 2, 0, 0)
+    by_key = {row["trial_key"]: row for row in ray.rows}
+    assert sorted(by_key) == sorted(row["trial_key"] for row in local.rows)
+    for row in local.rows:
+        other = by_key[row["trial_key"]]
+        for metric in METRICS:
+            assert _same(row[metric], other[metric]), metric
+        # the runs themselves, bit for bit: every channel of the two traces
+        mine, theirs = read_trace(row["trace"]), read_trace(other["trace"])
+        assert sorted(mine) == sorted(theirs) and mine
+        for entity, (ticks, values) in mine.items():
+            if entity in WALL_TIME:
+                continue
+            assert np.array_equal(ticks, theirs[entity][0])
+            assert np.array_equal(values, theirs[entity][1], equal_nan=True), entity
+
+
+def test_a_failed_trial_is_a_row_with_its_message(tmp_path: Path, monkeypatch) -> None:
+    import teleop.session.runner
+
+    (trial, _) = expand_trials(load_study(study_file(tmp_path, trials=2)))
+
+    def explode(config, trace, **options):
+        raise RuntimeError("the physics diverged")
+
+    monkeypatch.setattr(teleop.session.runner, "run_session", explode)
+    row = run_trial(trial, None, METRICS)
+    assert (row["status"], row["message"]) == ("error", "RuntimeError: the physics diverged")
+    assert (row["condition"], row["seed"], row["trial_key"], row["trace"]) == ("guided", 1, trial.key, None)
+    assert all(math.isnan(row[m]) for m in METRICS) and row["wall_s"] >= 0.0
+
+
+def test_a_trial_whose_session_is_refused_is_a_row_too(tmp_path: Path) -> None:
+    (trial, _) = expand_trials(load_study(study_file(tmp_path, trials=2)))
+    broken = {**trial.document, "operator": {}}  # no script: the session reader refuses it
+    row = run_trial(type(trial)(**{**trial.__dict__, "document": broken}), None, METRICS)
+    assert row["status"] == "error"
+    assert row["message"].startswith(f"ConfigError: {BASE}: operator.script: got None")
