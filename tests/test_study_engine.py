@@ -29,11 +29,13 @@ METRICS = ("path_error_mean_m", "completion_s")
 WALL_TIME = {"controller/solve_us"}  # the solver's wall time (tests/test_determinism.py): not the run's
 
 
-def study_file(tmp_path: Path, trials: int = 2, name: str = "tiny", stiffness: float = 150.0) -> Path:
-    """A study of `trials` 0.2 s trials: one condition, seeds 1..trials."""
+def study_file(
+    tmp_path: Path, trials: int = 2, name: str = "tiny", stiffness: float = 150.0, duration: float = 0.2
+) -> Path:
+    """A study of `trials` trials of `duration` s: one condition, seeds 1..trials."""
     path = tmp_path / f"{name}.yaml"
     path.write_text(
-        f"study: {{name: {name}, base: {BASE}, duration: 0.2, trials: {trials}}}\n"
+        f"study: {{name: {name}, base: {BASE}, duration: {duration}, trials: {trials}}}\n"
         f"conditions:\n  guided: {{set: {{operator.hand.stiffness: {stiffness}}}}}\n"
         f"metrics: [{', '.join(METRICS)}]\n"
     )
@@ -146,7 +148,8 @@ def _same(a: object, b: object) -> bool:
 
 def test_ray_gives_the_rows_and_traces_of_the_process_pool(tmp_path: Path) -> None:
     pytest.importorskip("ray", reason="ray is not installed (the cluster extra)")
-    study = load_study(study_file(tmp_path, trials=2))
+    # 0.5 s: past the first 0.3 s hold, so that the path error has traced ticks to measure
+    study = load_study(study_file(tmp_path, trials=2, duration=0.5))
     local = run_study(study, tmp_path / "local", workers=1, trace_every=1, progress=False)
     ray = run_study(study, tmp_path / "ray", workers=2, executor="ray", trace_every=1, progress=False)
     assert (local.ran, ray.ran, local.failed, ray.failed) == (2, 2, 0, 0)
