@@ -38,11 +38,24 @@ def _check_file(path: Path) -> list[Exception]:
         except (*SessionErrors, SessionConfigError, ConfigError) as exc:
             return [exc]
         return []
+    if isinstance(document, dict) and "study" in document:  # a study: its every condition's session
+        from teleop.study.config import load_study
+
+        try:
+            load_study(path)
+        except ConfigError as exc:
+            return [exc]
+        return []
     if isinstance(document, dict) and "fixtures" in document:
         return compliance.config.parse(path, document)[1]
     keys = sorted(document) if isinstance(document, dict) else document
     return [
-        ConfigError(str(path), "<top level>", keys, "a fixture config ('fixtures') or a session ('session')")
+        ConfigError(
+            str(path),
+            "<top level>",
+            keys,
+            "a fixture config ('fixtures'), a session ('session') or a study ('study')",
+        )
     ]
 
 
@@ -261,7 +274,7 @@ def command_study(arguments: argparse.Namespace) -> int:
     from teleop.study.config import load_study
     from teleop.study.executor import ExecutorError
     from teleop.study.results import ForeignResultsError
-    from teleop.study.runner import run_study
+    from teleop.study.runner import ExecutorFailedError, run_study
 
     parsed = _study_arguments(arguments)
     if isinstance(parsed, str):
@@ -282,6 +295,9 @@ def command_study(arguments: argparse.Namespace) -> int:
     except (ExecutorError, ForeignResultsError) as exc:
         print(f"ERROR {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except ExecutorFailedError as exc:
+        print(f"\nERROR {arguments.study}: {exc}", file=sys.stderr)
+        return EXIT_INVALID
     except KeyboardInterrupt:
         print(f"\ninterrupted: the finished trials are in {out}; run again to resume", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +19,9 @@ import pytest
 
 from teleop.cli import EXIT_OK, EXIT_USAGE, main
 from teleop.study.config import load_study
+from teleop.study.executor import Executor
 from teleop.study.results import Results
-from teleop.study.runner import parse_seeds, run_study
+from teleop.study.runner import ExecutorFailedError, parse_seeds, run_study
 from teleop.study.trial import expand_trials, run_trial
 from teleop.trace import read_trace
 
@@ -190,3 +192,41 @@ def test_a_trial_whose_session_is_refused_is_a_row_too(tmp_path: Path) -> None:
     row = run_trial(type(trial)(**{**trial.__dict__, "document": broken}), None, METRICS)
     assert row["status"] == "error"
     assert row["message"].startswith(f"ConfigError: {BASE}: operator.script: got None")
+
+
+class _Scripted(Executor):
+    """Yields made-up rows for the first `rows` trials (no session runs), then fails as a pool
+    whose worker was killed does."""
+
+    def __init__(self, rows: int, fail: bool) -> None:
+        self.rows, self.fail = rows, fail
+        self.seen: list[str] = []
+
+    def map_unordered(self, fn, items):
+        for trial, _trace, metrics in list(items)[: self.rows]:
+            self.seen.append(trial.key)
+            yield {"study": trial.study, "condition": trial.condition, "subject": trial.subject,
+                   "seed": trial.seed, "trial_key": trial.key, "status": "ok", "message": None,
+                   "wall_s": 0.0, "trace": None, **dict.fromkeys(metrics, 1.0)}  # fmt: skip
+        if self.fail:
+            raise BrokenProcessPool("a child process terminated abruptly")
+
+
+def test_a_failed_executor_keeps_the_finished_rows(tmp_path: Path) -> None:
+    study = load_study(study_file(tmp_path, trials=3))
+    keys = [trial.key for trial in expand_trials(study)]
+    with pytest.raises(ExecutorFailedError, match=r"after 1 of 3 trials \(BrokenProcessPool: a child"):
+        run_study(study, tmp_path / "o", workers=1, executor=_Scripted(1, fail=True), progress=False)
+    assert sorted(p.name for p in (tmp_path / "o" / "trials").iterdir()) == [f"{keys[0]}.parquet"]
+    rest = _Scripted(2, fail=False)
+    result = run_study(study, tmp_path / "o", workers=1, executor=rest, progress=False)
+    assert rest.seen == keys[1:] and (result.ran, result.skipped) == (2, 1)
+    assert [row["trial_key"] for row in result.rows] == keys
+
+
+def test_check_validates_a_study_file(tmp_path: Path, capsys) -> None:
+    path = study_file(tmp_path)
+    assert main(["check", str(path)]) == EXIT_OK
+    path.write_text(path.read_text().replace("operator.hand.stiffness", "operator.hand.stifness"))
+    assert main(["check", str(path)]) == 1
+    assert f"ERROR {path}: conditions.guided: set: operator.hand.stifness: " in capsys.readouterr().out

@@ -91,7 +91,7 @@ def run_study(
     out: str | Path,
     *,
     workers: int,
-    executor: str = "local",
+    executor: str | Executor = "local",
     ray_address: str | None = None,
     seeds: Sequence[int] | None = None,
     trace_every: int | None = None,
@@ -99,11 +99,14 @@ def run_study(
     progress: bool = True,
 ) -> StudyResult:
     """Run the study's missing trials into `out` and report them all (docs/studies.md).
+    `executor`: "local", "ray" (`make_executor`) or an Executor of the caller's.
     Raises ExecutorError (Ray missing or unreachable) and ForeignResultsError (`out` holds
     another study's rows and not `force`) before any trial runs."""
     out = Path(out)
     trials = expand_trials(config, seeds)
-    pool = make_executor(executor, workers, ray_address)  # an unreachable cluster: before any file
+    pool = (  # an unreachable cluster: refused before any file is written
+        executor if isinstance(executor, Executor) else make_executor(executor, workers, ray_address)
+    )
     results = Results(out, config)
     removed = results.claim(trials, force=force)
     done = results.done()
@@ -111,22 +114,39 @@ def run_study(
     kept = trace_paths(trials, out, trace_every)
     bar = Progress(len(trials), len(trials) - len(pending), enabled=progress)
     bar.show()
-    failed = 0
-    try:
-        if pending:
-            work = [(trial, kept.get(trial.key), config.metrics) for trial in pending]
-            for row in pool.map_unordered(run_trial, work):
-                results.write(row)
-                failed += row["status"] != "ok"
-                bar.advance(failed=row["status"] != "ok")
-    finally:
-        bar.close()
+    failed = _run(pool, pending, kept, config.metrics, results, bar)
     rows = results.read([trial.key for trial in trials])
     paths: dict[str, Any] = {"out": out, "study": out / "study.json", "trials": results.trials}
     paths["traces"] = sorted(row["trace"] for row in rows if row["trace"])
     table = _analyse(config, out, rows, paths)
     extra = {"removed": [str(p) for p in removed]}
     return StudyResult(rows, paths, len(pending), len(trials) - len(pending), failed, table, extra)
+
+
+class ExecutorFailedError(RuntimeError):
+    """The executor itself failed (a worker process killed, a cluster lost): the rows written
+    are kept, the trials without one run when the study is run again."""
+
+
+def _run(pool: Executor, pending: list[Trial], kept: dict, metrics: tuple, results: Results, bar) -> int:
+    """Run `pending`, each row written as it arrives; the number of failed trials. A trial's
+    own failure is its row (run_trial); the executor's failure raises ExecutorFailedError."""
+    failed = written = 0
+    try:
+        work = [(trial, kept.get(trial.key), metrics) for trial in pending]
+        for row in pool.map_unordered(run_trial, work) if pending else ():
+            results.write(row)
+            written += 1
+            failed += row["status"] != "ok"
+            bar.advance(failed=row["status"] != "ok")
+    except Exception as exc:  # a worker died (BrokenProcessPool), a node was lost (Ray)
+        raise ExecutorFailedError(
+            f"the executor failed after {written} of {len(pending)} trials ({type(exc).__name__}: {exc});"
+            f" the finished trials are kept in {results.out}: run the study again to run the rest"
+        ) from exc
+    finally:
+        bar.close()
+    return failed
 
 
 def _analyse(config: StudyConfig, out: Path, rows: list[dict], paths: dict[str, Any]) -> str | None:
@@ -148,4 +168,12 @@ def _analyse(config: StudyConfig, out: Path, rows: list[dict], paths: dict[str, 
     return report.main_table(config, summaries)
 
 
-__all__ = ["EXECUTORS", "StudyResult", "make_executor", "parse_seeds", "run_study", "trace_paths"]
+__all__ = [
+    "EXECUTORS",
+    "ExecutorFailedError",
+    "StudyResult",
+    "make_executor",
+    "parse_seeds",
+    "run_study",
+    "trace_paths",
+]
