@@ -338,10 +338,11 @@ def _condition(
 
 
 def _check_distinct(reader: Reader, conditions: tuple[Condition, ...]) -> None:
-    """Two conditions with one session would be one trial under two names (one trial key)."""
+    """Two conditions of one session document would give their trials one key (the key is the
+    document's and the seed's, not the condition's name): one trial under two names."""
     seen: dict[str, str] = {}
     for condition in conditions:
-        text = canonical_json(condition.document) + str(condition.base.resolve())
+        text = canonical_json(condition.document)
         if text in seen:
             raise reader.fail(
                 f"conditions.{condition.name}", "{...}", f"a session other than condition {seen[text]}'s"
