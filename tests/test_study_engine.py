@@ -4,6 +4,7 @@ process pool's, a failed trial a row, and the usage errors (exit 2). Trials are 
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -230,3 +231,29 @@ def test_check_validates_a_study_file(tmp_path: Path, capsys) -> None:
     path.write_text(path.read_text().replace("operator.hand.stiffness", "operator.hand.stifness"))
     assert main(["check", str(path)]) == 1
     assert f"ERROR {path}: conditions.guided: set: operator.hand.stifness: " in capsys.readouterr().out
+
+
+class _Stream(io.StringIO):
+    def __init__(self, tty: bool) -> None:
+        super().__init__()
+        self.tty = tty
+
+    def isatty(self) -> bool:
+        return self.tty
+
+
+@pytest.mark.parametrize("tty", [True, False])
+def test_the_progress_bar_counts_trials_with_elapsed_and_eta(monkeypatch, tty: bool) -> None:
+    import teleop.study.progress as progress
+
+    now = iter([100.0, 110.0, 130.0])  # the start, then two trials done at +10 s and +30 s
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: next(now))
+    stream = _Stream(tty)
+    bar = progress.Progress(5, skipped=1, stream=stream)  # one trial found done: not in the rate
+    bar.advance()  # 1 run in 10 s, 3 to go: ETA 30 s
+    bar.advance(failed=True)  # 2 run in 30 s, 2 to go: ETA 30 s
+    bar.close()
+    first = f"[{'#' * 12}{'.' * 18}] trials 2/5  elapsed 0:10  ETA 0:30"
+    second = f"[{'#' * 18}{'.' * 12}] trials 3/5, 1 failed  elapsed 0:30  ETA 0:30"
+    assert stream.getvalue() == (f"\r{first}\r{second}\n" if tty else f"{first}\n{second}\n")
+    assert progress.clock(3725.0) == "1:02:05" and progress.clock(float("nan")) == "--:--"
