@@ -308,6 +308,8 @@ def command_study(arguments: argparse.Namespace) -> int:
 def _print_study(arguments: argparse.Namespace, result) -> None:
     """The main table (or, `--json`, one JSON summary of the run) and the failed trials."""
     failed = [row for row in result.rows if row["status"] != "ok"]
+    if result.extra.get("removed"):
+        print(f"--force: removed {len(result.extra['removed'])} rows of another study", file=sys.stderr)
     if arguments.json:
         paths = {k: [str(p) for p in v] if isinstance(v, list) else str(v) for k, v in result.paths.items()}
         summary = {"rows": len(result.rows), "failed": len(failed), "ran": result.ran}

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from teleop.study.config import StudyConfig
-from teleop.study.executor import Executor, LocalExecutor, RayExecutor
+from teleop.study.executor import Executor, ExecutorError, LocalExecutor, RayExecutor
 from teleop.study.progress import Progress
 from teleop.study.results import Results
 from teleop.study.trial import Trial, expand_trials, run_trial
@@ -132,18 +132,26 @@ def _run(pool: Executor, pending: list[Trial], kept: dict, metrics: tuple, resul
     """Run `pending`, each row written as it arrives; the number of failed trials. A trial's
     own failure is its row (run_trial); the executor's failure raises ExecutorFailedError."""
     failed = written = 0
+    work = [(trial, kept.get(trial.key), metrics) for trial in pending]
+    arriving = iter(pool.map_unordered(run_trial, work) if pending else ())
     try:
-        work = [(trial, kept.get(trial.key), metrics) for trial in pending]
-        for row in pool.map_unordered(run_trial, work) if pending else ():
-            results.write(row)
+        while True:
+            try:
+                row = next(arriving)
+            except StopIteration:
+                break
+            except ExecutorError:  # it could not start: the caller's (a usage error)
+                raise
+            except Exception as exc:  # a worker died (BrokenProcessPool), a node was lost (Ray)
+                raise ExecutorFailedError(
+                    f"the executor failed after {written} of {len(pending)} trials"
+                    f" ({type(exc).__name__}: {exc}); the finished trials are kept in {results.out}:"
+                    " run the study again to run the rest"
+                ) from exc
+            results.write(row)  # a row that cannot be written (disk full) raises as it is
             written += 1
             failed += row["status"] != "ok"
             bar.advance(failed=row["status"] != "ok")
-    except Exception as exc:  # a worker died (BrokenProcessPool), a node was lost (Ray)
-        raise ExecutorFailedError(
-            f"the executor failed after {written} of {len(pending)} trials ({type(exc).__name__}: {exc});"
-            f" the finished trials are kept in {results.out}: run the study again to run the rest"
-        ) from exc
     finally:
         bar.close()
     return failed
