@@ -42,6 +42,9 @@ class Plan:
         self._arc_in, self._arc_out = InputParameter(1), OutputParameter(1)
         self.index, self._ticks, self._start = 0, 0, 0
         self.finished = False
+        # `operator/segment`: the current segment's index as a float (the number of segments once
+        # the script is over), kept here so that the trace row reads one attribute a tick
+        self.segment_value = 0.0
         self._begin()
 
     @property
@@ -95,9 +98,11 @@ class Plan:
         if not self.finished and self._step(slow, seen):
             if self.index + 1 < len(self.segments):
                 self.index += 1
+                self.segment_value = float(self.index)
                 self._begin()
             else:
                 self.finished = True
+                self.segment_value = float(len(self.segments))
                 self.velocity = (0.0, 0.0, 0.0)
         self._ticks += 1
 

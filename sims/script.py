@@ -109,6 +109,13 @@ class Script:
         """The indices of the steps that trace the phantom's wire."""
         return tuple(i for i, step in enumerate(self.steps) if step.wire)
 
+    @property
+    def segment_kinds(self) -> tuple[str, ...]:
+        """The written kind of each segment `place` makes, in order (a `follow` makes one `move`
+        per point, every other step one segment): what `operator/segment` indexes."""
+        counts = ((step.kind, len(step.points) if step.kind == "follow" else 1) for step in self.steps)
+        return tuple(kind for kind, count in counts for _ in range(count))
+
     def place(self, start: np.ndarray, geometry: dict[str, np.ndarray] | None = None) -> list[Segment]:
         """The segments the operator runs, relative moves resolved from `start` (m, world or the
         master's frame); `geometry`: the phantom as the operator sees it (trace_path: wire)."""

@@ -253,3 +253,24 @@ def test_script_errors_name_the_key(entry: dict, key: str) -> None:
 def test_a_wire_needs_a_phantom() -> None:
     with pytest.raises(Exception, match=r"trace_path: wire needs a phantom"):
         parse_script([{"trace_path": "wire"}], "s.yaml", np.zeros(3))
+
+
+def test_the_segment_value_follows_the_script_and_its_kinds_index_it() -> None:
+    """`operator/segment`: the current segment's index each tick, the number of segments once the
+    script is over; `Script.segment_kinds` gives a follow's points a segment each."""
+    from core.config import Reader
+    from sims.script import read_script
+
+    entries = [{"hold": 0.005}, {"follow": [[0.001, 0.0, 0.0], [0.002, 0.0, 0.0]]}, {"hold": 0.003}]
+    script = read_script(Reader("s.yaml"), entries)
+    assert script.segment_kinds == ("hold", "follow", "follow", "hold")
+    operator = ScriptedOperator(script.place(np.zeros(3)), np.zeros(3), HandParams(**STILL), 0)
+    values = []
+    for _ in range(3000):
+        operator.step(np.zeros(3), np.zeros(3))
+        values.append(operator.plan.segment_value)
+    values = np.array(values)
+    assert values[0] == 0.0 and values[-1] == 4.0  # 4 segments, over
+    assert np.all(np.diff(values) >= 0.0) and set(values) == {0.0, 1.0, 2.0, 3.0, 4.0}
+    # the hold of 5 ms: advanced at ticks 0..4, it ends on the 5th tick (its 5 ticks seen: 5)
+    assert np.count_nonzero(values == 0.0) == 5 and np.count_nonzero(values == 3.0) == 3

@@ -8,7 +8,8 @@ old `tissue/state` row is compared as the named record that replaced it (`tissue
 session has no tissue, so its all-NaN `tissue/state` is gone and nothing replaces it (the
 reference file's `absent`). The freehand session's were taken when the mode was added (issue 14),
 from its first run, `task/path_distance` among them; the channels it has no data for are its
-`absent`."""
+`absent`. `operator/segment` (the script's segment, issue 15) was added from its first run, every
+other channel's digest checked unchanged by that run."""
 
 from __future__ import annotations
 

@@ -25,6 +25,7 @@ FRAME = (
     ("controller/solve_us", 1),
     ("controller/active_rows", 1),
     ("operator/target", 3),
+    ("operator/segment", 1),
 )
 
 
@@ -86,5 +87,6 @@ SERIES_NAMES = {
     "controller/clearance": ["shaft to anatomy [m]"],
     "phantom/contact": ["on the tip bead [N] (tip sensor)", "on shaft and handle [N] (handle sensor only)"],
     "task/path_distance": ["tip to path [m]"],
+    "operator/segment": ["script segment (index; the number of segments once the script is over)"],
 }
 STATUS_CODE = {SolveStatus.OPTIMAL: 0.0, SolveStatus.RELAXED: 1.0, SolveStatus.HELD: 2.0}

@@ -89,6 +89,7 @@ class FreehandPipeline(Pipeline):
             *tip_xyz,
             *tip_quaternion,
             *self.operator.target_xyz,
+            self.operator.plan.segment_value,
             *self.tissue_state,
             *self.contact_row,
         )

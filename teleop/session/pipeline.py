@@ -224,6 +224,7 @@ class RobotPipeline(Pipeline):
             solution.solve_us,
             len(solution.active_rows),
             *self.operator.target_xyz,
+            self.operator.plan.segment_value,
             *self.tissue_state,
             *self.clearance_row,
             *self.contact_row,
