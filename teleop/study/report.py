@@ -1,0 +1,168 @@
+"""A study's report: DIR/report.md with the per-condition table of every metric (mean ± SD and
+the 95 % t interval, in the units of teleop/study/units.py), the paired comparisons, the seed's
+table beside ours row for row when the study file gives one (cited by slide), the failed trials
+and the plots (teleop/study/plots.py); `main_table`, the table the terminal prints."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from teleop.study.metrics import METRICS
+from teleop.study.plots import write_plots
+from teleop.study.stats import Comparison, MetricSummary
+from teleop.study.units import mean_sd, number, shown
+
+Summaries = Mapping[str, Mapping[str, MetricSummary]]
+
+
+def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
+    """A markdown table."""
+    rows = [header, ["---"] * len(header), *lines]
+    return ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+
+
+def _interval(summary: MetricSummary, factor: float) -> str:
+    if summary.n < 2:
+        return "-"
+    return f"[{number(summary.ci_low * factor)}, {number(summary.ci_high * factor)}]"
+
+
+def condition_tables(study, summaries: Summaries) -> list[str]:
+    """A table per metric: a row per condition (its factor levels), n, mean ± SD, the 95 % CI."""
+    lines = ["## Per condition", "", "Mean ± SD (sample SD, ddof 1) and the 95 % t interval of the mean,"]
+    lines += ["over the trials that ran (status ok) and had a value (docs/study_metrics.md).", ""]
+    for metric in study.metrics:
+        show = shown(metric)
+        unit = f" ({show.unit})" if show.unit else ""
+        doc = METRICS[metric].doc if metric in METRICS else ""
+        lines += [f"### {metric}{unit}", "", doc, ""]
+        header = ["condition", *study.factors, "n", f"mean ± SD{unit}", f"95 % CI{unit}"]
+        body = []
+        for condition in study.conditions:
+            summary = summaries[condition.name][metric]
+            levels = [condition.levels.get(factor, "") for factor in study.factors]
+            body.append(
+                [
+                    condition.name,
+                    *levels,
+                    summary.n,
+                    mean_sd(summary.mean, summary.sd, show.factor),
+                    _interval(summary, show.factor),
+                ]
+            )
+        lines += [*_table(header, body), ""]
+    return lines
+
+
+def comparison_table(comparisons: Sequence[Comparison]) -> list[str]:
+    """The paired differences b - a, their CI, the Wilcoxon p and d_z."""
+    if not comparisons:
+        return []
+    lines = ["## Comparisons", "", "Trials paired on (subject, seed); the difference is b - a; Wilcoxon"]
+    lines += ["signed-rank p two-sided (- with fewer than 2 nonzero differences); d_z = mean / SD of the"]
+    lines += ["differences.", ""]
+    body = []
+    for c in comparisons:
+        show = shown(c.metric)
+        unit = f" {show.unit}" if show.unit else ""
+        interval = (
+            "-" if c.n_pairs < 2 else f"[{number(c.ci_low * show.factor)}, {number(c.ci_high * show.factor)}]"
+        )
+        body.append(
+            [
+                f"{c.b} - {c.a}",
+                c.metric,
+                c.n_pairs,
+                f"{number(c.mean_diff * show.factor)}{unit}",
+                interval,
+                number(c.wilcoxon_p),
+                number(c.effect_size),
+            ]
+        )
+    header = ["b - a", "metric", "pairs", "mean difference", "95 % CI", "Wilcoxon p", "d_z"]
+    return [*lines, *_table(header, body), ""]
+
+
+def seed_table(study, summaries: Summaries) -> list[str]:
+    """The seed's table row for row beside ours: its label, its mean ± sd and ours in its unit."""
+    table = study.seed_table
+    if table is None:
+        return []
+    lines = [
+        f"## Beside the seed's table (slide {table.slide})",
+        "",
+        f"Source: {table.source}. Ours: mean ± SD over",
+    ]
+    lines += ["our trials, scaled to the seed's unit; n is our number of trials.", ""]
+    header = ["condition", "seed's label"]
+    for label, _ in table.columns.values():
+        header += [f"seed: {label}", f"ours: {label}"]
+    header.append("n (ours)")
+    body = []
+    for condition, (label, seed_values) in table.rows.items():
+        ours = summaries.get(condition, {})
+        line, counts = [condition, label], []
+        for metric, (_, scale) in table.columns.items():
+            mean, sd = seed_values.get(metric, (float("nan"), float("nan")))
+            summary = ours.get(metric)
+            line.append(mean_sd(mean, sd))
+            line.append("-" if summary is None else mean_sd(summary.mean, summary.sd, scale))
+            counts.append(str(summary.n) if summary is not None else "-")
+        body.append([*line, "/".join(sorted(set(counts)))])
+    return [*lines, *_table(header, body), ""]
+
+
+def failures(rows: Sequence[Mapping]) -> list[str]:
+    failed = [row for row in rows if row["status"] != "ok"]
+    if not failed:
+        return []
+    body = [
+        [r["condition"], r.get("subject"), r["seed"], str(r.get("message") or "").replace("|", "/")]
+        for r in failed
+    ]
+    return [
+        f"## Failed trials ({len(failed)})",
+        "",
+        *_table(["condition", "subject", "seed", "error"], body),
+        "",
+    ]
+
+
+def write_report(
+    out: Path, study, rows: Sequence[Mapping], summaries: Summaries, comparisons: Sequence[Comparison]
+) -> list[Path]:
+    """out/report.md and the PNGs (teleop/study/plots.py); the files written, report.md first."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    images = write_plots(out, study, rows)
+    ok = sum(row["status"] == "ok" for row in rows)
+    lines = [f"# Study `{study.name}`", "", f"Study file: `{study.file}`. Trials: {len(rows)} ({ok} ok,"]
+    lines[-1] += f" {len(rows) - ok} failed); {len(study.conditions)} conditions."
+    lines += ["", *seed_table(study, summaries), *condition_tables(study, summaries)]
+    lines += [*comparison_table(comparisons), *failures(rows), "## Plots", ""]
+    lines += [f"![{image.stem}]({image.name})" for image in images]
+    report = out / "report.md"
+    temporary = out / ".report.md.tmp"
+    temporary.write_text("\n".join(lines) + "\n")
+    os.replace(temporary, report)
+    return [report, *images]
+
+
+def main_table(study, summaries: Summaries) -> str:
+    """A row per condition, a column per metric: mean ± SD (n) in the shown units; aligned text."""
+    header = ["condition"] + [shown(metric).label(metric) for metric in study.metrics]
+    lines = [header]
+    for condition in study.conditions:
+        cells = [condition.name]
+        for metric in study.metrics:
+            summary, factor = summaries[condition.name][metric], shown(metric).factor
+            cells.append(f"{mean_sd(summary.mean, summary.sd, factor)} (n={summary.n})")
+        lines.append(cells)
+    widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
+    text = [
+        "  ".join(cell.ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip()
+        for line in lines
+    ]
+    return "\n".join([f"{study.name}: mean ± SD (n)", text[0], "  ".join("-" * w for w in widths), *text[1:]])

@@ -1,0 +1,185 @@
+"""The study report (teleop/study/report.py, plots.py) for synthetic rows: the files, the seed's
+numbers beside ours in the seed's units, the tables in readable units, the terminal's table. The
+study is a stand-in with the attributes of teleop/study/config.py's StudyConfig."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib.image
+import pytest
+
+from teleop.study.report import main_table, write_report
+from teleop.study.stats import compare, summarize
+
+
+@dataclass(frozen=True)
+class Condition:
+    name: str
+    levels: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PlotSpec:
+    kind: str
+    metric: str
+    x: str
+    hue: str | None = None
+    facet: str | None = None
+
+
+@dataclass(frozen=True)
+class SeedTable:
+    slide: int
+    source: str
+    columns: dict
+    rows: dict
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    file: str
+    conditions: tuple[Condition, ...]
+    metrics: tuple[str, ...]
+    comparisons: tuple[tuple[str, str], ...] = ()
+    factors: tuple[str, ...] = ()
+    plots: tuple[PlotSpec, ...] = ()
+    seed_table: SeedTable | None = None
+
+
+PATH_STUDY = Study(
+    "path_tracing",
+    "configs/studies/path_tracing.yaml",
+    (Condition("freehand"), Condition("guided")),
+    ("path_error_mean_m", "completion_s"),
+    comparisons=(("freehand", "guided"),),
+    seed_table=SeedTable(
+        60,
+        "M. Li et al. (seed slide 60): 5 trials",
+        {"path_error_mean_m": ("error (mm)", 1000.0), "completion_s": ("time (s)", 1.0)},
+        {
+            "freehand": ("free hand", {"path_error_mean_m": (1.819, 1.126), "completion_s": (26.611, 1.863)}),
+            "guided": (
+                "robot guidance",
+                {"path_error_mean_m": (0.763, 0.395), "completion_s": (17.237, 1.848)},
+            ),
+        },
+    ),
+)
+
+
+def trial(condition: str, seed: int, status: str = "ok", **metrics: float) -> dict:
+    return {"study": "s", "condition": condition, "subject": 1, "seed": seed, "status": status, **metrics}
+
+
+def path_rows() -> list[dict]:
+    rows = [
+        trial("freehand", seed, path_error_mean_m=error, completion_s=time)
+        for seed, error, time in ((1, 0.001, 20.0), (2, 0.0015, 22.0), (3, 0.002, 24.0))
+    ]
+    rows += [
+        trial("guided", seed, path_error_mean_m=error, completion_s=time)
+        for seed, error, time in ((1, 0.0004, 15.0), (2, 0.0006, 16.0), (3, 0.0005, 18.0))
+    ]
+    nan = float("nan")
+    rows.append(
+        trial("guided", 4, "error", path_error_mean_m=nan, completion_s=nan) | {"message": "SimError: boom"}
+    )
+    return rows
+
+
+def test_the_report_puts_ours_beside_the_seeds_in_its_units(tmp_path: Path) -> None:
+    rows = path_rows()
+    summaries = summarize(rows, ["freehand", "guided"], PATH_STUDY.metrics)
+    comparisons = compare(rows, PATH_STUDY.comparisons, PATH_STUDY.metrics)
+    files = write_report(tmp_path, PATH_STUDY, rows, summaries, comparisons)
+    assert files[0] == tmp_path / "report.md" and all(path.is_file() for path in files)
+    assert {path.name for path in files[1:]} == {"path_error_mean_m.png", "completion_s.png"}
+    text = files[0].read_text()
+    assert "# Study `path_tracing`" in text and "configs/studies/path_tracing.yaml" in text
+    assert "slide 60" in text and "M. Li et al. (seed slide 60): 5 trials" in text
+    # the seed's row beside ours: 1.5 ± 0.5 mm and 22 ± 2 s over freehand's 3 trials
+    assert "| freehand | free hand | 1.819 ± 1.126 | 1.5 ± 0.5 | 26.61 ± 1.863 | 22 ± 2 | 3 |" in text
+    assert "| guided | robot guidance | 0.763 ± 0.395 | 0.5 ± 0.1 |" in text
+    # the per-condition table in mm: t(0.975, 2) = 4.3027, 0.5 / sqrt(3) mm: 1.5 ± 1.242 mm
+    assert "### path_error_mean_m (mm)" in text
+    assert "| freehand | 3 | 1.5 ± 0.5 | [0.2579, 2.742] |" in text
+    # guided - freehand, paired on seeds 1-3: -0.6, -0.9, -1.5 mm, mean -1 mm
+    assert "| guided - freehand | path_error_mean_m | 3 | -1 mm |" in text
+    assert "## Failed trials (1)" in text and "SimError: boom" in text
+    assert "![completion_s](completion_s.png)" in text
+
+
+def test_the_terminal_table(tmp_path: Path) -> None:
+    summaries = summarize(path_rows(), ["freehand", "guided"], PATH_STUDY.metrics)
+    lines = main_table(PATH_STUDY, summaries).splitlines()
+    assert lines[0] == "path_tracing: mean ± SD (n)"
+    assert lines[1].split() == ["condition", "path_error_mean_m", "[mm]", "completion_s", "[s]"]
+    assert lines[3].split() == ["freehand", "1.5", "±", "0.5", "(n=3)", "22", "±", "2", "(n=3)"]
+
+
+FACTORS = ("limit", "speed", "angle")
+PEEL_STUDY = Study(
+    "peel_limiting",
+    "configs/studies/peel_limiting.yaml",
+    tuple(
+        Condition(
+            f"limit={limit},speed={speed},angle={angle}", {"limit": limit, "speed": speed, "angle": angle}
+        )
+        for limit in ("on", "off")
+        for speed in ("0.2", "0.5", "1.0")
+        for angle in ("45", "90")
+    ),
+    ("tears", "peak_tissue_force_n"),
+    factors=FACTORS,
+    plots=(
+        PlotSpec("rate", "tears", "speed", hue="limit", facet="angle"),
+        PlotSpec("line", "peak_tissue_force_n", "speed", hue="limit"),
+    ),
+)
+
+
+def peel_rows() -> list[dict]:
+    """Without the limit the flap tears in more of the trials the faster the pull."""
+    rows = []
+    for condition in PEEL_STUDY.conditions:
+        limit, speed = condition.levels["limit"], float(condition.levels["speed"])
+        for seed in range(1, 5):
+            tears = float(limit == "off" and seed <= 4 * speed)
+            force = 0.005 + (0.004 * speed if limit == "off" else 0.0) + 0.0002 * seed
+            rows.append(
+                trial(condition.name, seed, tears=tears, peak_tissue_force_n=force) | condition.levels
+            )
+    return rows
+
+
+def test_the_factor_plots_and_their_levels(tmp_path: Path) -> None:
+    rows = peel_rows()
+    names = [condition.name for condition in PEEL_STUDY.conditions]
+    summaries = summarize(rows, names, PEEL_STUDY.metrics)
+    files = write_report(tmp_path, PEEL_STUDY, rows, summaries, [])
+    assert [path.name for path in files[3:]] == ["plot1_rate_tears.png", "plot2_line_peak_tissue_force_n.png"]
+    for path in files[1:]:
+        height, width, _ = matplotlib.image.imread(path).shape
+        assert width >= 600 and height >= 400, path
+    text = files[0].read_text()
+    # the factor columns, and the forces in mN: limit off at 1 mm/s: 9.5 + 0.2 seed mN
+    assert "| condition | limit | speed | angle | n | mean ± SD (mN) | 95 % CI (mN) |" in text
+    assert "| limit=off,speed=1.0,angle=45 | off | 1.0 | 45 | 4 | 9.5 ± 0.2582 |" in text
+    assert "## Comparisons" not in text
+
+
+def test_a_line_plot_needs_numeric_levels(tmp_path: Path) -> None:
+    study = Study(
+        "s",
+        "s.yaml",
+        (Condition("a", {"k": "low"}), Condition("b", {"k": "high"})),
+        ("tears",),
+        factors=("k",),
+        plots=(PlotSpec("line", "tears", "k"),),
+    )
+    rows = [trial("a", 1, tears=0.0, k="low"), trial("b", 1, tears=1.0, k="high")]
+    with pytest.raises(ValueError, match=r"s\.yaml: plot x 'k': level 'low' is not a number"):
+        write_report(tmp_path, study, rows, summarize(rows, ["a", "b"], ["tears"]), [])
