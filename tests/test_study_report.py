@@ -101,7 +101,7 @@ def test_the_report_puts_ours_beside_the_seeds_in_its_units(tmp_path: Path) -> N
     assert "# Study `path_tracing`" in text and "configs/studies/path_tracing.yaml" in text
     assert "slide 60" in text and "M. Li et al. (seed slide 60): 5 trials" in text
     # the seed's row beside ours: 1.5 ± 0.5 mm and 22 ± 2 s over freehand's 3 trials
-    assert "| freehand | free hand | 1.819 ± 1.126 | 1.5 ± 0.5 | 26.61 ± 1.863 | 22 ± 2 | 3 |" in text
+    assert "| freehand | free hand | 1.819 ± 1.126 | 1.5 ± 0.5 | 26.611 ± 1.863 | 22 ± 2 | 3 |" in text
     assert "| guided | robot guidance | 0.763 ± 0.395 | 0.5 ± 0.1 |" in text
     # the per-condition table in mm: t(0.975, 2) = 4.3027, 0.5 / sqrt(3) mm: 1.5 ± 1.242 mm
     assert "### path_error_mean_m (mm)" in text

@@ -105,9 +105,11 @@ def seed_table(study, summaries: Summaries) -> list[str]:
         ours = summaries.get(condition, {})
         line, counts = [condition, label], []
         for metric, (_, scale) in table.columns.items():
-            mean, sd = seed_values.get(metric, (float("nan"), float("nan")))
             summary = ours.get(metric)
-            line.append(mean_sd(mean, sd))
+            if metric in seed_values:  # the seed's numbers as the study file gives them
+                line.append("{:g} ± {:g}".format(*seed_values[metric]))
+            else:
+                line.append("-")
             line.append("-" if summary is None else mean_sd(summary.mean, summary.sd, scale))
             counts.append(str(summary.n) if summary is not None else "-")
         body.append([*line, "/".join(sorted(set(counts)))])
