@@ -23,7 +23,7 @@ TUBE_RADIUS_M = 1e-3  # m: time_outside_tube_s counts the traced ticks farther f
 TREMOR_BAND_HZ = (8.0, 12.0)  # physiological tremor's band (docs/operator.md, "Tremor")
 TREMOR_ORDER = 4  # the Butterworth band-pass's order, as tests/test_freehand_tremor.py measures it
 # s: the ticks this close to the run's start or end are left out of the tremor: the zero-phase
-# filter's edge transient there (3 % low over a whole 3 s run of a 10 Hz sine, < 0.5 % without them)
+# filter's edge transient there (3 % low over a whole 3 s run of a 10 Hz sine, within 0.6 % without them)
 TREMOR_EDGE_S = 0.25
 PEEL_MOVING_M = 1e-9  # m a tick (1 um/s): a front that advanced less in a tick was at rest
 UNITS = ("m", "s", "N", "m/s", "1")
