@@ -225,7 +225,7 @@ def command_list(arguments: argparse.Namespace) -> int:
     """The shipped configs by the name `run` and `check` accept, their kind and the first sentence
     of their heading comment."""
     for name, path in shipped.shipped().items():
-        print(f"{name:24} {path.parent.name.removesuffix('s'):8} {_first_sentence(path)}")
+        print(f"{name:24} {shipped.KINDS[path.parent.name]:8} {_first_sentence(path)}")
     return EXIT_OK
 
 

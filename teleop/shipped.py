@@ -1,6 +1,7 @@
 """The configs shipped with the package (`teleop list`), found as package data.
 
-They live in the repository's `configs/` (sessions/, fixtures/ and the meshes the fixtures load);
+They live in the repository's `configs/` (sessions/, fixtures/ and the meshes the fixtures load,
+studies/);
 `teleop/configs` links there, so the same `importlib.resources` lookup finds them in a checkout
 and in an installed wheel, which carries them as `teleop/configs/...` (pyproject.toml
 package-data). A shipped config is named by its file name without `.yaml` (`membrane_peel`).
@@ -11,7 +12,8 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-FOLDERS = ("sessions", "fixtures")
+FOLDERS = ("sessions", "fixtures", "studies")
+KINDS = {"sessions": "session", "fixtures": "fixture", "studies": "study"}  # what `teleop list` calls each
 
 
 class UnknownConfigError(ValueError):
@@ -36,7 +38,8 @@ def configs_root() -> Path:
 
 
 def shipped() -> dict[str, Path]:
-    """Name -> file of every shipped config, sessions first, each folder sorted."""
+    """Name -> file of every shipped config, sessions first, then fixtures and studies, each folder
+    sorted."""
     root = configs_root()
     return {path.stem: path for folder in FOLDERS for path in sorted((root / folder).glob("*.yaml"))}
 

@@ -14,7 +14,8 @@ import yaml
 from teleop.session import load_session, run_session
 from teleop.study.metrics import METRICS, Metric, compute_metrics
 from teleop.study.record import TrialRecord
-from teleop.trace import TraceChannels
+from core.polyline import distance_to_polyline
+from teleop.trace import TraceChannels, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 DT = 0.001
@@ -100,33 +101,50 @@ def test_the_peel_rate_is_the_peeled_length_over_the_time_the_front_moved() -> N
     assert math.isnan(METRICS["mean_peel_rate_m_s"].compute(record({})))
 
 
-def test_tremor_is_the_3d_rms_of_the_8_12_hz_band_over_the_traced_part() -> None:
+def test_tremor_is_the_per_axis_rms_of_the_8_12_hz_band_over_the_traced_part() -> None:
     ticks, amplitude = 3000, 1e-4
     t = np.arange(ticks) * DT
     tip = np.zeros((ticks, 3))
     # 10 Hz of amplitude A on x and on y (a quarter period apart), a 1 Hz sway of 1 mm and a
-    # 5 mm/s ramp on x that the band leaves out: |x_bp|^2 = A^2 (sin^2 + cos^2) = A^2 each tick
+    # 5 mm/s ramp on x that the band leaves out: |x_bp|^2 = A^2 (sin^2 + cos^2) = A^2 each tick,
+    # over 3 axes: A / sqrt(3) per axis
     tip[:, 0] = amplitude * np.sin(2 * np.pi * 10 * t) + 1e-3 * np.sin(2 * np.pi * t) + 0.005 * t
     tip[:, 1] = amplitude * np.cos(2 * np.pi * 10 * t)
     segment = np.where(t < 1.0, 0, np.where(t < 2.0, 1, 2))
     trial = record({"tip/position": tip, "operator/segment": segment})
     # the filter's gain at 10 Hz, run forward and back, is 1 - 1e-8 (scipy.signal.sosfreqz)
-    assert METRICS["tremor_rms_m"].compute(trial) == pytest.approx(amplitude, rel=1e-3)
+    assert METRICS["tremor_rms_m"].compute(trial) == pytest.approx(amplitude / math.sqrt(3), rel=1e-3)
     one_axis = tip.copy()
-    one_axis[:, 1] = 0.0  # one axis: A / sqrt(2)
+    one_axis[:, 1] = 0.0  # one axis of 3: A^2 / 2 on it, A / sqrt(6) per axis
     found = METRICS["tremor_rms_m"].compute(record({"tip/position": one_axis, "operator/segment": segment}))
-    assert found == pytest.approx(amplitude / math.sqrt(2), rel=1e-3)
+    assert found == pytest.approx(amplitude / math.sqrt(6), rel=1e-3)
     held = record({"tip/position": one_axis, "operator/segment": np.zeros(ticks)}, kinds=("hold",))
-    assert METRICS["tremor_rms_m"].compute(held) == pytest.approx(amplitude / math.sqrt(2), rel=1e-2)
+    assert METRICS["tremor_rms_m"].compute(held) == pytest.approx(amplitude / math.sqrt(6), rel=1e-2)
 
 
-def test_clearance_and_overshoot() -> None:
-    clear = record({"controller/clearance": [math.nan, 0.002, 0.0005, 0.001]})
-    crossed = record({"controller/clearance": [0.002, -0.0003, -0.0001, 0.001]})
+def _bounded(clearance: list[float], *margins: float | None) -> TrialRecord:
+    """A trial with `controller/clearance` and phantom_boundary constraints of these margins
+    (None: the constraint's default, 0.5 mm)."""
+    trial = record({"controller/clearance": clearance})
+    constraints = tuple(
+        SimpleNamespace(kind="phantom_boundary", params={} if margin is None else {"margin": margin})
+        for margin in margins
+    )
+    config = SimpleNamespace(script=trial.config.script, controller=SimpleNamespace(constraints=constraints))
+    return TrialRecord(trial.channels, {}, (), config, DT)
+
+
+def test_clearance_and_overshoot_past_the_boundary_margin() -> None:
     names = ["min_clearance_m", "overshoot_m"]
-    assert compute_metrics(names, clear) == {"min_clearance_m": 0.0005, "overshoot_m": 0.0}
-    assert compute_metrics(names, crossed) == {"min_clearance_m": -0.0003, "overshoot_m": 0.0003}
+    clear = _bounded([math.nan, 0.002, 0.0007, 0.001], None)  # never inside the 0.5 mm margin
+    assert compute_metrics(names, clear) == {"min_clearance_m": 0.0007, "overshoot_m": 0.0}
+    inside = _bounded([0.002, 0.0002, 0.0004, 0.001], 0.0005)  # 0.3 mm inside the margin
+    assert compute_metrics(names, inside) == pytest.approx({"min_clearance_m": 0.0002, "overshoot_m": 0.0003})
+    two = _bounded([0.002, 0.0008], 0.001, 0.0005)  # the smaller margin counts: 0.8 mm is outside it
+    assert compute_metrics(names, two)["overshoot_m"] == 0.0
     assert all(math.isnan(value) for value in compute_metrics(names, record({})).values())
+    unbounded = _bounded([0.002, 0.0002])  # clearance but no boundary constraint: no margin
+    assert math.isnan(compute_metrics(names, unbounded)["overshoot_m"])
 
 
 def test_the_summary_counts_and_their_nulls() -> None:
@@ -175,3 +193,24 @@ def test_a_real_short_path_tracing_run_agrees_with_its_summary(tmp_path: Path) -
     assert found["controller_failures"] == summary["controller_failures"]
     assert found["safety_events"] == summary["safety_events"]
     assert math.isnan(found["tears"]) and math.isnan(found["min_clearance_m"])
+
+
+def test_an_unguided_robot_run_is_measured_against_the_wire_its_script_traces(tmp_path: Path) -> None:
+    """The steady hand without the wire constraint (path_tracing's `cooperative`): the trace's
+    `task/path_distance` is the tip's distance to the true wire 3 mm outward, as the script
+    traces it (not absent, which made every path metric NaN)."""
+    document = yaml.safe_load((ROOT / "configs/sessions/skull_path_tracing.yaml").read_text())
+    del document["controller"]["constraints"]
+    file = tmp_path / "unguided.yaml"
+    file.write_text(yaml.safe_dump(document))
+    config = load_session(file)
+    run_session(config, tmp_path / "unguided.rrd", duration=0.4)
+    channels = read_trace(tmp_path / "unguided.rrd")
+    geometry = config.sim.phantom_geometry()
+    outward = geometry["wire"] - geometry["vertices"].mean(axis=0)
+    wire = geometry["wire"] + 0.003 * outward / np.linalg.norm(outward, axis=1, keepdims=True)
+    ticks, tip = channels["tip/position"]
+    distance_ticks, distance = channels["task/path_distance"]
+    assert np.array_equal(distance_ticks, ticks)
+    np.testing.assert_allclose(distance[:, 0], distance_to_polyline(tip, wire), rtol=0, atol=1e-12)
+    assert distance[:, 0].max() < 0.001  # the hand holds the tip near the wire it traces

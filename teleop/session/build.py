@@ -110,27 +110,34 @@ class Session:
         self.trace.on_chunk(PlotDerivation(plots, self.trace.channels))
 
     def _task_paths(self, config: SessionConfig, constraints) -> tuple[np.ndarray, ...]:
-        """The guided curves the task's error is measured against: the controller's, except that
-        a curve it took from a registered phantom is measured as the true phantom's (the error
-        is against the anatomy, not against what the controller believed). Freehand, with no
-        controller: the skull's wire `freehand.wire_offset` outward, as a phantom_wire
-        constraint of that offset would guide it."""
+        """The curves the task's error is measured against: the controller's guided curves,
+        except that a curve it took from a registered phantom is measured as the true phantom's
+        (the error is against the anatomy, not against what the controller believed). Without
+        a guided curve (freehand, or a robot with no path constraint), the true wire the script
+        traces: `freehand.wire_offset` outward in freehand mode, else each `trace_path: wire`
+        step's offset, so that a study's unguided condition is measured as its guided one."""
         if config.freehand is not None:
             offset = config.freehand.wire_offset
-            if offset is None:
-                return ()
-            wire = PhantomConstraint("phantom_wire", "wire", {"offset": offset, "tolerance": 0.0}, None)
-            return (wire.resolve(self.phantom).path(),)
+            return () if offset is None else (self._true_wire(offset),)
         if self.registered is None:
-            return tuple(path for path in (c.path() for c in constraints) if path is not None)
-        paths = []
-        for spec in config.controller.constraints:
-            if isinstance(spec, PhantomConstraint):
-                if spec.kind == "phantom_wire":  # a boundary has no path (and a costly BVH)
-                    paths.append(spec.resolve(self.phantom).path())
-            elif spec.path() is not None:
-                paths.append(spec.path())
+            paths = [path for path in (c.path() for c in constraints) if path is not None]
+        else:
+            paths = []
+            for spec in config.controller.constraints:
+                if isinstance(spec, PhantomConstraint):
+                    if spec.kind == "phantom_wire":  # a boundary has no path (and a costly BVH)
+                        paths.append(spec.resolve(self.phantom).path())
+                elif spec.path() is not None:
+                    paths.append(spec.path())
+        if not paths and self.phantom is not None:
+            offsets = dict.fromkeys(config.script.steps[i].offset for i in config.script.wire_steps)
+            paths = [self._true_wire(offset) for offset in offsets]
         return tuple(paths)
+
+    def _true_wire(self, offset: float) -> np.ndarray:
+        """The true phantom's wire `offset` m outward, as a phantom_wire constraint places it."""
+        wire = PhantomConstraint("phantom_wire", "wire", {"offset": offset, "tolerance": 0.0}, None)
+        return wire.resolve(self.phantom).path()
 
     def operator_from(self, start: np.ndarray) -> ScriptedOperator:
         """The scripted hand, its script placed at `start` (m): where the hand holds. It sees the

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from teleop.controller.constraints.anatomy import DEFAULT_MARGIN as DEFAULT_MARGIN_M
 from teleop.study.record import TrialRecord
 
 TUBE_RADIUS_M = 1e-3  # m: time_outside_tube_s counts the traced ticks farther from the path
@@ -195,7 +196,8 @@ def tremor_band(position: np.ndarray, tick_s: float) -> np.ndarray:
 
 
 def tremor_rms(record: TrialRecord) -> float:
-    """sqrt(mean |x_bp|^2) of the tip over the traced ticks (the held ones without any)."""
+    """The RMS per axis, sqrt(mean |x_bp|^2 / 3), of the tip over the traced ticks (the held
+    ones without any): the figure the hand's `tremor_amplitude` and docs/operator.md give."""
     tip = _values(record, "tip/position")
     ticks = traced_ticks(record)
     if not ticks.size:
@@ -209,7 +211,7 @@ def tremor_rms(record: TrialRecord) -> float:
     edge = round(TREMOR_EDGE_S / record.tick_s)
     inside = (tip[0] >= tip[0][0] + edge) & (tip[0] <= tip[0][-1] - edge)
     part = band[np.isin(tip[0], ticks) & inside]
-    return float(np.sqrt(np.mean(np.einsum("ij,ij->i", part, part)))) if len(part) else math.nan
+    return float(np.sqrt(np.mean(part * part))) if len(part) else math.nan
 
 
 # --- boundaries --------------------------------------------------------------------------------
@@ -221,9 +223,23 @@ def min_clearance(record: TrialRecord) -> float:
     return float(finite.min()) if finite.size else math.nan
 
 
+def boundary_margin(record: TrialRecord) -> float:
+    """The clearance (m) the session's anatomy boundaries keep (`phantom_boundary`'s `margin`;
+    the smallest of several: only below it is a penetration certain); NaN without one."""
+    controller = getattr(record.config, "controller", None)
+    margins = [
+        spec.params.get("margin", DEFAULT_MARGIN_M)
+        for spec in getattr(controller, "constraints", ())
+        if getattr(spec, "kind", None) == "phantom_boundary"
+    ]
+    return min(margins) if margins else math.nan
+
+
 def overshoot(record: TrialRecord) -> float:
-    lowest = min_clearance(record)
-    return lowest if math.isnan(lowest) else max(0.0, -lowest)
+    """How far the shaft came inside the boundary the controller keeps: margin - min clearance
+    when positive, else 0 (m); NaN without a boundary that measures clearance."""
+    lowest, margin = min_clearance(record), boundary_margin(record)
+    return math.nan if math.isnan(lowest) or math.isnan(margin) else max(0.0, margin - lowest)
 
 
 def _summary_metric(key: str) -> Callable[[TrialRecord], float]:
@@ -279,7 +295,7 @@ _DEFINITIONS = (
         "tremor_rms_m",
         "m",
         tremor_rms,
-        "3-D RMS sqrt(mean |x_bp|^2) of `tip/position` band-passed to 8-12 Hz (order-4 Butterworth,"
+        "RMS per axis sqrt(mean |x_bp|^2 / 3) of `tip/position` band-passed to 8-12 Hz (order-4 Butterworth,"
         " zero-phase sosfiltfilt over the whole run) over the traced part, or the held part (hold"
         " segments) when the script traces no path; the ticks within TREMOR_EDGE_S (0.25 s) of the"
         " run's start or end left out (the filter's edge transient)",
@@ -294,8 +310,8 @@ _DEFINITIONS = (
         "overshoot_m",
         "m",
         overshoot,
-        "largest penetration past a boundary: -min_clearance_m when negative, else 0; NaN without"
-        " clearance (the anatomy's clearance is unsigned: 0 whenever finite, docs/study_metrics.md)",
+        "how far the shaft came inside the clearance the anatomy boundary keeps (its `margin`):"
+        " margin - min_clearance_m when positive, else 0; NaN without a `phantom_boundary`",
     ),
     (
         "controller_failures",

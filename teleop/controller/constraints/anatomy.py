@@ -26,6 +26,9 @@ from teleop.controller.constraints.base import Constraint, Softness
 from teleop.controller.state import CycleState
 
 
+DEFAULT_MARGIN = 0.0005  # m: the clearance a boundary keeps unless its file says otherwise
+
+
 class MeshBoundary(Constraint):
     variable_rows = True
     measures_clearance = True
@@ -38,7 +41,7 @@ class MeshBoundary(Constraint):
         shaft_length: float,
         *,
         threshold: float = 0.002,
-        margin: float = 0.0005,
+        margin: float = DEFAULT_MARGIN,
         sample_spacing: float = 0.002,
         merge_angle: float = math.radians(10.0),
         merge_distance: float = 0.0002,
