@@ -1,9 +1,10 @@
 # Force-limited membrane peeling (seed slides 91-97), with the tip-force limit on and off. The
 # cooperative peel of membrane_peel, the hand pulling the tip 12 mm along a fixed direction at 45,
 # 90 or 150 degrees from the bare substrate ahead of the front (the peel angle of docs/tissue.md),
-# at 0.2, 0.5 or 1.0 mm/s (clinical peeling runs at 0.1-0.5 mm/s), on a membrane whose adhesion is uniform (CV 0) or varies along the path (CV 0.3); the strong patch 5.2 mm along the
-# path is in every cell. 5 seeds per cell (the sensors' noise, the hand's tremor and drift; the
-# adhesion field has its own seed in the session). Each trial lasts the pull plus 1.5 s.
+# at 0.2, 0.5 or 1.0 mm/s (clinical peeling runs at 0.1-0.5 mm/s), on a membrane whose adhesion is
+# uniform (CV 0) or varies along the path (CV 0.3); the strong patch 5.2 mm along the path is in
+# every cell. 5 seeds per cell (the sensors' noise, the hand's tremor and drift; the adhesion
+# field has its own seed in the session). Each trial lasts the pull plus 1.5 s.
 study:
   name: peel_limiting
   base: ../sessions/membrane_peel.yaml
