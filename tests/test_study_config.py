@@ -142,3 +142,18 @@ def test_overrides_create_mappings_and_index_lists() -> None:
         apply_set(document, "operator.script.3.speed", 0.5)
     with pytest.raises(OverrideError, match="a mapping or a list"):
         apply_set(document, "operator.script.0.speed.x", 1.0)
+
+
+def test_a_seed_column_spread_must_be_one_of_the_studys_metrics(tmp_path: Path) -> None:
+    table = (
+        "seed_table: {slide: 60, source: seed, rows: {a: {label: A}},"
+        " columns: {path_error_mean_m: {label: e, scale: 1000.0, spread: path_error_sd_m}}}\n"
+    )
+    path = study_file(tmp_path, "conditions: {a: {}}\n" + METRICS + table)
+    assert error_of(path).startswith(
+        f"{path}: seed_table.columns.path_error_mean_m.spread: got 'path_error_sd_m', expected one of"
+    )
+    accepted = study_file(
+        tmp_path, "conditions: {a: {}}\n" + METRICS.replace("]", ", path_error_sd_m]") + table
+    )
+    assert load_study(accepted).seed_table.columns["path_error_mean_m"] == ("e", 1000.0, "path_error_sd_m")

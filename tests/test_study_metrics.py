@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import yaml
 
+from core.polyline import distance_to_polyline
 from teleop.session import load_session, run_session
 from teleop.study.metrics import METRICS, Metric, compute_metrics
 from teleop.study.record import TrialRecord
-from core.polyline import distance_to_polyline
 from teleop.trace import TraceChannels, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]

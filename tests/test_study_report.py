@@ -58,7 +58,7 @@ PATH_STUDY = Study(
     seed_table=SeedTable(
         60,
         "M. Li et al. (seed slide 60): 5 trials",
-        {"path_error_mean_m": ("error (mm)", 1000.0), "completion_s": ("time (s)", 1.0)},
+        {"path_error_mean_m": ("error (mm)", 1000.0, None), "completion_s": ("time (s)", 1.0, None)},
         {
             "freehand": ("free hand", {"path_error_mean_m": (1.819, 1.126), "completion_s": (26.611, 1.863)}),
             "guided": (
@@ -183,3 +183,24 @@ def test_a_line_plot_needs_numeric_levels(tmp_path: Path) -> None:
     rows = [trial("a", 1, tears=0.0, k="low"), trial("b", 1, tears=1.0, k="high")]
     with pytest.raises(ValueError, match=r"s\.yaml: plot x 'k': level 'low' is not a number"):
         write_report(tmp_path, study, rows, summarize(rows, ["a", "b"], ["tears"]), [])
+
+
+def test_a_seed_column_whose_spread_is_within_trials_shows_our_within_trial_spread(tmp_path: Path) -> None:
+    """`spread: path_error_sd_m`: the seed's error ± is the SD within its trials, so ours beside
+    it is the mean of our trials' path_error_sd_m, not the SD of their means."""
+    columns = {"path_error_mean_m": ("error (mm)", 1000.0, "path_error_sd_m")}
+    table = SeedTable(60, "seed", columns, {"freehand": ("free hand", {"path_error_mean_m": (1.819, 1.126)})})
+    study = Study(
+        "path_tracing", "x.yaml", (Condition("freehand"),), ("path_error_mean_m", "path_error_sd_m"),
+        seed_table=table,
+    )  # fmt: skip
+    rows = [
+        trial("freehand", seed, path_error_mean_m=error, path_error_sd_m=spread)
+        for seed, error, spread in ((1, 0.001, 0.0004), (2, 0.002, 0.0006))
+    ]
+    text = write_report(tmp_path, study, rows, summarize(rows, ["freehand"], study.metrics), [])[
+        0
+    ].read_text()
+    # means 1.5 mm (SD of the means 0.7071 mm), within-trial SDs 0.4 and 0.6 mm: their mean 0.5 mm
+    assert "| freehand | free hand | 1.819 ± 1.126 | 1.5 ± 0.5 | 2 |" in text
+    assert "the mean ± the mean of `path_error_sd_m`" in text

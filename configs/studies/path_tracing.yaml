@@ -35,7 +35,9 @@ seed_table:
   slide: 60
   source: "M. Li et al., seed slide 60: 5 trials, robot guidance against free hand"
   columns:
-    path_error_mean_m: {label: "error (mm)", scale: 1000.0}
+    # The seed's error ± is the SD of its error samples within the trials (its five trial means,
+    # 1.632-2.119 mm, have an SD of 0.21 mm); its time ± is the SD across trials, as ours.
+    path_error_mean_m: {label: "error (mm)", scale: 1000.0, spread: path_error_sd_m}
     completion_s: {label: "time (s)", scale: 1.0}
   rows:
     freehand: {label: "free hand", path_error_mean_m: [1.819, 1.126], completion_s: [26.611, 1.863]}

@@ -95,11 +95,14 @@ class PlotSpec:
 @dataclass(frozen=True)
 class SeedTable:
     """The seed's table for the study: its slide, the citation, per metric (label, scale from
-    SI to the seed's units), per condition (label, metric -> (mean, sd) in the seed's units)."""
+    SI to the seed's units, spread: None when the seed's ± is the SD across its trials, else
+    the metric whose mean over our trials is the same kind of spread, e.g. path_error_sd_m for
+    a ± that is the SD of the samples within trials), per condition (label, metric -> (mean,
+    sd) in the seed's units)."""
 
     slide: int
     source: str
-    columns: dict[str, tuple[str, float]]
+    columns: dict[str, tuple[str, float, str | None]]
     rows: dict[str, tuple[str, dict[str, tuple[float, float]]]]
 
 
@@ -406,9 +409,13 @@ def _seed_table(reader: Reader, value: object, metrics: tuple, names: tuple) -> 
     table = reader.mapping(value, "seed_table", ("slide", "source", "columns", "rows"))
     columns = {}
     for metric, spec in reader.mapping(table["columns"], "seed_table.columns", (), metrics).items():
-        column = reader.mapping(spec, f"seed_table.columns.{metric}", ("label", "scale"))
-        label = reader.string(column["label"], f"seed_table.columns.{metric}.label")
-        columns[metric] = (label, reader.number(column["scale"], f"seed_table.columns.{metric}.scale"))
+        key = f"seed_table.columns.{metric}"
+        column = reader.mapping(spec, key, ("label", "scale"), ("spread",))
+        label = reader.string(column["label"], f"{key}.label")
+        spread = column.get("spread")
+        if spread is not None and spread not in metrics:
+            raise reader.fail(f"{key}.spread", spread, f"one of the study's metrics: {', '.join(metrics)}")
+        columns[metric] = (label, reader.number(column["scale"], f"{key}.scale"), spread)
     rows = {}
     for condition, spec in reader.mapping(table["rows"], "seed_table.rows", (), names).items():
         key = f"seed_table.rows.{condition}"

@@ -5,6 +5,7 @@ and the plots (teleop/study/plots.py); `main_table`, the table the terminal prin
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -96,21 +97,30 @@ def seed_table(study, summaries: Summaries) -> list[str]:
         f"Source: {table.source}. Ours: mean ± SD over",
     ]
     lines += ["our trials, scaled to the seed's unit; n is our number of trials.", ""]
+    for label, _, spread in table.columns.values():
+        if spread is not None:  # the seed's ± is not a spread across its trials
+            lines += [
+                f"Ours for {label}: the mean ± the mean of `{spread}` over our trials (as the seed's ±).",
+                "",
+            ]
     header = ["condition", "seed's label"]
-    for label, _ in table.columns.values():
+    for label, _, _ in table.columns.values():
         header += [f"seed: {label}", f"ours: {label}"]
     header.append("n (ours)")
     body = []
     for condition, (label, seed_values) in table.rows.items():
         ours = summaries.get(condition, {})
         line, counts = [condition, label], []
-        for metric, (_, scale) in table.columns.items():
+        for metric, (_, scale, spread) in table.columns.items():
             summary = ours.get(metric)
             if metric in seed_values:  # the seed's numbers as the study file gives them
                 line.append("{:g} ± {:g}".format(*seed_values[metric]))
             else:
                 line.append("-")
-            line.append("-" if summary is None else mean_sd(summary.mean, summary.sd, scale))
+            width = None if summary is None else summary.sd
+            if spread is not None and summary is not None:
+                width = ours[spread].mean if spread in ours else math.nan
+            line.append("-" if summary is None else mean_sd(summary.mean, width, scale))
             counts.append(str(summary.n) if summary is not None else "-")
         body.append([*line, "/".join(sorted(set(counts)))])
     return [*lines, *_table(header, body), ""]

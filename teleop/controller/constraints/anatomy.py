@@ -25,7 +25,6 @@ from core.so3 import skew
 from teleop.controller.constraints.base import Constraint, Softness
 from teleop.controller.state import CycleState
 
-
 DEFAULT_MARGIN = 0.0005  # m: the clearance a boundary keeps unless its file says otherwise
 
 
