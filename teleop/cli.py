@@ -291,6 +291,7 @@ def command_study(arguments: argparse.Namespace) -> int:
         result = run_study(
             study, out, workers=workers, executor=arguments.executor, ray_address=arguments.ray_address,
             seeds=seeds, trace_every=arguments.trace_every, force=arguments.force, progress=True,
+            log=lambda line: print(line, file=sys.stderr),
         )  # fmt: skip
     except (ExecutorError, ForeignResultsError) as exc:
         print(f"ERROR {exc}", file=sys.stderr)

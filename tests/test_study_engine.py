@@ -199,16 +199,16 @@ class _Scripted(Executor):
     """Yields made-up rows for the first `rows` trials (no session runs), then fails as a pool
     whose worker was killed does."""
 
-    def __init__(self, rows: int, fail: bool) -> None:
-        self.rows, self.fail = rows, fail
+    def __init__(self, rows: int, fail: bool, status: str = "ok") -> None:
+        self.rows, self.fail, self.status = rows, fail, status
         self.seen: list[str] = []
 
-    def map_unordered(self, fn, items):
+    def map_unordered(self, fn, items, died=None):
         for trial, _trace, metrics in list(items)[: self.rows]:
             self.seen.append(trial.key)
             yield {"study": trial.study, "condition": trial.condition, "subject": trial.subject,
-                   "seed": trial.seed, "trial_key": trial.key, "status": "ok", "message": None,
-                   "wall_s": 0.0, "trace": None, **dict.fromkeys(metrics, 1.0)}  # fmt: skip
+                   "seed": trial.seed, "trial_key": trial.key, "status": self.status, "message": None,
+                   "wall_s": 0.0, "trace": None, **trial.levels, **dict.fromkeys(metrics, 1.0)}  # fmt: skip
         if self.fail:
             raise BrokenProcessPool("a child process terminated abruptly")
 
@@ -257,3 +257,54 @@ def test_the_progress_bar_counts_trials_with_elapsed_and_eta(monkeypatch, tty: b
     second = f"[{'#' * 18}{'.' * 12}] trials 3/5, 1 failed  elapsed 0:30  ETA 0:30"
     assert stream.getvalue() == (f"\r{first}\r{second}\n" if tty else f"{first}\n{second}\n")
     assert progress.clock(3725.0) == "1:02:05" and progress.clock(float("nan")) == "--:--"
+
+
+def test_a_renamed_condition_keeps_its_rows_under_the_new_name(tmp_path: Path) -> None:
+    path = study_file(tmp_path, trials=2)
+    run_study(load_study(path), tmp_path / "o", workers=1, executor=_Scripted(2, fail=False), progress=False)
+    path.write_text(path.read_text().replace("guided:", "wired:"))
+    renamed = load_study(path)
+    result = run_study(renamed, tmp_path / "o", workers=1, executor=_Scripted(0, fail=False), progress=False)
+    assert (result.ran, result.skipped) == (0, 2)
+    assert [row["condition"] for row in result.rows] == ["wired", "wired"]
+
+
+def test_a_renamed_level_keeps_its_rows_under_the_new_name(tmp_path: Path) -> None:
+    path = tmp_path / "f.yaml"
+    path.write_text(
+        f"study: {{name: f, base: {BASE}, duration: 0.2, trials: 1}}\n"
+        "factors:\n  hand: {soft: {set: {operator.hand.stiffness: 140.0}}, stiff: {}}\n"
+        f"metrics: [{', '.join(METRICS)}]\n"
+    )
+    run_study(load_study(path), tmp_path / "o", workers=1, executor=_Scripted(2, fail=False), progress=False)
+    path.write_text(path.read_text().replace("soft:", "gentle:"))
+    result = run_study(
+        load_study(path), tmp_path / "o", workers=1, executor=_Scripted(0, fail=False), progress=False
+    )
+    assert result.ran == 0
+    assert [(row["condition"], row["hand"]) for row in result.rows] == [
+        ("hand=gentle", "gentle"),
+        ("hand=stiff", "stiff"),
+    ]
+
+
+def test_error_rows_are_retried_on_the_next_run(tmp_path: Path, capsys) -> None:
+    study = load_study(study_file(tmp_path, trials=2))
+    first = run_study(study, tmp_path / "o", workers=1, executor=_Scripted(2, False, "error"), progress=False)
+    assert first.failed == 2
+    again = _Scripted(2, fail=False)
+    result = run_study(study, tmp_path / "o", workers=1, executor=again, progress=False, log=print)
+    assert (result.ran, result.failed, len(again.seen)) == (2, 0, 2)
+    assert [row["status"] for row in result.rows] == ["ok", "ok"]
+    assert capsys.readouterr().out == "retrying 2 failed trials\n"
+
+
+def test_rows_without_a_new_metric_run_again(tmp_path: Path, capsys) -> None:
+    path = study_file(tmp_path, trials=2)
+    run_study(load_study(path), tmp_path / "o", workers=1, executor=_Scripted(2, fail=False), progress=False)
+    path.write_text(path.read_text().replace("completion_s]", "completion_s, tears]"))
+    again = _Scripted(2, fail=False)
+    result = run_study(load_study(path), tmp_path / "o", workers=1, executor=again, progress=False, log=print)
+    assert (result.ran, len(again.seen)) == (2, 2)
+    assert [row["tears"] for row in result.rows] == [1.0, 1.0]
+    assert capsys.readouterr().out == "rerunning 2 trials whose rows lack a metric of the study\n"

@@ -52,17 +52,31 @@ class Results:
     def path(self, key: str) -> Path:
         return self.trials / f"{key}{SUFFIX}"
 
-    def done(self) -> set[str]:
-        """The keys with a finished row."""
+    def present(self) -> set[str]:
+        """The keys with a row file, finished or not (an error row, a row of fewer metrics)."""
         if not self.trials.is_dir():
             return set()
         return {p.name.removesuffix(SUFFIX) for p in self.trials.glob(f"*{SUFFIX}")}
+
+    def done(self) -> set[str]:
+        """The keys whose row is finished: status "ok" and a column for every metric of the
+        study. An error row, or a row written before a metric was added to the study (no column
+        for it: its n would be 0, silently), is not done: its trial runs again."""
+        return {key for key in self.present() if self._complete(key)}
+
+    def _complete(self, key: str) -> bool:
+        try:
+            table = pq.read_table(self.path(key), columns=["status"])
+            names = set(pq.read_schema(self.path(key)).names)
+        except (OSError, pa.ArrowException):
+            return False  # an unreadable row: run again, its file replaced
+        return table.column("status").to_pylist() == ["ok"] and names >= set(self.study.metrics)
 
     def claim(self, trials: Sequence[Trial], *, force: bool = False) -> list[Path]:
         """Make the folder this study's: refuse (ForeignResultsError) one holding another study's
         rows unless `force`, which deletes them (returned); write study.json."""
         keys = {trial.key for trial in trials}
-        foreign = [self.path(key) for key in sorted(self.done() - keys) if not self._ours(key)]
+        foreign = [self.path(key) for key in sorted(self.present() - keys) if not self._ours(key)]
         if foreign and not force:
             raise ForeignResultsError(
                 f"{self.out}: holds {len(foreign)} trial(s) not of study {self.study.name}"
@@ -101,10 +115,18 @@ class Results:
     def read_row(self, key: str) -> dict[str, Any]:
         return pq.read_table(self.path(key)).to_pylist()[0]
 
-    def read(self, keys: Sequence[str]) -> list[dict[str, Any]]:
-        """The rows of `keys` that are finished, in the order of `keys`."""
-        done = self.done()
-        return [self.read_row(key) for key in keys if key in done]
+    def read(self, trials: Sequence[Trial]) -> list[dict[str, Any]]:
+        """The rows of `trials` that have one, in the order of `trials`. A row's `study`,
+        `condition` and level columns are its Trial's (keys map 1:1 to trials): a condition or a
+        level renamed since the row was written keeps its rows under the new name."""
+        present = self.present()
+        rows = []
+        for trial in trials:
+            if trial.key in present:
+                row = self.read_row(trial.key)
+                row.update(study=trial.study, condition=trial.condition, **trial.levels)
+                rows.append(row)
+        return rows
 
 
 def _sync_replace(temp: Path, path: Path) -> None:

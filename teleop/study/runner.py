@@ -5,7 +5,7 @@ run again (resume); traces are kept for a few trials only (`trace_every`)."""
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -97,11 +97,13 @@ def run_study(
     trace_every: int | None = None,
     force: bool = False,
     progress: bool = True,
+    log: Callable[[str], None] | None = None,
 ) -> StudyResult:
     """Run the study's missing trials into `out` and report them all (docs/studies.md).
     `executor`: "local", "ray" (`make_executor`) or an Executor of the caller's.
     Raises ExecutorError (Ray missing or unreachable) and ForeignResultsError (`out` holds
-    another study's rows and not `force`) before any trial runs."""
+    another study's rows and not `force`) before any trial runs. `log` (e.g. print to stderr)
+    is told what the run does beyond the missing trials: the failed trials it retries."""
     out = Path(out)
     trials = expand_trials(config, seeds)
     pool = (  # an unreachable cluster: refused before any file is written
@@ -111,16 +113,30 @@ def run_study(
     removed = results.claim(trials, force=force)
     done = results.done()
     pending = [trial for trial in trials if trial.key not in done]
+    retried = _retried(results, pending, log)
     kept = trace_paths(trials, out, trace_every)
     bar = Progress(len(trials), len(trials) - len(pending), enabled=progress)
     bar.show()
     failed = _run(pool, pending, kept, config.metrics, results, bar)
-    rows = results.read([trial.key for trial in trials])
+    rows = results.read(trials)
     paths: dict[str, Any] = {"out": out, "study": out / "study.json", "trials": results.trials}
     paths["traces"] = sorted(row["trace"] for row in rows if row["trace"])
     table = _analyse(config, out, rows, paths)
-    extra = {"removed": [str(p) for p in removed]}
+    extra = {"removed": [str(p) for p in removed], "retried": retried}
     return StudyResult(rows, paths, len(pending), len(trials) - len(pending), failed, table, extra)
+
+
+def _retried(results: Results, pending: list[Trial], log: Callable[[str], None] | None) -> int:
+    """How many of `pending` have a row that is not done (an error row, or one without a column
+    for a metric the study has since gained): they run again, and `log` says so."""
+    present = results.present()
+    again = [trial for trial in pending if trial.key in present]
+    failed = sum(results.read_row(trial.key)["status"] != "ok" for trial in again)
+    if log is not None and failed:
+        log(f"retrying {failed} failed trials")
+    if log is not None and len(again) > failed:
+        log(f"rerunning {len(again) - failed} trials whose rows lack a metric of the study")
+    return len(again)
 
 
 class ExecutorFailedError(RuntimeError):
