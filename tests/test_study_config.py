@@ -83,7 +83,42 @@ def test_a_plot_of_an_unknown_factor_is_refused(tmp_path: Path) -> None:
 
 def test_two_conditions_with_one_session_are_refused(tmp_path: Path) -> None:
     path = study_file(tmp_path, "conditions: {a: {}, b: {set: {session.seed: 3}}}\n" + METRICS)
-    assert error_of(path).startswith(f"{path}: conditions.b: got ")
+    assert error_of(path) == (
+        f"{path}: conditions.b: got '{{...}}', expected a session other than condition a's"
+        " (with the study's duration and subjects)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("head", "override", "key", "owner"),
+    [
+        ("trials: 2", "{set: {session.duration: 0.5}}", "session.duration", "study.duration"),
+        ("trials: 2", "{set: {session: {duration: 0.5}}}", "session.duration", "study.duration"),
+        ("trials: 2, subjects: 2", "{set: {operator.subject: 3}}", "operator.subject", "study.subjects"),
+    ],
+)
+def test_a_condition_may_not_set_a_key_the_study_sets(
+    tmp_path: Path, head: str, override: str, key: str, owner: str
+) -> None:
+    path = study_file(tmp_path, f"conditions: {{a: {{}}, b: {override}}}\n" + METRICS, head=head)
+    message = error_of(path)
+    assert message.startswith(f"{path}: conditions.b: set: ")
+    assert message.endswith(f"expected a key other than {key}, which {owner} sets in every trial")
+
+
+def test_a_level_may_not_set_the_subject_the_study_sets(tmp_path: Path) -> None:
+    factors = "factors:\n  who: {'a': {}, 'b': {set: {operator.subject: 3}}}\n"
+    path = study_file(tmp_path, factors + METRICS, head="trials: 2, subjects: 2")
+    assert error_of(path).startswith(
+        f"{path}: conditions.who=b: factors.who.b: set: operator.subject: got 3, expected a key other"
+    )
+
+
+def test_a_yaml_timestamp_in_an_override_is_refused_at_its_key(tmp_path: Path) -> None:
+    path = study_file(tmp_path, "conditions: {a: {set: {session.name: 2026-01-01}}}\n" + METRICS)
+    assert error_of(path).startswith(
+        f"{path}: conditions.a: set: session.name: got datetime.date(2026, 1, 1), expected a YAML value of JSON"
+    )
 
 
 def test_factors_expand_into_their_product(tmp_path: Path) -> None:

@@ -233,6 +233,15 @@ def test_check_validates_a_study_file(tmp_path: Path, capsys) -> None:
     assert f"ERROR {path}: conditions.guided: set: operator.hand.stifness: " in capsys.readouterr().out
 
 
+def test_check_refuses_a_yaml_timestamp_without_a_traceback(tmp_path: Path, capsys) -> None:
+    path = study_file(tmp_path)
+    path.write_text(
+        path.read_text().replace("{operator.hand.stiffness: 150.0}", "{session.name: 2026-01-01}")
+    )
+    assert main(["check", str(path)]) == 1
+    assert f"ERROR {path}: conditions.guided: set: session.name: got " in capsys.readouterr().out
+
+
 class _Stream(io.StringIO):
     def __init__(self, tty: bool) -> None:
         super().__init__()

@@ -157,7 +157,6 @@ def load_study(path: str | Path) -> StudyConfig:
         factors, conditions = (), _conditions(reader, top["conditions"], base)
     else:
         factors, conditions = _factors(reader, top["factors"], base)
-    _check_distinct(reader, conditions)
     metrics = _metrics(reader, top["metrics"])
     for factor in factors:  # a factor is a column of the rows, beside these
         if factor in ROW_COLUMNS or factor in metrics:
@@ -176,7 +175,9 @@ def load_study(path: str | Path) -> StudyConfig:
         plots=_plots(reader, top.get("plots", []), metrics, factors, conditions),
         seed_table=_seed_table(reader, top.get("seed_table"), metrics, names),
     )
+    _check_owned(reader, study)
     validate_sessions(study)
+    _check_distinct(reader, study)
     return study
 
 
@@ -255,6 +256,11 @@ def _overrides(reader: Reader, value: object, key: str, origin: str) -> tuple[Pa
             segments(override.path)
         except OverrideError as exc:
             raise reader.fail(f"{origin}: {override.op}: {exc.path}", exc.value, exc.expected) from None
+        try:  # the value is hashed into the trial key: a YAML timestamp has no JSON text
+            canonical_json(override.value)
+        except TypeError:
+            expected = "a YAML value of JSON (a string, number, boolean, null, list or mapping; quote a date)"
+            raise reader.fail(f"{key}: set: {override.path}", override.value, expected) from None
     return base, overrides
 
 
@@ -340,17 +346,55 @@ def _condition(
     return Condition(name, dict(levels), base, sets, unsets, tuple(overrides), document)
 
 
-def _check_distinct(reader: Reader, conditions: tuple[Condition, ...]) -> None:
-    """Two conditions of one session document would give their trials one key (the key is the
-    document's and the seed's, not the condition's name): one trial under two names."""
+def _check_owned(reader: Reader, study: StudyConfig) -> None:
+    """A key the study itself sets in every trial (`session.duration` by study.duration,
+    `operator.subject` by study.subjects) is not a condition's to change: the study's value
+    would replace it, silently."""
+    owned = []
+    if study.duration is not None:
+        owned.append(("session.duration", "study.duration"))
+    if study.subjects != (None,):
+        owned.append(("operator.subject", "study.subjects"))
+    for condition in study.conditions:
+        for override in condition.overrides:
+            for key, owner in owned:
+                if _reaches(override, key):
+                    raise reader.fail(
+                        f"{override.origin}: {override.op}: {override.path}",
+                        override.value,
+                        f"a key other than {key}, which {owner} sets in every trial",
+                    )
+
+
+def _reaches(override: Override, key: str) -> bool:
+    """Whether `override` sets or unsets `key`: its path is the key, or a mapping holding it."""
+    if override.path == key:
+        return True
+    if not key.startswith(override.path + "."):
+        return False
+    if override.op == "unset":
+        return True
+    node = override.value
+    for part in key[len(override.path) + 1 :].split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+def _check_distinct(reader: Reader, study: StudyConfig) -> None:
+    """Two conditions whose trials are one session (after the study's duration and subjects)
+    would give them one key (the key is the document's and the seed's, not the condition's
+    name): one trial under two names."""
     seen: dict[str, str] = {}
-    for condition in conditions:
-        text = canonical_json(condition.document)
-        if text in seen:
-            raise reader.fail(
-                f"conditions.{condition.name}", "{...}", f"a session other than condition {seen[text]}'s"
-            )
-        seen[text] = condition.name
+    for condition in study.conditions:
+        for subject in study.subjects:
+            text = canonical_json(study.document(condition, subject))
+            if seen.setdefault(text, condition.name) != condition.name:
+                expected = (
+                    f"a session other than condition {seen[text]}'s (with the study's duration and subjects)"
+                )
+                raise reader.fail(f"conditions.{condition.name}", "{...}", expected)
 
 
 def _metrics(reader: Reader, value: object) -> tuple[str, ...]:
