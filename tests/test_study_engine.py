@@ -317,3 +317,39 @@ def test_rows_without_a_new_metric_run_again(tmp_path: Path, capsys) -> None:
     assert (result.ran, len(again.seen)) == (2, 2)
     assert [row["tears"] for row in result.rows] == [1.0, 1.0]
     assert capsys.readouterr().out == "rerunning 2 trials whose rows lack a metric of the study\n"
+
+
+def _row_or_die(trial, trace_path, metrics):
+    """A made-up row (no session runs), except that seed 2 kills its own worker process."""
+    if trial.seed == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"study": trial.study, "condition": trial.condition, "subject": trial.subject,
+            "seed": trial.seed, "trial_key": trial.key, "status": "ok", "message": None,
+            "wall_s": 0.0, "trace": None, **dict.fromkeys(metrics, 1.0)}  # fmt: skip
+
+
+def test_a_trial_that_kills_its_worker_is_an_error_row(tmp_path: Path, monkeypatch) -> None:
+    import teleop.study.runner
+
+    monkeypatch.setattr(teleop.study.runner, "run_trial", _row_or_die)
+    study = load_study(study_file(tmp_path, trials=4))
+    result = run_study(study, tmp_path / "o", workers=2, progress=False)
+    assert (result.ran, result.failed) == (4, 1)
+    by_seed = {row["seed"]: row for row in result.rows}
+    assert [by_seed[seed]["status"] for seed in (1, 2, 3, 4)] == ["ok", "error", "ok", "ok"]
+    assert by_seed[2]["message"] == "the trial's worker process died (signal SIGKILL)"
+    assert math.isnan(by_seed[2]["completion_s"]) and by_seed[1]["completion_s"] == 1.0
+
+
+def test_a_ray_task_whose_worker_dies_is_an_error_row(tmp_path: Path, monkeypatch) -> None:
+    from teleop.study.executor import RayExecutor
+    from teleop.study.trial import worker_died
+
+    # Ray's workers import _row_or_die from this module: its folder on their path
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT / "tests"), os.environ.get("PYTHONPATH", "")]))
+    trials = expand_trials(load_study(study_file(tmp_path, trials=3)))
+    work = [(trial, None, METRICS) for trial in trials]
+    rows = list(RayExecutor(None, 2).map_unordered(_row_or_die, work, died=worker_died))
+    by_seed = {row["seed"]: row for row in rows}
+    assert [by_seed[seed]["status"] for seed in (1, 2, 3)] == ["ok", "error", "ok"]
+    assert by_seed[2]["message"] == "the trial's worker process died (Ray: WorkerCrashedError)"

@@ -6,9 +6,12 @@ local Ray instance or a cluster (docs/studies.md, "Executors")."""
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import socket
-from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections import deque
+from collections.abc import Callable, Generator, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 # A cluster's address that does not answer within this time (s) is unreachable: refused at once,
@@ -20,34 +23,112 @@ class ExecutorError(RuntimeError):
     """An executor cannot start (Ray missing, a cluster address that does not answer)."""
 
 
-class Executor:
-    """Runs `fn(*args)` for every argument tuple, yielding the results in completion order."""
+# `died(args, reason)`: the result to give for an item whose worker process died running it
+# (twice: alone the second time), e.g. an error row; None: the executor's failure is raised.
+Died = Callable[[tuple, str], Any] | None
 
-    def map_unordered(self, fn: Callable[..., Any], items: Iterable[tuple]) -> Iterator[Any]:
+
+class Executor:
+    """Runs `fn(*args)` for every argument tuple, yielding the results in completion order. An
+    item whose worker process dies (a segfault, an OOM kill) gives `died(args, reason)` when
+    `died` is given, so that one such trial does not stop the others."""
+
+    def map_unordered(
+        self, fn: Callable[..., Any], items: Iterable[tuple], died: Died = None
+    ) -> Iterator[Any]:
         raise NotImplementedError
 
 
 class LocalExecutor(Executor):
     """A pool of `workers` processes started by "spawn": a forked child would inherit the
-    parent's PyBullet client and threads (the trace writer's), which do not survive a fork."""
+    parent's PyBullet client and threads (the trace writer's), which do not survive a fork.
+
+    At most one item per worker is in flight (the next is submitted as one finishes), so that
+    when a worker dies (BrokenProcessPool: the whole pool is lost) the items that may have
+    killed it are known: each is run again alone in a fresh single-worker pool, where one that
+    kills its worker again is the culprit (`died`); the rest go on in a fresh pool."""
 
     def __init__(self, workers: int) -> None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ValueError(f"workers: got {workers!r}, expected an integer >= 1")
         self.workers = workers
 
-    def map_unordered(self, fn: Callable[..., Any], items: Iterable[tuple]) -> Iterator[Any]:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=self.workers, mp_context=context) as pool:
-            pending = {pool.submit(fn, *args) for args in items}
+    def map_unordered(
+        self, fn: Callable[..., Any], items: Iterable[tuple], died: Died = None
+    ) -> Iterator[Any]:
+        queue = deque(items)
+        while queue:
+            suspects = yield from self._pooled(fn, queue)
+            for args in suspects:
+                yield _alone(fn, args, died)
+
+    def _pooled(self, fn: Callable[..., Any], queue: deque) -> Generator[Any, None, list[tuple]]:
+        """Run `queue`'s items (taken from it) on one pool, yielding the results; the items in
+        flight when the pool broke (their worker died), or [] when the queue is done."""
+        with _pool(self.workers) as pool:
+            running: dict[Future, tuple] = {}
             try:
-                while pending:
-                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
+                while queue or running:
+                    while queue and len(running) < self.workers and not _broken(running):
+                        try:
+                            running[pool.submit(fn, *queue[0])] = queue[0]
+                        except BrokenProcessPool:  # broken before its futures say so
+                            break
+                        queue.popleft()
+                    wait(running, return_when=FIRST_COMPLETED)
+                    if _broken(running):
+                        wait(running)  # a broken pool fails every future it holds at once
+                    for future in [f for f in running if f.done() and not _died(f)]:
+                        del running[future]
                         yield future.result()
-            finally:  # the consumer stopped (an exception, Ctrl-C): queued trials are not started
-                for future in pending:
+                    if running and all(f.done() for f in running):
+                        return list(running.values())
+            finally:  # the consumer stopped (an exception, Ctrl-C): queued items are not started
+                for future in running:
                     future.cancel()
+        return []
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+
+
+def _died(future: Future) -> bool:
+    return not future.cancelled() and isinstance(future.exception(), BrokenProcessPool)
+
+
+def _broken(running: dict[Future, tuple]) -> bool:
+    return any(f.done() and _died(f) for f in running)
+
+
+def _alone(fn: Callable[..., Any], args: tuple, died: Died) -> Any:
+    """`fn(*args)` in a fresh pool of one worker; if that worker dies too, `died(args, how)`
+    (None: BrokenProcessPool is raised)."""
+    with _pool(1) as pool:
+        future = pool.submit(fn, *args)
+        # the worker's Process, for its exit code (the pool keeps it privately; absent: unknown)
+        processes = list(getattr(pool, "_processes", {}).values())
+        try:
+            return future.result()
+        except BrokenProcessPool:
+            if died is None:
+                raise
+            return died(args, _how(processes))
+
+
+def _how(processes: list) -> str:
+    """How the worker ended: `signal SIGKILL`, `exit code 3`, or `exit code unknown`."""
+    for process in processes:
+        process.join(timeout=5.0)
+        code = process.exitcode
+        if code is not None and code < 0:
+            try:
+                return f"signal {signal.Signals(-code).name}"
+            except ValueError:
+                return f"signal {-code}"
+        if code is not None:
+            return f"exit code {code}"
+    return "exit code unknown"
 
 
 def probe(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
@@ -103,20 +184,30 @@ class RayExecutor(Executor):
             ) from None
         return ray
 
-    def map_unordered(self, fn: Callable[..., Any], items: Iterable[tuple]) -> Iterator[Any]:
+    def map_unordered(
+        self, fn: Callable[..., Any], items: Iterable[tuple], died: Died = None
+    ) -> Iterator[Any]:
         ray = self._start()
-        pending: list = []
+        pending: dict = {}
         try:
-            task = ray.remote(num_cpus=1)(fn)
-            pending = [task.remote(*args) for args in items]
+            # a task whose worker dies is retried once by Ray, as the local pool reruns it alone
+            task = ray.remote(num_cpus=1, max_retries=1)(fn)
+            pending = {task.remote(*args): args for args in items}
             while pending:
-                done, pending = ray.wait(pending, num_returns=1)
+                done, _ = ray.wait(list(pending), num_returns=1)
                 for ref in done:
-                    yield ray.get(ref)
+                    args = pending.pop(ref)
+                    try:
+                        result = ray.get(ref)
+                    except ray.exceptions.WorkerCrashedError as exc:  # Ray says the worker died
+                        if died is None:
+                            raise
+                        result = died(args, f"Ray: {type(exc).__name__}")
+                    yield result
         finally:  # the consumer stopped early: the queued tasks are not left to the cluster
             for ref in pending:
                 ray.cancel(ref)
             ray.shutdown()
 
 
-__all__ = ["CONNECT_TIMEOUT_S", "Executor", "ExecutorError", "LocalExecutor", "RayExecutor", "probe"]
+__all__ = ["CONNECT_TIMEOUT_S", "Died", "Executor", "ExecutorError", "LocalExecutor", "RayExecutor", "probe"]

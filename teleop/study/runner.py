@@ -14,7 +14,7 @@ from teleop.study.config import StudyConfig
 from teleop.study.executor import Executor, ExecutorError, LocalExecutor, RayExecutor
 from teleop.study.progress import Progress
 from teleop.study.results import Results
-from teleop.study.trial import Trial, expand_trials, run_trial
+from teleop.study.trial import Trial, expand_trials, run_trial, worker_died
 
 EXECUTORS = ("local", "ray")
 _SEED_ITEM = re.compile(r"(\d+)(?:-(\d+))?")
@@ -140,16 +140,18 @@ def _retried(results: Results, pending: list[Trial], log: Callable[[str], None] 
 
 
 class ExecutorFailedError(RuntimeError):
-    """The executor itself failed (a worker process killed, a cluster lost): the rows written
-    are kept, the trials without one run when the study is run again."""
+    """The executor itself failed (a cluster lost; a trial that kills its worker process is an
+    error row, not this): the rows written are kept, the trials without one run when the study
+    is run again."""
 
 
 def _run(pool: Executor, pending: list[Trial], kept: dict, metrics: tuple, results: Results, bar) -> int:
     """Run `pending`, each row written as it arrives; the number of failed trials. A trial's
-    own failure is its row (run_trial); the executor's failure raises ExecutorFailedError."""
+    own failure is its row (run_trial), and so is a trial that kills its worker process
+    (worker_died); the executor's own failure raises ExecutorFailedError."""
     failed = written = 0
     work = [(trial, kept.get(trial.key), metrics) for trial in pending]
-    arriving = iter(pool.map_unordered(run_trial, work) if pending else ())
+    arriving = iter(pool.map_unordered(run_trial, work, died=worker_died) if pending else ())
     try:
         while True:
             try:
@@ -158,7 +160,7 @@ def _run(pool: Executor, pending: list[Trial], kept: dict, metrics: tuple, resul
                 break
             except ExecutorError:  # it could not start: the caller's (a usage error)
                 raise
-            except Exception as exc:  # a worker died (BrokenProcessPool), a node was lost (Ray)
+            except Exception as exc:  # the executor itself failed (a cluster lost)
                 raise ExecutorFailedError(
                     f"the executor failed after {written} of {len(pending)} trials"
                     f" ({type(exc).__name__}: {exc}); the finished trials are kept in {results.out}:"

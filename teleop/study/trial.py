@@ -102,6 +102,25 @@ def _compute(names: Sequence[str], record: Any) -> dict[str, float]:
     return {name: float(value) for name, value in compute_metrics(names, record).items()}
 
 
+def _row(trial: Trial, trace_path: str | None) -> dict[str, Any]:
+    """A row of `trial` before its run: status "ok", no message, wall_s NaN."""
+    return {
+        "study": trial.study, "condition": trial.condition, "subject": trial.subject,
+        "seed": trial.seed, "trial_key": trial.key, "status": "ok", "message": None,
+        "wall_s": math.nan, "trace": trace_path, **trial.levels,
+    }  # fmt: skip
+
+
+def worker_died(args: tuple, reason: str) -> dict[str, Any]:
+    """The error row of the trial of `run_trial`'s `args` whose worker process died running it
+    (twice: the executor reran it alone), `reason` saying how (`signal SIGKILL`); metrics NaN."""
+    trial, _trace_path, metrics = args
+    row = _row(trial, None)  # a trace the dead process left is partial: not a kept trace
+    row.update(status="error", message=f"the trial's worker process died ({reason})")
+    row.update({name: math.nan for name in metrics})
+    return row
+
+
 def run_trial(trial: Trial, trace_path: str | None, metrics: Sequence[str]) -> dict[str, Any]:
     """Run `trial`; its row (docs/studies.md, "Outputs"). The trace goes to `trace_path` (kept) or
     to a temporary file (deleted). Any exception becomes a row with status "error" and the
@@ -111,11 +130,7 @@ def run_trial(trial: Trial, trace_path: str | None, metrics: Sequence[str]) -> d
     from teleop.trace import read_events, read_trace
 
     start = time.perf_counter()
-    row: dict[str, Any] = {
-        "study": trial.study, "condition": trial.condition, "subject": trial.subject,
-        "seed": trial.seed, "trial_key": trial.key, "status": "ok", "message": None,
-        "wall_s": math.nan, "trace": trace_path, **trial.levels,
-    }  # fmt: skip
+    row = _row(trial, trace_path)
     folder = None if trace_path is not None else tempfile.mkdtemp(prefix="vfteleop-trial-")
     path = Path(trace_path) if trace_path is not None else Path(folder) / f"{trial.key}.rrd"
     values = {name: math.nan for name in metrics}
@@ -139,4 +154,4 @@ def run_trial(trial: Trial, trace_path: str | None, metrics: Sequence[str]) -> d
     return row
 
 
-__all__ = ["ROW_COLUMNS", "Trial", "canonical_json", "expand_trials", "run_trial", "trial_key"]
+__all__ = ["ROW_COLUMNS", "Trial", "canonical_json", "expand_trials", "run_trial", "trial_key", "worker_died"]
