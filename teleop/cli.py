@@ -273,7 +273,7 @@ def command_study(arguments: argparse.Namespace) -> int:
     """Run a study's missing trials, then summarize, compare and report them (docs/studies.md)."""
     from teleop.study.config import load_study
     from teleop.study.executor import ExecutorError
-    from teleop.study.results import ForeignResultsError
+    from teleop.study.results import ForeignResultsError, ResultsFolderError
     from teleop.study.runner import ExecutorFailedError, run_study
 
     parsed = _study_arguments(arguments)
@@ -293,7 +293,7 @@ def command_study(arguments: argparse.Namespace) -> int:
             seeds=seeds, trace_every=arguments.trace_every, force=arguments.force, progress=True,
             log=lambda line: print(line, file=sys.stderr),
         )  # fmt: skip
-    except (ExecutorError, ForeignResultsError) as exc:
+    except (ExecutorError, ForeignResultsError, ResultsFolderError) as exc:
         print(f"ERROR {exc}", file=sys.stderr)
         return EXIT_USAGE
     except ExecutorFailedError as exc:

@@ -80,6 +80,24 @@ def test_an_unreachable_ray_address_is_a_usage_error(tmp_path: Path, capsys) -> 
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("out", "expected"),
+    [
+        ("file", "{out}: it is a file, expected a folder"),
+        ("file/o", "{out}: {tmp}/file is a file, expected a folder"),
+        ("/proc/vfteleop-out", "{out}: cannot create the folder {out}/trials (No such file or directory)"),
+    ],
+)
+def test_an_out_that_is_not_a_folder_is_a_usage_error(
+    tmp_path: Path, capsys, out: str, expected: str
+) -> None:
+    (tmp_path / "file").write_text("")
+    target = tmp_path / out
+    code = main(["study", str(study_file(tmp_path)), "--out", str(target), "--workers", "1"])
+    assert code == EXIT_USAGE
+    assert capsys.readouterr().err == f"ERROR --out {expected.format(out=target, tmp=tmp_path)}\n"
+
+
 def test_a_config_error_names_the_study_file(tmp_path: Path, capsys) -> None:
     path = study_file(tmp_path)
     path.write_text(path.read_text().replace("operator.hand.stiffness", "operator.hand.stifness"))

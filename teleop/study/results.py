@@ -27,6 +27,10 @@ class ForeignResultsError(RuntimeError):
     """The results folder holds trials of another study (or of another version of this one)."""
 
 
+class ResultsFolderError(RuntimeError):
+    """The results folder (`--out`) is not a folder, or cannot be created."""
+
+
 def row_schema(factors: Sequence[str], metrics: Sequence[str]) -> pa.Schema:
     """The columns of a row (docs/studies.md): the trial's, one string per factor, one double
     per metric."""
@@ -83,12 +87,25 @@ class Results:
                 f" ({self.study.file}), e.g. {foreign[0].name}: written by another study file or another"
                 " version of this one; choose another --out, or --force to delete them"
             )
-        self.trials.mkdir(parents=True, exist_ok=True)
+        self._make_folder()
         for path in [*foreign, *self.trials.glob(f"*{_TEMP}")]:
             path.unlink(missing_ok=True)
         record = {"name": self.study.name, "file": self.study.file, "keys": sorted(keys)}
         _atomic_write(self.out / "study.json", json.dumps(record, indent=1).encode())
         return foreign
+
+    def _make_folder(self) -> None:
+        """DIR/trials/ created; an `out` that is a file, or cannot be created, ResultsFolderError."""
+        for folder in (self.out, *self.out.parents):
+            if folder.exists() and not folder.is_dir():
+                what = "it is" if folder == self.out else f"{folder} is"
+                raise ResultsFolderError(f"--out {self.out}: {what} a file, expected a folder")
+        try:
+            self.trials.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ResultsFolderError(
+                f"--out {self.out}: cannot create the folder {self.trials} ({exc.strerror or exc})"
+            ) from None
 
     def _ours(self, key: str) -> bool:
         """Whether the row `key` is one of this study's trials at a seed of another run (`--seeds`):
@@ -143,4 +160,4 @@ def _atomic_write(path: Path, data: bytes) -> None:
     _sync_replace(temp, path)
 
 
-__all__ = ["SUFFIX", "ForeignResultsError", "Results", "row_schema"]
+__all__ = ["SUFFIX", "ForeignResultsError", "Results", "ResultsFolderError", "row_schema"]
