@@ -5,7 +5,7 @@ channels (which keep their SI values: the reference traces pin them bit for bit)
 | entity | from | value |
 |---|---|---|
 | `plots/force_mN` | `tip/force_sensed`, `tip/force_filtered`, `tissue/force` | their norms x 1e3 (mN) |
-|  | `scaling/force_limit` | x 1e3 (mN; NaN without limiting): the 4th column |
+|  | `scaling/force_limit` | x 1e3 (mN; the limit held to; NaN without one): the 4th column |
 | `plots/peel/length_mm` | `tissue/peel` column 0 | x 1e3 (mm) |
 | `plots/peel/tension_mN` | `tissue/peel` column 2 | x 1e3 (mN) |
 | `plots/contact/depth_mm` | `tissue/contact` column 0 | x 1e3 (mm, > 0 inside) |

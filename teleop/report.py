@@ -88,7 +88,8 @@ def _mean_sd(values: np.ndarray) -> tuple[float | None, float | None]:
 
 
 def force_limit(trace: Trace) -> float | None:
-    """The tip force limit (N) the session ran with; None when it ran without limiting (NaN)."""
+    """The tip force limit (N) the session was held to (also a run without limiting, which the
+    supervisor watches against the file's limit); None when it had none (NaN)."""
     if "scaling/force_limit" not in trace.channels:
         return None
     value = _finite(trace.values("scaling/force_limit"))

@@ -150,6 +150,44 @@ def test_the_trial_key_is_the_sha256_of_the_canonical_json() -> None:
     )
     # sha256sum of that text, computed outside Python
     assert trial_key(document, 3) == "64fa220fc76e49e061d02227705feac333faa35996f335601682e429614eeebe"
+    # without limiting: "limit":false beside them, sha256sum of
+    # {"document":{"a":1,"b":[0.1,null],"c":{"d":"x"}},"limit":false,"seed":3}
+    assert trial_key(document, 3, limit=False) == (
+        "1b127251e13e212577e49e036d2da62265f2563bd68f36deadd96a253957ad65"
+    )
+    assert trial_key(document, 3, limit=True) == trial_key(document, 3)
+
+
+PEEL = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
+
+
+def test_a_limiting_false_level_gives_its_conditions_trials_without_limiting(tmp_path: Path) -> None:
+    path = tmp_path / "peel.yaml"
+    path.write_text(
+        f"study: {{name: peel, base: {PEEL}, trials: 1}}\n"
+        "factors:\n  limit: {'on': {}, 'off': {limiting: false}}\n  cv: {'0': {}, '1': {set: {session.seed: 9}}}\n"
+        "metrics: [tears]\n"
+    )
+    study = load_study(path)
+    assert [(c.name, c.limiting) for c in study.conditions] == [
+        ("limit=on,cv=0", True), ("limit=on,cv=1", True), ("limit=off,cv=0", False), ("limit=off,cv=1", False),
+    ]  # fmt: skip
+    trials = expand_trials(study)
+    assert [t.limit for t in trials] == [True, True, False, False]
+    assert trials[2].document == trials[0].document  # the same session, run without limiting
+    assert trials[2].key == trial_key(trials[2].document, 1, limit=False) != trials[0].key
+
+
+def test_two_levels_giving_limiting_are_refused(tmp_path: Path) -> None:
+    path = tmp_path / "peel.yaml"
+    path.write_text(
+        f"study: {{name: peel, base: {PEEL}, trials: 1}}\n"
+        "factors:\n  a: {'x': {limiting: false}}\n  b: {'y': {limiting: false}}\nmetrics: [tears]\n"
+    )
+    assert error_of(path) == (
+        f"{path}: factors.b.y.limiting: got False, expected no second limiting in condition a=x,b=y"
+        " (factors.a.x gives one)"
+    )
 
 
 def test_the_trial_key_differs_when_one_override_differs(tmp_path: Path) -> None:

@@ -371,3 +371,43 @@ def test_a_ray_task_whose_worker_dies_is_an_error_row(tmp_path: Path, monkeypatc
     by_seed = {row["seed"]: row for row in rows}
     assert [by_seed[seed]["status"] for seed in (1, 2, 3)] == ["ok", "error", "ok"]
     assert by_seed[2]["message"] == "the trial's worker process died (Ray: WorkerCrashedError)"
+
+
+def test_a_trial_without_limiting_is_still_held_to_the_files_limit(tmp_path: Path, monkeypatch) -> None:
+    import teleop.session.runner
+
+    peel = ROOT / "configs" / "sessions" / "membrane_peel.yaml"
+    path = tmp_path / "peel.yaml"
+    path.write_text(
+        f"study: {{name: peel, base: {peel}, duration: 0.3, trials: 1}}\n"
+        "conditions: {limited: {}, unlimited: {limiting: false}}\nmetrics: [peak_tissue_force_n]\n"
+    )
+    limited, unlimited = expand_trials(load_study(path))
+    assert (limited.limit, unlimited.limit) == (True, False)
+    runs: list[tuple[bool, dict]] = []
+    real = teleop.session.runner.run_session
+
+    def spy(config, trace, **options):
+        runs.append((options["limit"], summary := real(config, trace, **options)))
+        return summary
+
+    monkeypatch.setattr(teleop.session.runner, "run_session", spy)
+    row = run_trial(unlimited, str(tmp_path / "unlimited.rrd"), ("peak_tissue_force_n",))
+    assert row["status"] == "ok"
+    ((limit, summary),) = runs
+    assert limit is False and summary["tip_force_limit_n"] is None  # the run was not limited
+    ticks, values = read_trace(row["trace"])["scaling/force_limit"]
+    assert ticks.size > 0 and np.all(values == 0.007)  # but held to membrane_peel's f_max
+
+
+def test_limiting_false_needs_a_session_with_a_limit(tmp_path: Path) -> None:
+    path = study_file(tmp_path)
+    path.write_text(path.read_text().replace("{set: {operator.hand.stiffness: 150.0}}", "{limiting: false}"))
+    from core.config import ConfigError
+
+    with pytest.raises(ConfigError) as caught:
+        load_study(path)
+    assert str(caught.value) == (
+        f"{path}: conditions.guided: limiting: got False, expected a session with a tip-force limit"
+        " (scaling.limit) to run without it"
+    )

@@ -12,7 +12,11 @@ study:
 factors:
   limit:
     "on": {}
-    "off": {set: {scaling.limit: null}}
+    # limiting: false, not scaling.limit: null: the same session without tip-force limiting, but
+    # still held to (watched against) its 7 mN limit, so that the off cells' traces keep
+    # scaling/force_limit and their time above the limit and safety events are measured against
+    # the same threshold as the on cells' (with the limit removed they would be NaN and none).
+    "off": {limiting: false}
   angle:
     "45": {set: {operator.script.1.move_by: [-0.008485, 0.0, 0.008485]}}
     "90": {set: {operator.script.1.move_by: [0.0, 0.0, 0.012]}}

@@ -92,8 +92,9 @@ class Session:
         colliding = self.slave.phantom_body is not None
         self.frame = self.trace.frame(frame_layout(self.tissues, bool(self.boundaries), colliding, base))
         self.channels = {"scaling/force_limit": self.trace.channel("scaling/force_limit", 1)}
-        limit = config.limit
-        self.derived = ChunkDerivation(self.trace, limit.f_max if limit else None, self.supervisor)
+        # The limit the run is held to (the supervisor's): the file's also in a run without
+        # limiting, so that such a run's time above it is measured against the same threshold.
+        self.derived = ChunkDerivation(self.trace, self.supervisor.f_max, self.supervisor)
         self.trace.on_chunk(self.derived)
         if self.paths:  # the writer derives the distance to them (too costly for the loop)
             self.trace.writer_channel(PathDistance.of("tip/position", self.paths, PATH_OUTPUTS))

@@ -11,7 +11,8 @@ from teleop.trace import TraceRecorder
 
 
 class ChunkDerivation:
-    """`scaling/force_limit` (N, constant: the limit, NaN without one) per chunk; the
+    """`scaling/force_limit` (N, constant: the limit the run is held to, also in a run without
+    limiting; NaN without one) per chunk; the
     supervisor's new events; `peak_force` (N): the largest tissue force so far."""
 
     def __init__(self, trace: TraceRecorder, f_max: float | None, supervisor: Supervisor) -> None:

@@ -9,6 +9,7 @@ an override naming a key the session does not have is refused here, not in a wor
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import re
 from dataclasses import dataclass, field
@@ -69,7 +70,8 @@ class Override:
 class Condition:
     """A condition: its name, its factors' levels (factor -> level name; empty without factors),
     its base session file, the keys it sets and unsets, and its session document (the base with
-    the overrides, before the subject and the study's duration: `StudyConfig.document`)."""
+    the overrides, before the subject and the study's duration: `StudyConfig.document`);
+    `limiting` False (`limiting: false`): the session run without tip-force limiting."""
 
     name: str
     levels: dict[str, str]
@@ -78,6 +80,8 @@ class Condition:
     unset: tuple[str, ...]
     overrides: tuple[Override, ...] = field(repr=False, compare=False, default=())
     document: dict = field(repr=False, compare=False, default_factory=dict)
+    # False: its trials run without tip-force limiting, still watched against the file's limit
+    limiting: bool = True
 
 
 @dataclass(frozen=True)
@@ -241,10 +245,14 @@ def _name_of(reader: Reader, name: object, key: str, pattern: re.Pattern = _NAME
     return text
 
 
-def _overrides(reader: Reader, value: object, key: str, origin: str) -> tuple[Path | None, list[Override]]:
-    """A condition's or a level's mapping: (its own base or None, its unsets then its sets)."""
-    table = reader.mapping(value, key, (), ("base", "set", "unset"), none_is_empty=True)
+def _overrides(
+    reader: Reader, value: object, key: str, origin: str
+) -> tuple[Path | None, list[Override], bool | None]:
+    """A condition's or a level's mapping: (its own base or None, its unsets then its sets, its
+    `limiting` or None when it gives none)."""
+    table = reader.mapping(value, key, (), ("base", "set", "unset", "limiting"), none_is_empty=True)
     base = reader.path(table["base"], f"{key}.base") if "base" in table else None
+    limiting = reader.boolean(table["limiting"], f"{key}.limiting") if "limiting" in table else None
     changes = table.get("set", {})
     if not isinstance(changes, dict):
         raise reader.fail(f"{key}.set", changes, "a mapping of dotted key paths to values")
@@ -261,7 +269,7 @@ def _overrides(reader: Reader, value: object, key: str, origin: str) -> tuple[Pa
         except TypeError:
             expected = "a YAML value of JSON (a string, number, boolean, null, list or mapping; quote a date)"
             raise reader.fail(f"{key}: set: {override.path}", override.value, expected) from None
-    return base, overrides
+    return base, overrides, limiting
 
 
 def _conditions(reader: Reader, value: object, base: Path | None) -> tuple[Condition, ...]:
@@ -270,8 +278,9 @@ def _conditions(reader: Reader, value: object, base: Path | None) -> tuple[Condi
     conditions = []
     for raw, table in value.items():
         name = _name_of(reader, raw, f"conditions.{raw}")
-        own, overrides = _overrides(reader, table, f"conditions.{name}", f"conditions.{name}")
-        conditions.append(_condition(reader, name, {}, own or base, overrides, f"conditions.{name}"))
+        own, overrides, limiting = _overrides(reader, table, f"conditions.{name}", f"conditions.{name}")
+        condition = _condition(reader, name, {}, own or base, overrides, f"conditions.{name}")
+        conditions.append(dataclasses.replace(condition, limiting=limiting is not False))
     return tuple(conditions)
 
 
@@ -282,7 +291,7 @@ def _factors(
     `factor=level,...` in file order."""
     if not isinstance(value, dict) or not value:
         raise reader.fail("factors", value, "a mapping of factor names to their levels")
-    factors: dict[str, dict[str, tuple[Path | None, list[Override]]]] = {}
+    factors: dict[str, dict[str, tuple[Path | None, list[Override], bool | None]]] = {}
     for raw, levels in value.items():
         factor = _name_of(reader, raw, f"factors.{raw}")
         if not isinstance(levels, dict) or not levels:
@@ -303,13 +312,21 @@ def _combined(reader: Reader, levels: dict, factors: dict, base: Path | None) ->
     giving a base, or setting the same key, contradict each other."""
     name = ",".join(f"{factor}={level}" for factor, level in levels.items())
     own: Path | None = None
+    limiting: tuple[str, bool] | None = None  # (the level that gives it, its value)
     overrides: list[Override] = []
     for factor, level in levels.items():
         where = f"factors.{factor}.{level}"
-        level_base, changes = factors[factor][level]
+        level_base, changes, level_limiting = factors[factor][level]
         if level_base is not None and own is not None:
             raise reader.fail(f"{where}.base", str(level_base), f"no second base in condition {name}")
+        if level_limiting is not None and limiting is not None:
+            raise reader.fail(
+                f"{where}.limiting",
+                level_limiting,
+                f"no second limiting in condition {name} ({limiting[0]} gives one)",
+            )
         own = own or level_base
+        limiting = limiting if level_limiting is None else (where, level_limiting)
         for change in changes:
             clash = [o for o in overrides if o.path == change.path]
             if clash:
@@ -319,7 +336,8 @@ def _combined(reader: Reader, levels: dict, factors: dict, base: Path | None) ->
                     f"a key no other level of condition {name} changes ({clash[0].origin} does)",
                 )
             overrides.append(Override(f"conditions.{name}: {where}", change.op, change.path, change.value))
-    return _condition(reader, name, levels, own or base, overrides, f"conditions.{name}")
+    condition = _condition(reader, name, levels, own or base, overrides, f"conditions.{name}")
+    return dataclasses.replace(condition, limiting=limiting is None or limiting[1])
 
 
 def _condition(
@@ -389,7 +407,7 @@ def _check_distinct(reader: Reader, study: StudyConfig) -> None:
     seen: dict[str, str] = {}
     for condition in study.conditions:
         for subject in study.subjects:
-            text = canonical_json(study.document(condition, subject))
+            text = canonical_json([study.document(condition, subject), condition.limiting])
             if seen.setdefault(text, condition.name) != condition.name:
                 expected = (
                     f"a session other than condition {seen[text]}'s (with the study's duration and subjects)"
@@ -480,10 +498,15 @@ def validate_sessions(study: StudyConfig) -> None:
     for condition in study.conditions:
         for subject in study.subjects:
             try:
-                load_session_document(study.document(condition, subject), condition.base)
+                session = load_session_document(study.document(condition, subject), condition.base)
             except ConfigError as exc:
                 overrides = (*condition.overrides, *_study_overrides(study, condition, subject))
                 raise _session_error(study, condition, overrides, exc) from None
+            if not condition.limiting and session.limit is None:
+                raise ConfigError(
+                    study.file, f"conditions.{condition.name}: limiting", False,
+                    "a session with a tip-force limit (scaling.limit) to run without it",
+                )  # fmt: skip
 
 
 def _session_error(

@@ -117,7 +117,8 @@ class Results:
             return False
         if row["subject"] not in self.study.subjects or not isinstance(row["seed"], int):
             return False
-        return trial_key(self.study.document(condition, row["subject"]), row["seed"]) == key
+        document = self.study.document(condition, row["subject"])
+        return trial_key(document, row["seed"], condition.limiting) == key
 
     def write(self, row: dict[str, Any]) -> Path:
         """The row as its own Parquet file, whole or not at all."""

@@ -34,9 +34,14 @@ def _unjsonable(value: object) -> object:
     raise TypeError(f"a session document holds {type(value).__name__} {value!r}: not a YAML scalar of JSON")
 
 
-def trial_key(document: dict, seed: int) -> str:
-    """The trial key: sha256 of canonical_json({"document": document, "seed": seed}), hex."""
-    text = canonical_json({"document": document, "seed": seed})
+def trial_key(document: dict, seed: int, limit: bool = True) -> str:
+    """The trial key: sha256 of canonical_json({"document": document, "seed": seed}), hex; a
+    trial run without limiting (`limit` False) adds `"limit": false` (so every limited trial's
+    key is the one it had before `limiting` existed)."""
+    value: dict[str, Any] = {"document": document, "seed": seed}
+    if not limit:
+        value["limit"] = False
+    text = canonical_json(value)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -44,7 +49,9 @@ def trial_key(document: dict, seed: int) -> str:
 class Trial:
     """One run: the study's and the condition's names, the condition's levels (factor -> level),
     the subject (None: none), the seed, the resolved session document, the base session file (its
-    relative references are read from its folder) and the trial key."""
+    relative references are read from its folder), the trial key, and `limit`: False runs the
+    session without tip-force limiting (run_session(limit=False)), still watched against the
+    file's limit (its `scaling/force_limit`, time above it, safety events)."""
 
     study: str
     condition: str
@@ -54,6 +61,7 @@ class Trial:
     document: dict = field(repr=False)
     base: str
     key: str
+    limit: bool = True
 
 
 def expand_trials(study: StudyConfig, seeds: Sequence[int] | None = None) -> list[Trial]:
@@ -64,11 +72,11 @@ def expand_trials(study: StudyConfig, seeds: Sequence[int] | None = None) -> lis
         for subject in study.subjects:
             document = study.document(condition, subject)
             for seed in study.seeds if seeds is None else seeds:
-                key = trial_key(document, seed)
+                key = trial_key(document, seed, condition.limiting)
                 trials.append(
                     Trial(
                         study.name, condition.name, dict(condition.levels), subject, seed, document,
-                        str(condition.base), key,
+                        str(condition.base), key, condition.limiting,
                     )
                 )  # fmt: skip
     return trials
@@ -137,7 +145,7 @@ def run_trial(trial: Trial, trace_path: str | None, metrics: Sequence[str]) -> d
     try:
         config = load_session_document(trial.document, trial.base)
         path.parent.mkdir(parents=True, exist_ok=True)
-        summary = run_session(config, path, seed=trial.seed)
+        summary = run_session(config, path, seed=trial.seed, limit=trial.limit)
         record = _record_type()(
             channels=read_trace(path), summary=summary, events=tuple(read_events(path)), config=config
         )
