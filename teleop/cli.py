@@ -315,7 +315,7 @@ def _print_study(arguments: argparse.Namespace, result) -> None:
         paths = {k: [str(p) for p in v] if isinstance(v, list) else str(v) for k, v in result.paths.items()}
         summary = {"rows": len(result.rows), "failed": len(failed), "ran": result.ran}
         print(json.dumps({**summary, "skipped": result.skipped, "paths": paths}))
-    elif result.table is not None:
+    else:
         print(result.table)
     for row in failed:
         print(

@@ -411,3 +411,23 @@ def test_limiting_false_needs_a_session_with_a_limit(tmp_path: Path) -> None:
         f"{path}: conditions.guided: limiting: got False, expected a session with a tip-force limit"
         " (scaling.limit) to run without it"
     )
+
+
+@pytest.mark.parametrize(
+    ("missing", "module"),
+    [
+        ("teleop.study.metrics", "teleop.study.trial"),
+        ("teleop.study.metrics", "teleop.study.config"),
+        ("teleop.study.report", "teleop.study.runner"),
+    ],
+)
+def test_a_missing_analysis_module_fails_the_engine_loudly(missing: str, module: str) -> None:
+    # no stand-in that would give every metric NaN, or skip the report, in silence
+    code = f"import sys; sys.modules[{missing!r}] = None; import {module}"
+    run = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(ROOT)},
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert run.returncode == 1
+    assert (
+        run.stderr.rstrip().splitlines()[-1]
+        == f"ModuleNotFoundError: import of {missing} halted; None in sys.modules"
+    )

@@ -19,40 +19,14 @@ from typing import Any
 from core.config import ConfigError, Reader, read_yaml
 from sims.subjects import MAX_SUBJECT
 from teleop.session.config import load_session_document
+from teleop.study.metrics import METRICS
 from teleop.study.overrides import OverrideError, apply_set, apply_unset, segments, session_key_path
 from teleop.study.trial import ROW_COLUMNS, canonical_json
 
-# The metric names of issue 15, until the metric registry (teleop/study/metrics.py) answers.
-KNOWN_METRICS = (
-    "path_error_mean_m",
-    "path_error_sd_m",
-    "path_error_max_m",
-    "completion_s",
-    "time_outside_tube_s",
-    "peak_tissue_force_n",
-    "time_above_limit_s",
-    "tears",
-    "peeled_length_m",
-    "tremor_rms_m",
-    "min_clearance_m",
-    "controller_failures",
-    "safety_events",
-    "mean_peel_rate_m_s",
-    "overshoot_m",
-)
 PLOT_KINDS = ("rate", "line")
 _TOP = ("study", "metrics", "conditions", "factors", "comparisons", "plots", "seed_table")
 # Names become folders (DIR/traces/<condition>/) and columns: no '/', no spaces.
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
-
-
-def known_metrics() -> tuple[str, ...]:
-    """The registry's metric names (teleop.study.metrics.METRICS) or, without it, KNOWN_METRICS."""
-    try:
-        from teleop.study.metrics import METRICS
-    except ImportError:
-        return KNOWN_METRICS
-    return tuple(METRICS)
 
 
 @dataclass(frozen=True)
@@ -417,7 +391,7 @@ def _check_distinct(reader: Reader, study: StudyConfig) -> None:
 
 def _metrics(reader: Reader, value: object) -> tuple[str, ...]:
     names = reader.strings(value, "metrics")
-    known = known_metrics()
+    known = tuple(METRICS)
     if not names:
         raise reader.fail("metrics", value, "a non-empty list of metric names")
     for index, name in enumerate(names):
@@ -525,14 +499,12 @@ def _session_error(
 
 
 __all__ = [
-    "KNOWN_METRICS",
     "PLOT_KINDS",
     "Condition",
     "Override",
     "PlotSpec",
     "SeedTable",
     "StudyConfig",
-    "known_metrics",
     "load_study",
     "validate_sessions",
 ]

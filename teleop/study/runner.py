@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from teleop.study import report, stats
 from teleop.study.config import StudyConfig
 from teleop.study.executor import Executor, ExecutorError, LocalExecutor, RayExecutor
 from teleop.study.progress import Progress
@@ -45,14 +46,14 @@ def parse_seeds(text: str) -> tuple[int, ...]:
 class StudyResult:
     """A run of a study: every trial's row (this run's and the earlier runs'), the files written
     (name -> path, or paths), how many trials ran now, were already done, failed; the main table
-    (None until the report module exists)."""
+    (teleop.study.report.main_table)."""
 
     rows: list[dict[str, Any]]
     paths: dict[str, Any]
     ran: int
     skipped: int
     failed: int
-    table: str | None = None
+    table: str
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -175,21 +176,13 @@ def _run(pool: Executor, pending: list[Trial], kept: dict, metrics: tuple, resul
     return failed
 
 
-def _analyse(config: StudyConfig, out: Path, rows: list[dict], paths: dict[str, Any]) -> str | None:
+def _analyse(config: StudyConfig, out: Path, rows: list[dict], paths: dict[str, Any]) -> str:
     """The summaries, comparisons and report (teleop.study.stats, teleop.study.report) into
-    `paths`; the main table. Either module missing: that step is skipped."""
-    try:
-        from teleop.study import stats
-    except ImportError:  # TODO(lead): teleop/study/stats.py lands with the analysis branch
-        return None
+    `paths`; the main table."""
     names = [condition.name for condition in config.conditions]
     summaries = stats.summarize(rows, names, config.metrics)
     comparisons = stats.compare(rows, config.comparisons, config.metrics)
     paths["summary_csv"], paths["summary_json"] = stats.write_summary(out, summaries, comparisons)
-    try:
-        from teleop.study import report
-    except ImportError:  # TODO(lead): teleop/study/report.py lands with the analysis branch
-        return None
     paths["report"] = report.write_report(out, config, rows, summaries, comparisons)
     return report.main_table(config, summaries)
 

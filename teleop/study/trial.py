@@ -17,6 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from teleop.study.metrics import compute_metrics
+from teleop.study.record import TrialRecord
+
 if TYPE_CHECKING:
     from teleop.study.config import StudyConfig
 
@@ -82,34 +85,6 @@ def expand_trials(study: StudyConfig, seeds: Sequence[int] | None = None) -> lis
     return trials
 
 
-def _record_type() -> type:
-    """The analysis' TrialRecord (teleop.study.record), or a stand-in with its fields."""
-    try:
-        from teleop.study.record import TrialRecord
-    except ImportError:
-        return _StandInRecord
-    return TrialRecord
-
-
-@dataclass(frozen=True)
-class _StandInRecord:
-    """TrialRecord's fields (docs/studies.md) until teleop/study/record.py exists."""
-
-    channels: Any
-    summary: Any
-    events: tuple
-    config: Any
-
-
-def _compute(names: Sequence[str], record: Any) -> dict[str, float]:
-    """The metrics of a trial (teleop.study.metrics); without that module, NaN for each."""
-    try:
-        from teleop.study.metrics import compute_metrics
-    except ImportError:  # STUB until the metric registry lands: every metric NaN
-        return {name: math.nan for name in names}
-    return {name: float(value) for name, value in compute_metrics(names, record).items()}
-
-
 def _row(trial: Trial, trace_path: str | None) -> dict[str, Any]:
     """A row of `trial` before its run: status "ok", no message, wall_s NaN."""
     return {
@@ -146,10 +121,10 @@ def run_trial(trial: Trial, trace_path: str | None, metrics: Sequence[str]) -> d
         config = load_session_document(trial.document, trial.base)
         path.parent.mkdir(parents=True, exist_ok=True)
         summary = run_session(config, path, seed=trial.seed, limit=trial.limit)
-        record = _record_type()(
+        record = TrialRecord(
             channels=read_trace(path), summary=summary, events=tuple(read_events(path)), config=config
         )
-        values = _compute(metrics, record)
+        values = {name: float(value) for name, value in compute_metrics(metrics, record).items()}
     except Exception as exc:  # a trial's failure is its row's, not the study's
         row.update(status="error", message=f"{type(exc).__name__}: {exc}")
         if trace_path is not None and not path.is_file():
