@@ -22,9 +22,10 @@ class UnknownConfigError(ValueError):
     def __init__(self, argument: str, names: list[str]) -> None:
         self.argument = argument
         self.names = names
+        what = "is a directory" if Path(argument).is_dir() else "no such file"
         super().__init__(
-            f"{argument}: no such file and no shipped config of that name;"
-            f" expected a path or one of: {', '.join(names)}"
+            f"{argument}: {what} and no shipped config of that name;"
+            f" expected a config file or one of: {', '.join(names)}"
         )
 
 

@@ -431,3 +431,71 @@ def test_a_missing_analysis_module_fails_the_engine_loudly(missing: str, module:
         run.stderr.rstrip().splitlines()[-1]
         == f"ModuleNotFoundError: import of {missing} halted; None in sys.modules"
     )
+
+
+def test_a_large_seed_range_parses() -> None:
+    assert parse_seeds("0-99999,100000") == tuple(range(100_001))
+    with pytest.raises(ValueError, match="seed 5 is given twice"):
+        parse_seeds("0-99999,5")
+
+
+def test_atomic_writes_leave_the_whole_file_and_no_temporary(tmp_path: Path) -> None:
+    from teleop.study.results import atomic_write_bytes, atomic_write_text
+
+    target = tmp_path / "a" / "b.json"
+    assert atomic_write_text(target, "{}") == target
+    atomic_write_bytes(target, b"[1]")
+    assert target.read_bytes() == b"[1]" and sorted(p.name for p in target.parent.iterdir()) == ["b.json"]
+
+
+ORPHAN = """
+import os, sys, time
+from teleop.study.executor import LocalExecutor
+
+def hang(path):
+    with open(path, "w") as handle:
+        handle.write(str(os.getpid()))
+    time.sleep(120)
+
+if __name__ == "__main__":
+    for _ in LocalExecutor(1).map_unordered(hang, [(sys.argv[1],)]):
+        pass
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie is dead too (its parent, init here, has not reaped it yet)
+    stat = Path(f"/proc/{pid}/stat")
+    return not (stat.is_file() and stat.read_text().rsplit(")", 1)[1].split()[0] == "Z")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_pool_workers_die_with_a_killed_parent(tmp_path: Path) -> None:
+    script, marker = tmp_path / "orphan.py", tmp_path / "worker.pid"
+    script.write_text(ORPHAN)
+    parent = subprocess.Popen(
+        [sys.executable, str(script), str(marker)], env={**os.environ, "PYTHONPATH": str(ROOT)}
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not (marker.is_file() and marker.read_text()) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        worker = int(marker.read_text())
+    finally:
+        parent.kill()  # SIGKILL: no cleanup of its own runs
+        parent.wait()
+    deadline = time.monotonic() + 30
+    while _alive(worker) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(worker)
+
+
+def test_a_directory_as_the_study_says_it_is_a_directory(tmp_path: Path, capsys) -> None:
+    assert main(["study", str(tmp_path)]) == 1
+    assert capsys.readouterr().err.startswith(
+        f"ERROR {tmp_path}: is a directory and no shipped config of that name"
+    )

@@ -91,7 +91,7 @@ class Results:
         for path in [*foreign, *self.trials.glob(f"*{_TEMP}")]:
             path.unlink(missing_ok=True)
         record = {"name": self.study.name, "file": self.study.file, "keys": sorted(keys)}
-        _atomic_write(self.out / "study.json", json.dumps(record, indent=1).encode())
+        atomic_write_text(self.out / "study.json", json.dumps(record, indent=1))
         return foreign
 
     def _make_folder(self) -> None:
@@ -123,12 +123,9 @@ class Results:
     def write(self, row: dict[str, Any]) -> Path:
         """The row as its own Parquet file, whole or not at all."""
         table = pa.Table.from_pylist([row], schema=self.schema)
-        path = self.path(row["trial_key"])
-        temp = path.with_name(f"{path.name}.{os.getpid()}{_TEMP}")
-        self.trials.mkdir(parents=True, exist_ok=True)
-        pq.write_table(table, temp)
-        _sync_replace(temp, path)
-        return path
+        buffer = pa.BufferOutputStream()
+        pq.write_table(table, buffer)
+        return atomic_write_bytes(self.path(row["trial_key"]), buffer.getvalue().to_pybytes())
 
     def read_row(self, key: str) -> dict[str, Any]:
         return pq.read_table(self.path(key)).to_pylist()[0]
@@ -154,11 +151,29 @@ def _sync_replace(temp: Path, path: Path) -> None:
     os.replace(temp, path)
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """`data` as the file `path`, whole or not at all: written to `<name>.<pid>.tmp` beside it
+    (its folder created), flushed to the disk and renamed onto it. A run killed midway leaves
+    the old file (or none) and a temporary file, which the next run of the study removes."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     temp = path.with_name(f"{path.name}.{os.getpid()}{_TEMP}")
     temp.write_bytes(data)
     _sync_replace(temp, path)
+    return path
 
 
-__all__ = ["SUFFIX", "ForeignResultsError", "Results", "ResultsFolderError", "row_schema"]
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """`text` (UTF-8) as the file `path`, whole or not at all (atomic_write_bytes)."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+__all__ = [
+    "SUFFIX",
+    "ForeignResultsError",
+    "Results",
+    "ResultsFolderError",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "row_schema",
+]

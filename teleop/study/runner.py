@@ -25,6 +25,7 @@ def parse_seeds(text: str) -> tuple[int, ...]:
     """`--seeds` text: comma-separated integers >= 0 and inclusive ranges `a-b` (a <= b), e.g.
     `1-5,9` -> (1, 2, 3, 4, 5, 9); each seed once. Anything else: ValueError saying what."""
     seeds: list[int] = []
+    seen: set[int] = set()  # a set: `in` on the list was quadratic (0-99999: 51 s)
     for item in text.split(","):
         match = _SEED_ITEM.fullmatch(item.strip())
         if not match:
@@ -36,8 +37,9 @@ def parse_seeds(text: str) -> tuple[int, ...]:
         if last - first >= 100_000:
             raise ValueError(f"--seeds {text!r}: the range {item!r} is more than 100000 seeds")
         for seed in range(first, last + 1):
-            if seed in seeds:
+            if seed in seen:
                 raise ValueError(f"--seeds {text!r}: seed {seed} is given twice")
+            seen.add(seed)
             seeds.append(seed)
     return tuple(seeds)
 
