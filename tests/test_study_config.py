@@ -230,3 +230,15 @@ def test_a_seed_column_spread_must_be_one_of_the_studys_metrics(tmp_path: Path) 
         tmp_path, "conditions: {a: {}}\n" + METRICS.replace("]", ", path_error_sd_m]") + table
     )
     assert load_study(accepted).seed_table.columns["path_error_mean_m"] == ("e", 1000.0, "path_error_sd_m")
+
+
+@pytest.mark.parametrize("name", ["path_tracing", "peel_limiting", "loop_rate"])
+def test_the_shipped_studies_load(name: str) -> None:
+    study = load_study(ROOT / "configs" / "studies" / f"{name}.yaml")
+    assert study.name == name
+    trials = expand_trials(study)
+    assert (
+        len({t.key for t in trials})
+        == len(trials)
+        == len(study.conditions) * len(study.subjects) * len(study.seeds)
+    )

@@ -61,7 +61,8 @@ def test_bad_seeds_are_a_usage_error(tmp_path: Path, capsys, text: str) -> None:
 
 
 def test_an_unreachable_ray_address_is_a_usage_error(tmp_path: Path, capsys) -> None:
-    pytest.importorskip("ray", reason="ray is not installed (the cluster extra)")
+    import ray  # noqa: F401  (in the dev extra: a missing Ray fails this test, never skips it)
+
     out = tmp_path / "o"
     code = main(
         [
@@ -168,13 +169,14 @@ def _same(a: object, b: object) -> bool:
 
 
 def test_ray_gives_the_rows_and_traces_of_the_process_pool(tmp_path: Path) -> None:
-    pytest.importorskip("ray", reason="ray is not installed (the cluster extra)")
+    import ray  # noqa: F401  (in the dev extra: a missing Ray fails this test, never skips it)
+
     # 0.5 s: past the first 0.3 s hold, so that the path error has traced ticks to measure
     study = load_study(study_file(tmp_path, trials=2, duration=0.5))
     local = run_study(study, tmp_path / "local", workers=1, trace_every=1, progress=False)
-    ray = run_study(study, tmp_path / "ray", workers=2, executor="ray", trace_every=1, progress=False)
-    assert (local.ran, ray.ran, local.failed, ray.failed) == (2, 2, 0, 0)
-    by_key = {row["trial_key"]: row for row in ray.rows}
+    remote = run_study(study, tmp_path / "ray", workers=2, executor="ray", trace_every=1, progress=False)
+    assert (local.ran, remote.ran, local.failed, remote.failed) == (2, 2, 0, 0)
+    by_key = {row["trial_key"]: row for row in remote.rows}
     assert sorted(by_key) == sorted(row["trial_key"] for row in local.rows)
     for row in local.rows:
         other = by_key[row["trial_key"]]
@@ -360,6 +362,8 @@ def test_a_trial_that_kills_its_worker_is_an_error_row(tmp_path: Path, monkeypat
 
 
 def test_a_ray_task_whose_worker_dies_is_an_error_row(tmp_path: Path, monkeypatch) -> None:
+    import ray  # noqa: F401  (in the dev extra: a missing Ray fails this test, never skips it)
+
     from teleop.study.executor import RayExecutor
     from teleop.study.trial import worker_died
 
