@@ -336,7 +336,9 @@ def test_rows_without_a_new_metric_run_again(tmp_path: Path, capsys) -> None:
     result = run_study(load_study(path), tmp_path / "o", workers=1, executor=again, progress=False, log=print)
     assert (result.ran, len(again.seen)) == (2, 2)
     assert [row["tears"] for row in result.rows] == [1.0, 1.0]
-    assert capsys.readouterr().out == "rerunning 2 trials whose rows lack a metric of the study\n"
+    assert capsys.readouterr().out == (
+        "rerunning 2 trials whose rows lack a metric of the study or cannot be read\n"
+    )
 
 
 def _row_or_die(trial, trace_path, metrics):
@@ -503,3 +505,26 @@ def test_a_directory_as_the_study_says_it_is_a_directory(tmp_path: Path, capsys)
     assert capsys.readouterr().err.startswith(
         f"ERROR {tmp_path}: is a directory and no shipped config of that name"
     )
+
+
+def test_a_truncated_row_runs_again(tmp_path: Path, capsys) -> None:
+    study = load_study(study_file(tmp_path, trials=1))
+    run_study(study, tmp_path / "o", workers=1, executor=_Scripted(1, fail=False), progress=False)
+    (row,) = (tmp_path / "o" / "trials").iterdir()
+    row.write_bytes(row.read_bytes()[:20])  # not a Parquet file any more
+    again = _Scripted(1, fail=False)
+    result = run_study(study, tmp_path / "o", workers=1, executor=again, progress=False, log=print)
+    assert (result.ran, [r["status"] for r in result.rows]) == (1, ["ok"])
+    assert capsys.readouterr().out.startswith("rerunning 1 trials whose rows lack")
+
+
+def test_the_command_says_it_retries_failed_trials(tmp_path: Path, capsys) -> None:
+    path, out = study_file(tmp_path, trials=1), tmp_path / "o"
+    (trial,) = expand_trials(load_study(path))
+    row = {"study": "tiny", "condition": "guided", "subject": None, "seed": 1, "trial_key": trial.key,
+           "status": "error", "message": "RuntimeError: once", "wall_s": 1.0, "trace": None,
+           **dict.fromkeys(METRICS, math.nan)}  # fmt: skip
+    Results(out, load_study(path)).write(row)
+    assert main(["study", str(path), "--out", str(out), "--workers", "1"]) == EXIT_OK
+    assert "retrying 1 failed trials\n" in capsys.readouterr().err
+    assert Results(out, load_study(path)).status(trial.key) == "ok"

@@ -69,12 +69,13 @@ class Results:
         return {key for key in self.present() if self._complete(key)}
 
     def _complete(self, key: str) -> bool:
+        if self.status(key) != "ok":
+            return False  # an error row, or an unreadable one: run again, its file replaced
         try:
-            table = pq.read_table(self.path(key), columns=["status"])
             names = set(pq.read_schema(self.path(key)).names)
         except (OSError, pa.ArrowException):
-            return False  # an unreadable row: run again, its file replaced
-        return table.column("status").to_pylist() == ["ok"] and names >= set(self.study.metrics)
+            return False
+        return names >= set(self.study.metrics)
 
     def claim(self, trials: Sequence[Trial], *, force: bool = False) -> list[Path]:
         """Make the folder this study's: refuse (ForeignResultsError) one holding another study's
@@ -126,6 +127,13 @@ class Results:
         buffer = pa.BufferOutputStream()
         pq.write_table(table, buffer)
         return atomic_write_bytes(self.path(row["trial_key"]), buffer.getvalue().to_pybytes())
+
+    def status(self, key: str) -> str | None:
+        """The status of the row `key` (`ok`, `error`); None when it cannot be read."""
+        try:
+            return pq.read_table(self.path(key), columns=["status"]).column("status")[0].as_py()
+        except (OSError, KeyError, IndexError, pa.ArrowException):
+            return None
 
     def read_row(self, key: str) -> dict[str, Any]:
         return pq.read_table(self.path(key)).to_pylist()[0]

@@ -130,15 +130,16 @@ def run_study(
 
 
 def _retried(results: Results, pending: list[Trial], log: Callable[[str], None] | None) -> int:
-    """How many of `pending` have a row that is not done (an error row, or one without a column
-    for a metric the study has since gained): they run again, and `log` says so."""
+    """How many of `pending` have a row that is not done (an error row, one without a column for
+    a metric the study has since gained, one that cannot be read): they run again, and `log`
+    says so."""
     present = results.present()
     again = [trial for trial in pending if trial.key in present]
-    failed = sum(results.read_row(trial.key)["status"] != "ok" for trial in again)
+    failed = sum(results.status(trial.key) == "error" for trial in again)
     if log is not None and failed:
         log(f"retrying {failed} failed trials")
     if log is not None and len(again) > failed:
-        log(f"rerunning {len(again) - failed} trials whose rows lack a metric of the study")
+        log(f"rerunning {len(again) - failed} trials whose rows lack a metric of the study or cannot be read")
     return len(again)
 
 
