@@ -76,6 +76,8 @@ class LocalExecutor(Executor):
                         try:
                             running[pool.submit(fn, *queue[0])] = queue[0]
                         except BrokenProcessPool:  # broken before its futures say so
+                            if not running:  # no trial of ours broke it: the executor's failure
+                                raise
                             break
                         queue.popleft()
                     wait(running, return_when=FIRST_COMPLETED)
