@@ -105,11 +105,32 @@ def test_the_report_puts_ours_beside_the_seeds_in_its_units(tmp_path: Path) -> N
     assert "| guided | robot guidance | 0.763 ± 0.395 | 0.5 ± 0.1 |" in text
     # the per-condition table in mm: t(0.975, 2) = 4.3027, 0.5 / sqrt(3) mm: 1.5 ± 1.242 mm
     assert "### path_error_mean_m (mm)" in text
-    assert "| freehand | 3 | 1.5 ± 0.5 | [0.2579, 2.742] |" in text
-    # guided - freehand, paired on seeds 1-3: -0.6, -0.9, -1.5 mm, mean -1 mm
-    assert "| guided - freehand | path_error_mean_m | 3 | -1 mm |" in text
+    assert "| freehand | 3 | 1.5 ± 0.5 | [0.2579, 2.742] | 3 trials |" in text
+    # guided - freehand, paired on seeds 1-3: -0.6, -0.9, -1.5 mm, mean -1 mm; one subject: the
+    # trial is the unit
+    assert "| guided - freehand | path_error_mean_m | 3 | 3 trials | -1 mm |" in text
     assert "## Failed trials (1)" in text and "SimError: boom" in text
     assert "![completion_s](completion_s.png)" in text
+
+
+def test_with_subjects_the_tables_say_the_units_are_the_subjects(tmp_path: Path) -> None:
+    """2 subjects x 2 seeds: the CI and the test are over the 2 subjects' means."""
+    # freehand 2, 3 mm (subject 1) and 4, 5 mm (subject 2); guided 1 mm less for subject 1, 2 mm
+    # less for subject 2
+    rows = [
+        trial(condition, seed, path_error_mean_m=error + shift * subject, completion_s=20.0)
+        | {"subject": subject}
+        for condition, shift in (("freehand", 0.0), ("guided", -0.001))
+        for subject, seed, error in ((1, 1, 0.002), (1, 2, 0.003), (2, 1, 0.004), (2, 2, 0.005))
+    ]
+    summaries = summarize(rows, ["freehand", "guided"], PATH_STUDY.metrics)
+    comparisons = compare(rows, PATH_STUDY.comparisons, PATH_STUDY.metrics)
+    text = write_report(tmp_path, PATH_STUDY, rows, summaries, comparisons)[0].read_text()
+    # freehand: subjects' means 2.5 and 4.5 mm, mean 3.5, SD 1.414, half 12.71 x 1 = 12.71 mm
+    assert "| freehand | 4 | 3.5 ± 1.291 | [-9.206, 16.21] | 2 subjects' means |" in text
+    # guided - freehand: subject 1 -1 mm, subject 2 -2 mm: mean -1.5 mm over 2 subjects, p 0.5
+    assert "| guided - freehand | path_error_mean_m | 4 | 2 subjects' mean differences | -1.5 mm |" in text
+    assert "| -1.5 mm | [-7.853, 4.853] | 0.5 | -2.121 |" in text
 
 
 def test_the_terminal_table(tmp_path: Path) -> None:

@@ -16,7 +16,7 @@ matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
-from teleop.study.stats import mean_interval
+from teleop.study.stats import summary_over, unit_of
 from teleop.study.units import shown
 
 STYLE = {
@@ -41,16 +41,19 @@ def factor_levels(study, factor: str) -> list[str]:
     return levels
 
 
+def matching(rows: Sequence[Mapping], where: Mapping[str, str | None]) -> list[Mapping]:
+    """The ok rows whose columns match `where` (None: any)."""
+    return [
+        row
+        for row in rows
+        if row["status"] == "ok" and all(v is None or row.get(k) == v for k, v in where.items())
+    ]
+
+
 def values(rows: Sequence[Mapping], metric: str, where: Mapping[str, str | None]) -> np.ndarray:
     """The finite values of `metric` of the ok rows whose columns match `where` (None: any)."""
-    found = []
-    for row in rows:
-        if row["status"] != "ok" or any(v is not None and row.get(k) != v for k, v in where.items()):
-            continue
-        value = row.get(metric)
-        if value is not None and np.isfinite(float(value)):
-            found.append(float(value))
-    return np.asarray(found, dtype=float)
+    found = (row.get(metric) for row in matching(rows, where))
+    return np.asarray([v for v in found if v is not None and np.isfinite(float(v))], dtype=float)
 
 
 def _save(figure, path: Path) -> Path:
@@ -170,6 +173,7 @@ def _numeric(study, factor: str) -> list[tuple[float, str]]:
 def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
     """The mean and its 95 % t interval (error bars) against the x factor's numbers."""
     xs, facets, show = _numeric(study, spec.x), _facets(study, spec), shown(spec.metric)
+    unit = unit_of(rows)  # the CI over the subjects' means when there are several (stats.py)
     hues = factor_levels(study, spec.hue) if spec.hue else [None]
     with plt.rc_context(STYLE):
         figure, axes = plt.subplots(1, len(facets), figsize=(6.5 * len(facets), 4.6), sharey=True)
@@ -177,13 +181,14 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             for j, hue in enumerate(hues):
                 points = []
                 for number, name in xs:
-                    found = values(rows, spec.metric, _cell(spec, name, hue, facet))
-                    summary = mean_interval(found * show.factor)
-                    if summary.n:
+                    cell = matching(rows, _cell(spec, name, hue, facet))
+                    summary = summary_over(cell, spec.metric, unit)
+                    if summary.n:  # the bars from ci_low to ci_high (none without a CI)
                         low, high = np.nan_to_num(
                             [summary.mean - summary.ci_low, summary.ci_high - summary.mean]
                         )
-                        points.append((number, summary.mean, low, high))
+                        scaled = np.array([summary.mean, max(low, 0.0), max(high, 0.0)]) * show.factor
+                        points.append((number, *scaled))
                 if points:
                     x, mean, low, high = np.array(points).T
                     label = f"{spec.hue} = {hue}" if spec.hue else "mean, 95 % CI"

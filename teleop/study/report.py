@@ -24,22 +24,31 @@ def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
     return ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
 
 
-def _interval(summary: MetricSummary, factor: float) -> str:
-    if summary.n < 2:
+def _interval(low: float, high: float, factor: float) -> str:
+    if not (math.isfinite(low) and math.isfinite(high)):
         return "-"
-    return f"[{number(summary.ci_low * factor)}, {number(summary.ci_high * factor)}]"
+    return f"[{number(low * factor)}, {number(high * factor)}]"
+
+
+def units_text(count: int, unit: str, what: str) -> str:
+    """What a CI or a test is over: "5 subjects' means" (unit "subject"), "25 trials"."""
+    if unit == "subject":
+        return f"{count} subject{'' if count == 1 else 's'}' {what}"
+    return f"{count} trial{'' if count == 1 else 's'}"
 
 
 def condition_tables(study, summaries: Summaries) -> list[str]:
     """A table per metric: a row per condition (its factor levels), n, mean ± SD, the 95 % CI."""
-    lines = ["## Per condition", "", "Mean ± SD (sample SD, ddof 1) and the 95 % t interval of the mean,"]
-    lines += ["over the trials that ran (status ok) and had a value (docs/study_metrics.md).", ""]
+    lines = ["## Per condition", "", "n, mean ± SD (sample SD, ddof 1) over the trials that ran (status ok)"]
+    lines += ["and had a value; the 95 % t interval of the mean over the units its column names: the"]
+    lines += ["subjects' means when the study has several subjects (one subject's trials are not"]
+    lines += ["independent), else the trials (docs/study_metrics.md).", ""]
     for metric in study.metrics:
         show = shown(metric)
         unit = f" ({show.unit})" if show.unit else ""
         doc = METRICS[metric].doc if metric in METRICS else ""
         lines += [f"### {metric}{unit}", "", doc, ""]
-        header = ["condition", *study.factors, "n", f"mean ± SD{unit}", f"95 % CI{unit}"]
+        header = ["condition", *study.factors, "n", f"mean ± SD{unit}", f"95 % CI{unit}", "CI over"]
         body = []
         for condition in study.conditions:
             summary = summaries[condition.name][metric]
@@ -50,7 +59,8 @@ def condition_tables(study, summaries: Summaries) -> list[str]:
                     *levels,
                     summary.n,
                     mean_sd(summary.mean, summary.sd, show.factor),
-                    _interval(summary, show.factor),
+                    _interval(summary.ci_low, summary.ci_high, show.factor),
+                    units_text(summary.n_units, summary.ci_unit, "means"),
                 ]
             )
         lines += [*_table(header, body), ""]
@@ -61,28 +71,28 @@ def comparison_table(comparisons: Sequence[Comparison]) -> list[str]:
     """The paired differences b - a, their CI, the Wilcoxon p and d_z."""
     if not comparisons:
         return []
-    lines = ["## Comparisons", "", "Trials paired on (subject, seed); the difference is b - a; Wilcoxon"]
-    lines += ["signed-rank p two-sided (- with fewer than 2 nonzero differences); d_z = mean / SD of the"]
-    lines += ["differences.", ""]
+    lines = ["## Comparisons", "", "Trials paired on (subject, seed); the difference is b - a. The mean"]
+    lines += ["difference, its 95 % t interval, the Wilcoxon signed-rank p (two-sided; - with fewer than 2"]
+    lines += ["nonzero) and d_z (mean / SD) are over the units the column `over` names: each subject's"]
+    lines += ["mean difference when the study has several subjects (one subject's trials are not"]
+    lines += ["independent), else each pair of trials.", ""]
     body = []
     for c in comparisons:
         show = shown(c.metric)
         unit = f" {show.unit}" if show.unit else ""
-        interval = (
-            "-" if c.n_pairs < 2 else f"[{number(c.ci_low * show.factor)}, {number(c.ci_high * show.factor)}]"
-        )
         body.append(
             [
                 f"{c.b} - {c.a}",
                 c.metric,
                 c.n_pairs,
+                units_text(c.n_units, c.unit, "mean differences"),
                 f"{number(c.mean_diff * show.factor)}{unit}",
-                interval,
+                _interval(c.ci_low, c.ci_high, show.factor),
                 number(c.wilcoxon_p),
                 number(c.effect_size),
             ]
         )
-    header = ["b - a", "metric", "pairs", "mean difference", "95 % CI", "Wilcoxon p", "d_z"]
+    header = ["b - a", "metric", "pairs", "over", "mean difference", "95 % CI", "Wilcoxon p", "d_z"]
     return [*lines, *_table(header, body), ""]
 
 
