@@ -145,6 +145,11 @@ def test_clearance_and_overshoot_past_the_boundary_margin() -> None:
     assert all(math.isnan(value) for value in compute_metrics(names, record({})).values())
     unbounded = _bounded([0.002, 0.0002])  # clearance but no boundary constraint: no margin
     assert math.isnan(compute_metrics(names, unbounded)["overshoot_m"])
+    # the clearance is unsigned: a shaft on (or past) the wall reads 0, the intrusion the whole
+    # margin and no more
+    on_wall = _bounded([0.001, 0.0, 0.0001], 0.0005)
+    assert compute_metrics(names, on_wall) == {"min_clearance_m": 0.0, "overshoot_m": 0.0005}
+    assert "Capped at the margin" in METRICS["overshoot_m"].doc and "margin" in METRICS["overshoot_m"].label
 
 
 def test_the_summary_counts_and_their_nulls() -> None:

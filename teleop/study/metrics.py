@@ -33,12 +33,14 @@ UNITS = ("m", "s", "N", "m/s", "1")
 @dataclass(frozen=True)
 class Metric:
     """A named trial metric: `unit` (one of UNITS; "1": a count or a ratio), `doc` (its exact
-    definition), `compute(record) -> float` (NaN when the trial has nothing to measure)."""
+    definition), `compute(record) -> float` (NaN when the trial has nothing to measure), `label`
+    (what a plot's axis calls it; "" : its name)."""
 
     name: str
     unit: str
     doc: str
     compute: Callable[[TrialRecord], float]
+    label: str = ""
 
     def __post_init__(self) -> None:
         if not self.name or not self.name.isidentifier():
@@ -236,8 +238,11 @@ def boundary_margin(record: TrialRecord) -> float:
 
 
 def overshoot(record: TrialRecord) -> float:
-    """How far the shaft came inside the boundary the controller keeps: margin - min clearance
-    when positive, else 0 (m); NaN without a boundary that measures clearance."""
+    """The intrusion into the margin the boundary keeps: max(0, margin - min clearance) (m), NaN
+    without a `phantom_boundary` or without clearance. It is capped at the margin: the anatomy
+    boundary's clearance is unsigned (the distance to the mesh, never negative), so a shaft
+    that crossed the wall shows a small positive clearance and the metric cannot tell how far
+    past the wall it went; at most it reads the whole margin (0.5 mm by default)."""
     lowest, margin = min_clearance(record), boundary_margin(record)
     return math.nan if math.isnan(lowest) or math.isnan(margin) else max(0.0, margin - lowest)
 
@@ -310,8 +315,11 @@ _DEFINITIONS = (
         "overshoot_m",
         "m",
         overshoot,
-        "how far the shaft came inside the clearance the anatomy boundary keeps (its `margin`):"
-        " margin - min_clearance_m when positive, else 0; NaN without a `phantom_boundary`",
+        "the intrusion into the margin the anatomy boundary keeps: max(0, margin -"
+        " min_clearance_m), the margin of the session's `phantom_boundary` (the smallest of"
+        " several; 0.5 mm by default); NaN without one. Capped at the margin: the clearance is"
+        " unsigned, so a shaft past the wall reads as inside the margin, not beyond it",
+        "intrusion into the boundary's margin (capped at it)",
     ),
     (
         "controller_failures",
@@ -327,7 +335,7 @@ _DEFINITIONS = (
     ),
 )
 METRICS: dict[str, Metric] = {
-    name: Metric(name, unit, doc, compute) for name, unit, compute, doc in _DEFINITIONS
+    name: Metric(name, unit, doc, compute, *label) for name, unit, compute, doc, *label in _DEFINITIONS
 }
 
 

@@ -16,6 +16,7 @@ matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
+from teleop.study.metrics import METRICS
 from teleop.study.stats import summary_over, unit_of
 from teleop.study.units import shown
 
@@ -54,6 +55,12 @@ def values(rows: Sequence[Mapping], metric: str, where: Mapping[str, str | None]
     """The finite values of `metric` of the ok rows whose columns match `where` (None: any)."""
     found = (row.get(metric) for row in matching(rows, where))
     return np.asarray([v for v in found if v is not None and np.isfinite(float(v))], dtype=float)
+
+
+def axis_label(metric: str, show) -> str:
+    """`metric [unit]`, with the metric's short label (teleop/study/metrics.py) below it."""
+    label = METRICS[metric].label if metric in METRICS else ""
+    return show.label(metric) + (f"\n{label}" if label else "")
 
 
 def _save(figure, path: Path) -> Path:
@@ -97,7 +104,7 @@ def metric_plot(study, rows: Sequence[Mapping], metric: str, path: Path) -> Path
             axis.plot(i + spread, d, "o", color="tab:blue", alpha=0.6, ms=4)
         _condition_ticks(axis, study)
         axis.set_xlim(-0.6, len(names) - 0.4)
-        axis.set(ylabel=show.label(metric), title=f"{metric} per condition ({study.name})")
+        axis.set(ylabel=axis_label(metric, show), title=f"{metric} per condition ({study.name})")
         axis.grid(axis="y", alpha=0.3)
     return _save(figure, path)
 
@@ -203,7 +210,7 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             axis.set(xlabel=spec.x, title=f"{spec.facet} = {facet}" if spec.facet else None)
             axis.grid(alpha=0.3)
             axis.legend()
-        np.atleast_1d(axes)[0].set_ylabel(show.label(spec.metric))
+        np.atleast_1d(axes)[0].set_ylabel(axis_label(spec.metric, show))
         figure.suptitle(f"{spec.metric} against {spec.x}: mean and 95 % CI ({study.name})")
     return _save(figure, path)
 
