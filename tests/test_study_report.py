@@ -4,6 +4,7 @@ study is a stand-in with the attributes of teleop/study/config.py's StudyConfig.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import pytest
 
 from teleop.study.report import main_table, write_report
 from teleop.study.stats import compare, summarize
+from teleop.study.units import Shown, shown, shown_in_rows
 
 
 @dataclass(frozen=True)
@@ -225,3 +227,28 @@ def test_a_seed_column_whose_spread_is_within_trials_shows_our_within_trial_spre
     # means 1.5 mm (SD of the means 0.7071 mm), within-trial SDs 0.4 and 0.6 mm: their mean 0.5 mm
     assert "| freehand | free hand | 1.819 ± 1.126 | 1.5 ± 0.5 | 2 |" in text
     assert "the mean ± the mean of `path_error_sd_m`" in text
+
+
+def test_a_length_whose_values_are_all_below_0_1_mm_is_shown_in_um() -> None:
+    assert shown("overshoot_m", [0.0, 2e-7, math.nan]) == Shown("um", 1e6)  # 0.0002 mm: 0.2 um
+    assert shown("overshoot_m", [2e-7, 1e-4]) == Shown("mm", 1e3)  # 0.1 mm is not below 0.1 mm
+    assert shown("overshoot_m", [math.nan]) == Shown("mm", 1e3) == shown("overshoot_m")
+    assert shown("tremor_rms_m", [1e-3]) == Shown("um", 1e6)  # the tremor: um whatever its size
+    assert shown("peak_tissue_force_n", [1e-7]) == Shown("mN", 1e3)  # only lengths
+
+
+def test_the_tables_and_plots_of_a_small_length_share_um(tmp_path: Path) -> None:
+    study = Study("loop", "loop.yaml", (Condition("a"), Condition("b")), ("overshoot_m",), (("a", "b"),))
+    # a: 0.1, 0.3 um; b: 0.2, 0.6 um (an error row's NaN does not count)
+    rows = [trial("a", 1, overshoot_m=1e-7), trial("a", 2, overshoot_m=3e-7)]
+    rows += [trial("b", 1, overshoot_m=2e-7), trial("b", 2, overshoot_m=6e-7)]
+    rows.append(trial("b", 3, "error", overshoot_m=math.nan) | {"message": "x"})
+    summaries = summarize(rows, ["a", "b"], study.metrics)
+    text = write_report(tmp_path, study, rows, summaries, compare(rows, study.comparisons, study.metrics))[
+        0
+    ].read_text()
+    assert "### overshoot_m (um)" in text and "| a | 2 | 0.2 ± 0.1414 |" in text
+    assert "| b - a | overshoot_m | 2 | 2 trials | 0.2 um |" in text  # b - a: 0.1 and 0.3 um
+    assert main_table(study, summaries, rows).splitlines()[1].split() == ["condition", "overshoot_m", "[um]"]
+    assert main_table(study, summaries).splitlines()[1].split() == ["condition", "overshoot_m", "[um]"]
+    assert shown_in_rows("overshoot_m", rows) == Shown("um", 1e6)

@@ -18,7 +18,7 @@ import numpy as np
 
 from teleop.study.metrics import METRICS
 from teleop.study.stats import summary_over, unit_of
-from teleop.study.units import shown
+from teleop.study.units import shown_in_rows
 
 STYLE = {
     "font.size": 11,
@@ -92,7 +92,7 @@ def _condition_ticks(axis, study) -> None:
 def metric_plot(study, rows: Sequence[Mapping], metric: str, path: Path) -> Path:
     """A box per condition and its trials as points (spread sideways so they do not overlap)."""
     names = [condition.name for condition in study.conditions]
-    show = shown(metric)
+    show = shown_in_rows(metric, rows)
     data = [values(rows, metric, {"condition": name}) * show.factor for name in names]
     with plt.rc_context(STYLE):
         figure, axis = plt.subplots(figsize=(max(6.0, 0.45 * len(names) + 2.5), 4.8))
@@ -179,7 +179,7 @@ def _numeric(study, factor: str) -> list[tuple[float, str]]:
 
 def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
     """The mean and its 95 % t interval (error bars) against the x factor's numbers."""
-    xs, facets, show = _numeric(study, spec.x), _facets(study, spec), shown(spec.metric)
+    xs, facets, show = _numeric(study, spec.x), _facets(study, spec), shown_in_rows(spec.metric, rows)
     unit = unit_of(rows)  # the CI over the subjects' means when there are several (stats.py)
     hues = factor_levels(study, spec.hue) if spec.hue else [None]
     with plt.rc_context(STYLE):

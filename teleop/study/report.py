@@ -13,7 +13,7 @@ from pathlib import Path
 from teleop.study.metrics import METRICS
 from teleop.study.plots import write_plots
 from teleop.study.stats import Comparison, MetricSummary
-from teleop.study.units import mean_sd, number, shown
+from teleop.study.units import Shown, mean_sd, number, shown_in_rows, shown_in_summaries
 
 Summaries = Mapping[str, Mapping[str, MetricSummary]]
 
@@ -37,14 +37,14 @@ def units_text(count: int, unit: str, what: str) -> str:
     return f"{count} trial{'' if count == 1 else 's'}"
 
 
-def condition_tables(study, summaries: Summaries) -> list[str]:
+def condition_tables(study, summaries: Summaries, units: Mapping[str, Shown]) -> list[str]:
     """A table per metric: a row per condition (its factor levels), n, mean ± SD, the 95 % CI."""
     lines = ["## Per condition", "", "n, mean ± SD (sample SD, ddof 1) over the trials that ran (status ok)"]
     lines += ["and had a value; the 95 % t interval of the mean over the units its column names: the"]
     lines += ["subjects' means when the study has several subjects (one subject's trials are not"]
     lines += ["independent), else the trials (docs/study_metrics.md).", ""]
     for metric in study.metrics:
-        show = shown(metric)
+        show = units[metric]
         unit = f" ({show.unit})" if show.unit else ""
         doc = METRICS[metric].doc if metric in METRICS else ""
         lines += [f"### {metric}{unit}", "", doc, ""]
@@ -67,7 +67,7 @@ def condition_tables(study, summaries: Summaries) -> list[str]:
     return lines
 
 
-def comparison_table(comparisons: Sequence[Comparison]) -> list[str]:
+def comparison_table(comparisons: Sequence[Comparison], units: Mapping[str, Shown]) -> list[str]:
     """The paired differences b - a, their CI, the Wilcoxon p and d_z."""
     if not comparisons:
         return []
@@ -78,7 +78,7 @@ def comparison_table(comparisons: Sequence[Comparison]) -> list[str]:
     lines += ["independent), else each pair of trials.", ""]
     body = []
     for c in comparisons:
-        show = shown(c.metric)
+        show = units[c.metric]
         unit = f" {show.unit}" if show.unit else ""
         body.append(
             [
@@ -162,8 +162,11 @@ def write_report(
     ok = sum(row["status"] == "ok" for row in rows)
     lines = [f"# Study `{study.name}`", "", f"Study file: `{study.file}`. Trials: {len(rows)} ({ok} ok,"]
     lines[-1] += f" {len(rows) - ok} failed); {len(study.conditions)} conditions."
-    lines += ["", *seed_table(study, summaries), *condition_tables(study, summaries)]
-    lines += [*comparison_table(comparisons), *failures(rows), "## Plots", ""]
+    # a metric's unit over all its values, the same in the tables and the plots (units.py)
+    units = {metric: shown_in_rows(metric, rows) for metric in study.metrics}
+    units |= {c.metric: shown_in_rows(c.metric, rows) for c in comparisons if c.metric not in units}
+    lines += ["", *seed_table(study, summaries), *condition_tables(study, summaries, units)]
+    lines += [*comparison_table(comparisons, units), *failures(rows), "## Plots", ""]
     lines += [f"![{image.stem}]({image.name})" for image in images]
     report = out / "report.md"
     temporary = out / ".report.md.tmp"
@@ -172,14 +175,19 @@ def write_report(
     return [report, *images]
 
 
-def main_table(study, summaries: Summaries) -> str:
-    """A row per condition, a column per metric: mean ± SD (n) in the shown units; aligned text."""
-    header = ["condition"] + [shown(metric).label(metric) for metric in study.metrics]
+def main_table(study, summaries: Summaries, rows: Sequence[Mapping] | None = None) -> str:
+    """A row per condition, a column per metric: mean ± SD (n) in the shown units (chosen over
+    the rows as the report does, or over the summaries without them); aligned text."""
+    units = {
+        metric: shown_in_summaries(metric, summaries) if rows is None else shown_in_rows(metric, rows)
+        for metric in study.metrics
+    }
+    header = ["condition"] + [units[metric].label(metric) for metric in study.metrics]
     lines = [header]
     for condition in study.conditions:
         cells = [condition.name]
         for metric in study.metrics:
-            summary, factor = summaries[condition.name][metric], shown(metric).factor
+            summary, factor = summaries[condition.name][metric], units[metric].factor
             cells.append(f"{mean_sd(summary.mean, summary.sd, factor)} (n={summary.n})")
         lines.append(cells)
     widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
