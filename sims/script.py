@@ -111,8 +111,9 @@ class Script:
 
     @property
     def segment_kinds(self) -> tuple[str, ...]:
-        """The written kind of each segment `place` makes, in order (a `follow` makes one `move`
-        per point, every other step one segment): what `operator/segment` indexes."""
+        """The written kind of each segment `place` makes, in order (a `follow` makes one segment
+        of kind `follow` per point, every other step one segment of its own kind): what
+        `operator/segment` indexes."""
         counts = ((step.kind, len(step.points) if step.kind == "follow" else 1) for step in self.steps)
         return tuple(kind for kind, count in counts for _ in range(count))
 

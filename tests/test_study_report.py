@@ -5,12 +5,14 @@ study is a stand-in with the attributes of teleop/study/config.py's StudyConfig.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib.image
 import pytest
 
+from teleop.study import plots
 from teleop.study.report import main_table, write_report
 from teleop.study.stats import compare, summarize
 from teleop.study.units import Shown, shown, shown_in_rows
@@ -252,3 +254,35 @@ def test_the_tables_and_plots_of_a_small_length_share_um(tmp_path: Path) -> None
     assert main_table(study, summaries, rows).splitlines()[1].split() == ["condition", "overshoot_m", "[um]"]
     assert main_table(study, summaries).splitlines()[1].split() == ["condition", "overshoot_m", "[um]"]
     assert shown_in_rows("overshoot_m", rows) == Shown("um", 1e6)
+
+
+def test_an_all_error_study_plots_without_a_legend_and_says_so(tmp_path: Path, monkeypatch) -> None:
+    """Every trial failed: no "No artists with labels" warning, each plot says it is empty."""
+    texts: dict[str, list[str]] = {}
+    save = plots._save
+
+    def keep_texts(figure, path: Path) -> Path:
+        texts[path.name] = [text.get_text() for axis in figure.axes for text in axis.texts]
+        return save(figure, path)
+
+    monkeypatch.setattr(plots, "_save", keep_texts)
+    rows = [
+        trial(c.name, 1, "error", tears=math.nan, peak_tissue_force_n=math.nan, **c.levels) | {"message": "x"}
+        for c in PEEL_STUDY.conditions
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib's legend warning is a UserWarning
+        names = [c.name for c in PEEL_STUDY.conditions]
+        write_report(tmp_path, PEEL_STUDY, rows, summarize(rows, names, PEEL_STUDY.metrics), [])
+    assert texts["tears.png"] == ["no finished trials"]
+    assert texts["plot1_rate_tears.png"] == ["no finished trials"] * 2  # a panel per angle
+    assert texts["plot2_line_peak_tissue_force_n.png"] == ["no finished trials"]
+
+
+def test_our_n_beside_the_seeds_is_sorted_as_numbers(tmp_path: Path) -> None:
+    """10 trials with an error and 9 with a time: "9/10", not the strings' "10/9"."""
+    rows = [trial("freehand", seed, path_error_mean_m=0.001, completion_s=20.0) for seed in range(1, 10)]
+    rows.append(trial("freehand", 10, path_error_mean_m=0.001, completion_s=math.nan))
+    summaries = summarize(rows, ["freehand", "guided"], PATH_STUDY.metrics)
+    text = write_report(tmp_path, PATH_STUDY, rows, summaries, [])[0].read_text()
+    assert "| 26.611 ± 1.863 | 20 ± 0 | 9/10 |" in text

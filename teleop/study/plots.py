@@ -63,6 +63,27 @@ def axis_label(metric: str, show) -> str:
     return show.label(metric) + (f"\n{label}" if label else "")
 
 
+def _legend(axis, **where) -> None:
+    """The axis's legend, only when it has labelled artists (matplotlib warns "No artists with
+    labels" otherwise: an all-error plot has none)."""
+    if axis.get_legend_handles_labels()[0]:
+        axis.legend(**where)
+
+
+def _note_empty(axis, rows: Sequence[Mapping]) -> None:
+    """Say in the axis why it is empty: no finished trial, or none with a value."""
+    text = "no values (every finished trial NaN)" if any(r["status"] == "ok" for r in rows) else ""
+    axis.text(
+        0.5,
+        0.5,
+        text or "no finished trials",
+        transform=axis.transAxes,
+        ha="center",
+        va="center",
+        color="0.35",
+    )
+
+
 def _save(figure, path: Path) -> Path:
     try:
         figure.tight_layout()
@@ -102,6 +123,8 @@ def metric_plot(study, rows: Sequence[Mapping], metric: str, path: Path) -> Path
         for i, d in enumerate(data):
             spread = ((np.arange(d.size) % 7) - 3) * 0.05
             axis.plot(i + spread, d, "o", color="tab:blue", alpha=0.6, ms=4)
+        if not filled:
+            _note_empty(axis, rows)
         _condition_ticks(axis, study)
         axis.set_xlim(-0.6, len(names) - 0.4)
         axis.set(ylabel=axis_label(metric, show), title=f"{metric} per condition ({study.name})")
@@ -135,6 +158,7 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             figsize=(len(facets) * max(4.0, 0.9 * len(xs) * len(hues) + 1.5), 4.6),
             sharey=True,
         )
+        labelled: set[str] = set()  # the hues in the legend: each at its first bar, in any panel
         for axis, facet in zip(np.atleast_1d(axes), facets, strict=True):
             for j, hue in enumerate(hues):
                 for i, x in enumerate(xs):
@@ -142,7 +166,8 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
                     if not found.size:
                         continue
                     share, at = float(np.mean(found > 0.0)), i + (j - (len(hues) - 1) / 2) * width
-                    label = f"{spec.hue} = {hue}" if spec.hue and i == 0 else None
+                    label = f"{spec.hue} = {hue}" if spec.hue and hue not in labelled else None
+                    labelled |= {hue} if spec.hue else set()
                     axis.bar(at, share * 100.0, width * 0.95, color=f"C{j}", label=label)
                     axis.annotate(
                         f"{int(np.sum(found > 0.0))}/{found.size}",
@@ -152,14 +177,17 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
                         ha="center",
                         fontsize=8,
                     )
+            if not axis.patches:
+                _note_empty(axis, rows)
             axis.set_xticks(range(len(xs)), xs)
             axis.set(
                 xlabel=spec.x, ylim=(0.0, 112.0), title=f"{spec.facet} = {facet}" if spec.facet else None
             )
             axis.grid(axis="y", alpha=0.3)
         np.atleast_1d(axes)[0].set_ylabel("share of trials [%]")
-        if spec.hue:
-            np.atleast_1d(axes)[-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        handles = [h for axis in np.atleast_1d(axes) for h in axis.get_legend_handles_labels()[0]]
+        if handles:  # none in an all-error plot
+            np.atleast_1d(axes)[-1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         figure.suptitle(f"share of trials with {spec.metric} > 0 ({study.name})")
     return _save(figure, path)
 
@@ -209,7 +237,9 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             axis.minorticks_off()
             axis.set(xlabel=spec.x, title=f"{spec.facet} = {facet}" if spec.facet else None)
             axis.grid(alpha=0.3)
-            axis.legend()
+            if not axis.lines:
+                _note_empty(axis, rows)
+            _legend(axis)
         np.atleast_1d(axes)[0].set_ylabel(axis_label(spec.metric, show))
         figure.suptitle(f"{spec.metric} against {spec.x}: mean and 95 % CI ({study.name})")
     return _save(figure, path)

@@ -18,6 +18,14 @@ from teleop.study.units import Shown, mean_sd, number, shown_in_rows, shown_in_s
 Summaries = Mapping[str, Mapping[str, MetricSummary]]
 
 
+def _write_text(path: Path, text: str) -> None:
+    """Write `text` to `path` through a temporary file (a reader never sees half a file)."""
+    # -> teleop.study.results.atomic_write_text once merged
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(text)
+    os.replace(temporary, path)
+
+
 def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
     """A markdown table."""
     rows = [header, ["---"] * len(header), *lines]
@@ -120,7 +128,7 @@ def seed_table(study, summaries: Summaries) -> list[str]:
     body = []
     for condition, (label, seed_values) in table.rows.items():
         ours = summaries.get(condition, {})
-        line, counts = [condition, label], []
+        line, counts = [condition, label], []  # our n per column: numbers, sorted as numbers
         for metric, (_, scale, spread) in table.columns.items():
             summary = ours.get(metric)
             if metric in seed_values:  # the seed's numbers as the study file gives them
@@ -131,8 +139,9 @@ def seed_table(study, summaries: Summaries) -> list[str]:
             if spread is not None and summary is not None:
                 width = ours[spread].mean if spread in ours else math.nan
             line.append("-" if summary is None else mean_sd(summary.mean, width, scale))
-            counts.append(str(summary.n) if summary is not None else "-")
-        body.append([*line, "/".join(sorted(set(counts)))])
+            if summary is not None:
+                counts.append(summary.n)
+        body.append([*line, "/".join(str(n) for n in sorted(set(counts))) or "-"])
     return [*lines, *_table(header, body), ""]
 
 
@@ -169,9 +178,7 @@ def write_report(
     lines += [*comparison_table(comparisons, units), *failures(rows), "## Plots", ""]
     lines += [f"![{image.stem}]({image.name})" for image in images]
     report = out / "report.md"
-    temporary = out / ".report.md.tmp"
-    temporary.write_text("\n".join(lines) + "\n")
-    os.replace(temporary, report)
+    _write_text(report, "\n".join(lines) + "\n")
     return [report, *images]
 
 
