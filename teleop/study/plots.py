@@ -116,7 +116,10 @@ def metric_plot(study, rows: Sequence[Mapping], metric: str, path: Path) -> Path
     show = shown_in_rows(metric, rows)
     data = [values(rows, metric, {"condition": name}) * show.factor for name in names]
     with plt.rc_context(STYLE):
-        figure, axis = plt.subplots(figsize=(max(6.0, 0.45 * len(names) + 2.5), 4.8))
+        # inches per condition: room for its longest level name under it (a 10 pt character is
+        # about 0.08 in), so that "boundary" beside "boundary" does not overlap
+        longest = max((len(c.levels.get(f, "")) for c in study.conditions for f in study.factors), default=0)
+        figure, axis = plt.subplots(figsize=(max(6.0, max(0.45, 0.09 * longest) * len(names) + 2.5), 4.8))
         filled = [i for i, d in enumerate(data) if d.size]
         if filled:
             axis.boxplot([data[i] for i in filled], positions=filled, widths=0.5, showfliers=False)
