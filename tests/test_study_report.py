@@ -4,14 +4,18 @@ study is a stand-in with the attributes of teleop/study/config.py's StudyConfig.
 
 from __future__ import annotations
 
+import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib.image
 import pytest
 
+from teleop.study import plots
 from teleop.study.report import main_table, write_report
 from teleop.study.stats import compare, summarize
+from teleop.study.units import Shown, shown, shown_in_rows
 
 
 @dataclass(frozen=True)
@@ -105,11 +109,32 @@ def test_the_report_puts_ours_beside_the_seeds_in_its_units(tmp_path: Path) -> N
     assert "| guided | robot guidance | 0.763 ± 0.395 | 0.5 ± 0.1 |" in text
     # the per-condition table in mm: t(0.975, 2) = 4.3027, 0.5 / sqrt(3) mm: 1.5 ± 1.242 mm
     assert "### path_error_mean_m (mm)" in text
-    assert "| freehand | 3 | 1.5 ± 0.5 | [0.2579, 2.742] |" in text
-    # guided - freehand, paired on seeds 1-3: -0.6, -0.9, -1.5 mm, mean -1 mm
-    assert "| guided - freehand | path_error_mean_m | 3 | -1 mm |" in text
+    assert "| freehand | 3 | 1.5 ± 0.5 | [0.2579, 2.742] | 3 trials |" in text
+    # guided - freehand, paired on seeds 1-3: -0.6, -0.9, -1.5 mm, mean -1 mm; one subject: the
+    # trial is the unit
+    assert "| guided - freehand | path_error_mean_m | 3 | 3 trials | -1 mm |" in text
     assert "## Failed trials (1)" in text and "SimError: boom" in text
     assert "![completion_s](completion_s.png)" in text
+
+
+def test_with_subjects_the_tables_say_the_units_are_the_subjects(tmp_path: Path) -> None:
+    """2 subjects x 2 seeds: the CI and the test are over the 2 subjects' means."""
+    # freehand 2, 3 mm (subject 1) and 4, 5 mm (subject 2); guided 1 mm less for subject 1, 2 mm
+    # less for subject 2
+    rows = [
+        trial(condition, seed, path_error_mean_m=error + shift * subject, completion_s=20.0)
+        | {"subject": subject}
+        for condition, shift in (("freehand", 0.0), ("guided", -0.001))
+        for subject, seed, error in ((1, 1, 0.002), (1, 2, 0.003), (2, 1, 0.004), (2, 2, 0.005))
+    ]
+    summaries = summarize(rows, ["freehand", "guided"], PATH_STUDY.metrics)
+    comparisons = compare(rows, PATH_STUDY.comparisons, PATH_STUDY.metrics)
+    text = write_report(tmp_path, PATH_STUDY, rows, summaries, comparisons)[0].read_text()
+    # freehand: subjects' means 2.5 and 4.5 mm, mean 3.5, SD 1.414, half 12.71 x 1 = 12.71 mm
+    assert "| freehand | 4 | 3.5 ± 1.291 | [-9.206, 16.21] | 2 subjects' means |" in text
+    # guided - freehand: subject 1 -1 mm, subject 2 -2 mm: mean -1.5 mm over 2 subjects, p 0.5
+    assert "| guided - freehand | path_error_mean_m | 4 | 2 subjects' mean differences | -1.5 mm |" in text
+    assert "| -1.5 mm | [-7.853, 4.853] | 0.5 | -2.121 |" in text
 
 
 def test_the_terminal_table(tmp_path: Path) -> None:
@@ -204,3 +229,60 @@ def test_a_seed_column_whose_spread_is_within_trials_shows_our_within_trial_spre
     # means 1.5 mm (SD of the means 0.7071 mm), within-trial SDs 0.4 and 0.6 mm: their mean 0.5 mm
     assert "| freehand | free hand | 1.819 ± 1.126 | 1.5 ± 0.5 | 2 |" in text
     assert "the mean ± the mean of `path_error_sd_m`" in text
+
+
+def test_a_length_whose_values_are_all_below_0_1_mm_is_shown_in_um() -> None:
+    assert shown("overshoot_m", [0.0, 2e-7, math.nan]) == Shown("um", 1e6)  # 0.0002 mm: 0.2 um
+    assert shown("overshoot_m", [2e-7, 1e-4]) == Shown("mm", 1e3)  # 0.1 mm is not below 0.1 mm
+    assert shown("overshoot_m", [math.nan]) == Shown("mm", 1e3) == shown("overshoot_m")
+    assert shown("tremor_rms_m", [1e-3]) == Shown("um", 1e6)  # the tremor: um whatever its size
+    assert shown("peak_tissue_force_n", [1e-7]) == Shown("mN", 1e3)  # only lengths
+
+
+def test_the_tables_and_plots_of_a_small_length_share_um(tmp_path: Path) -> None:
+    study = Study("loop", "loop.yaml", (Condition("a"), Condition("b")), ("overshoot_m",), (("a", "b"),))
+    # a: 0.1, 0.3 um; b: 0.2, 0.6 um (an error row's NaN does not count)
+    rows = [trial("a", 1, overshoot_m=1e-7), trial("a", 2, overshoot_m=3e-7)]
+    rows += [trial("b", 1, overshoot_m=2e-7), trial("b", 2, overshoot_m=6e-7)]
+    rows.append(trial("b", 3, "error", overshoot_m=math.nan) | {"message": "x"})
+    summaries = summarize(rows, ["a", "b"], study.metrics)
+    text = write_report(tmp_path, study, rows, summaries, compare(rows, study.comparisons, study.metrics))[
+        0
+    ].read_text()
+    assert "### overshoot_m (um)" in text and "| a | 2 | 0.2 ± 0.1414 |" in text
+    assert "| b - a | overshoot_m | 2 | 2 trials | 0.2 um |" in text  # b - a: 0.1 and 0.3 um
+    assert main_table(study, summaries, rows).splitlines()[1].split() == ["condition", "overshoot_m", "[um]"]
+    assert main_table(study, summaries).splitlines()[1].split() == ["condition", "overshoot_m", "[um]"]
+    assert shown_in_rows("overshoot_m", rows) == Shown("um", 1e6)
+
+
+def test_an_all_error_study_plots_without_a_legend_and_says_so(tmp_path: Path, monkeypatch) -> None:
+    """Every trial failed: no "No artists with labels" warning, each plot says it is empty."""
+    texts: dict[str, list[str]] = {}
+    save = plots._save
+
+    def keep_texts(figure, path: Path) -> Path:
+        texts[path.name] = [text.get_text() for axis in figure.axes for text in axis.texts]
+        return save(figure, path)
+
+    monkeypatch.setattr(plots, "_save", keep_texts)
+    rows = [
+        trial(c.name, 1, "error", tears=math.nan, peak_tissue_force_n=math.nan, **c.levels) | {"message": "x"}
+        for c in PEEL_STUDY.conditions
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib's legend warning is a UserWarning
+        names = [c.name for c in PEEL_STUDY.conditions]
+        write_report(tmp_path, PEEL_STUDY, rows, summarize(rows, names, PEEL_STUDY.metrics), [])
+    assert texts["tears.png"] == ["no finished trials"]
+    assert texts["plot1_rate_tears.png"] == ["no finished trials"] * 2  # a panel per angle
+    assert texts["plot2_line_peak_tissue_force_n.png"] == ["no finished trials"]
+
+
+def test_our_n_beside_the_seeds_is_sorted_as_numbers(tmp_path: Path) -> None:
+    """10 trials with an error and 9 with a time: "9/10", not the strings' "10/9"."""
+    rows = [trial("freehand", seed, path_error_mean_m=0.001, completion_s=20.0) for seed in range(1, 10)]
+    rows.append(trial("freehand", 10, path_error_mean_m=0.001, completion_s=math.nan))
+    summaries = summarize(rows, ["freehand", "guided"], PATH_STUDY.metrics)
+    text = write_report(tmp_path, PATH_STUDY, rows, summaries, [])[0].read_text()
+    assert "| 26.611 ± 1.863 | 20 ± 0 | 9/10 |" in text

@@ -16,8 +16,9 @@ matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
-from teleop.study.stats import mean_interval
-from teleop.study.units import shown
+from teleop.study.metrics import METRICS
+from teleop.study.stats import summary_over, unit_of
+from teleop.study.units import shown_in_rows
 
 STYLE = {
     "font.size": 11,
@@ -41,16 +42,46 @@ def factor_levels(study, factor: str) -> list[str]:
     return levels
 
 
+def matching(rows: Sequence[Mapping], where: Mapping[str, str | None]) -> list[Mapping]:
+    """The ok rows whose columns match `where` (None: any)."""
+    return [
+        row
+        for row in rows
+        if row["status"] == "ok" and all(v is None or row.get(k) == v for k, v in where.items())
+    ]
+
+
 def values(rows: Sequence[Mapping], metric: str, where: Mapping[str, str | None]) -> np.ndarray:
     """The finite values of `metric` of the ok rows whose columns match `where` (None: any)."""
-    found = []
-    for row in rows:
-        if row["status"] != "ok" or any(v is not None and row.get(k) != v for k, v in where.items()):
-            continue
-        value = row.get(metric)
-        if value is not None and np.isfinite(float(value)):
-            found.append(float(value))
-    return np.asarray(found, dtype=float)
+    found = (row.get(metric) for row in matching(rows, where))
+    return np.asarray([v for v in found if v is not None and np.isfinite(float(v))], dtype=float)
+
+
+def axis_label(metric: str, show) -> str:
+    """`metric [unit]`, with the metric's short label (teleop/study/metrics.py) below it."""
+    label = METRICS[metric].label if metric in METRICS else ""
+    return show.label(metric) + (f"\n{label}" if label else "")
+
+
+def _legend(axis, **where) -> None:
+    """The axis's legend, only when it has labelled artists (matplotlib warns "No artists with
+    labels" otherwise: an all-error plot has none)."""
+    if axis.get_legend_handles_labels()[0]:
+        axis.legend(**where)
+
+
+def _note_empty(axis, rows: Sequence[Mapping]) -> None:
+    """Say in the axis why it is empty: no finished trial, or none with a value."""
+    text = "no values (every finished trial NaN)" if any(r["status"] == "ok" for r in rows) else ""
+    axis.text(
+        0.5,
+        0.5,
+        text or "no finished trials",
+        transform=axis.transAxes,
+        ha="center",
+        va="center",
+        color="0.35",
+    )
 
 
 def _save(figure, path: Path) -> Path:
@@ -82,19 +113,24 @@ def _condition_ticks(axis, study) -> None:
 def metric_plot(study, rows: Sequence[Mapping], metric: str, path: Path) -> Path:
     """A box per condition and its trials as points (spread sideways so they do not overlap)."""
     names = [condition.name for condition in study.conditions]
-    show = shown(metric)
+    show = shown_in_rows(metric, rows)
     data = [values(rows, metric, {"condition": name}) * show.factor for name in names]
     with plt.rc_context(STYLE):
-        figure, axis = plt.subplots(figsize=(max(6.0, 0.45 * len(names) + 2.5), 4.8))
+        # inches per condition: room for its longest level name under it (a 10 pt character is
+        # about 0.08 in), so that "boundary" beside "boundary" does not overlap
+        longest = max((len(c.levels.get(f, "")) for c in study.conditions for f in study.factors), default=0)
+        figure, axis = plt.subplots(figsize=(max(6.0, max(0.45, 0.09 * longest) * len(names) + 2.5), 4.8))
         filled = [i for i, d in enumerate(data) if d.size]
         if filled:
             axis.boxplot([data[i] for i in filled], positions=filled, widths=0.5, showfliers=False)
         for i, d in enumerate(data):
             spread = ((np.arange(d.size) % 7) - 3) * 0.05
             axis.plot(i + spread, d, "o", color="tab:blue", alpha=0.6, ms=4)
+        if not filled:
+            _note_empty(axis, rows)
         _condition_ticks(axis, study)
         axis.set_xlim(-0.6, len(names) - 0.4)
-        axis.set(ylabel=show.label(metric), title=f"{metric} per condition ({study.name})")
+        axis.set(ylabel=axis_label(metric, show), title=f"{metric} per condition ({study.name})")
         axis.grid(axis="y", alpha=0.3)
     return _save(figure, path)
 
@@ -125,6 +161,7 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             figsize=(len(facets) * max(4.0, 0.9 * len(xs) * len(hues) + 1.5), 4.6),
             sharey=True,
         )
+        labelled: set[str] = set()  # the hues in the legend: each at its first bar, in any panel
         for axis, facet in zip(np.atleast_1d(axes), facets, strict=True):
             for j, hue in enumerate(hues):
                 for i, x in enumerate(xs):
@@ -132,7 +169,8 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
                     if not found.size:
                         continue
                     share, at = float(np.mean(found > 0.0)), i + (j - (len(hues) - 1) / 2) * width
-                    label = f"{spec.hue} = {hue}" if spec.hue and i == 0 else None
+                    label = f"{spec.hue} = {hue}" if spec.hue and hue not in labelled else None
+                    labelled |= {hue} if spec.hue else set()
                     axis.bar(at, share * 100.0, width * 0.95, color=f"C{j}", label=label)
                     axis.annotate(
                         f"{int(np.sum(found > 0.0))}/{found.size}",
@@ -142,14 +180,17 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
                         ha="center",
                         fontsize=8,
                     )
+            if not axis.patches:
+                _note_empty(axis, rows)
             axis.set_xticks(range(len(xs)), xs)
             axis.set(
                 xlabel=spec.x, ylim=(0.0, 112.0), title=f"{spec.facet} = {facet}" if spec.facet else None
             )
             axis.grid(axis="y", alpha=0.3)
         np.atleast_1d(axes)[0].set_ylabel("share of trials [%]")
-        if spec.hue:
-            np.atleast_1d(axes)[-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        handles = [h for axis in np.atleast_1d(axes) for h in axis.get_legend_handles_labels()[0]]
+        if handles:  # none in an all-error plot
+            np.atleast_1d(axes)[-1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         figure.suptitle(f"share of trials with {spec.metric} > 0 ({study.name})")
     return _save(figure, path)
 
@@ -169,7 +210,8 @@ def _numeric(study, factor: str) -> list[tuple[float, str]]:
 
 def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
     """The mean and its 95 % t interval (error bars) against the x factor's numbers."""
-    xs, facets, show = _numeric(study, spec.x), _facets(study, spec), shown(spec.metric)
+    xs, facets, show = _numeric(study, spec.x), _facets(study, spec), shown_in_rows(spec.metric, rows)
+    unit = unit_of(rows)  # the CI over the subjects' means when there are several (stats.py)
     hues = factor_levels(study, spec.hue) if spec.hue else [None]
     with plt.rc_context(STYLE):
         figure, axes = plt.subplots(1, len(facets), figsize=(6.5 * len(facets), 4.6), sharey=True)
@@ -177,13 +219,14 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             for j, hue in enumerate(hues):
                 points = []
                 for number, name in xs:
-                    found = values(rows, spec.metric, _cell(spec, name, hue, facet))
-                    summary = mean_interval(found * show.factor)
-                    if summary.n:
+                    cell = matching(rows, _cell(spec, name, hue, facet))
+                    summary = summary_over(cell, spec.metric, unit)
+                    if summary.n:  # the bars from ci_low to ci_high (none without a CI)
                         low, high = np.nan_to_num(
                             [summary.mean - summary.ci_low, summary.ci_high - summary.mean]
                         )
-                        points.append((number, summary.mean, low, high))
+                        scaled = np.array([summary.mean, max(low, 0.0), max(high, 0.0)]) * show.factor
+                        points.append((number, *scaled))
                 if points:
                     x, mean, low, high = np.array(points).T
                     label = f"{spec.hue} = {hue}" if spec.hue else "mean, 95 % CI"
@@ -197,8 +240,10 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             axis.minorticks_off()
             axis.set(xlabel=spec.x, title=f"{spec.facet} = {facet}" if spec.facet else None)
             axis.grid(alpha=0.3)
-            axis.legend()
-        np.atleast_1d(axes)[0].set_ylabel(show.label(spec.metric))
+            if not axis.lines:
+                _note_empty(axis, rows)
+            _legend(axis)
+        np.atleast_1d(axes)[0].set_ylabel(axis_label(spec.metric, show))
         figure.suptitle(f"{spec.metric} against {spec.x}: mean and 95 % CI ({study.name})")
     return _save(figure, path)
 

@@ -13,9 +13,17 @@ from pathlib import Path
 from teleop.study.metrics import METRICS
 from teleop.study.plots import write_plots
 from teleop.study.stats import Comparison, MetricSummary
-from teleop.study.units import mean_sd, number, shown
+from teleop.study.units import Shown, mean_sd, number, shown_in_rows, shown_in_summaries
 
 Summaries = Mapping[str, Mapping[str, MetricSummary]]
+
+
+def _write_text(path: Path, text: str) -> None:
+    """Write `text` to `path` through a temporary file (a reader never sees half a file)."""
+    # -> teleop.study.results.atomic_write_text once merged
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(text)
+    os.replace(temporary, path)
 
 
 def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
@@ -24,22 +32,31 @@ def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
     return ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
 
 
-def _interval(summary: MetricSummary, factor: float) -> str:
-    if summary.n < 2:
+def _interval(low: float, high: float, factor: float) -> str:
+    if not (math.isfinite(low) and math.isfinite(high)):
         return "-"
-    return f"[{number(summary.ci_low * factor)}, {number(summary.ci_high * factor)}]"
+    return f"[{number(low * factor)}, {number(high * factor)}]"
 
 
-def condition_tables(study, summaries: Summaries) -> list[str]:
+def units_text(count: int, unit: str, what: str) -> str:
+    """What a CI or a test is over: "5 subjects' means" (unit "subject"), "25 trials"."""
+    if unit == "subject":
+        return f"{count} subject{'' if count == 1 else 's'}' {what}"
+    return f"{count} trial{'' if count == 1 else 's'}"
+
+
+def condition_tables(study, summaries: Summaries, units: Mapping[str, Shown]) -> list[str]:
     """A table per metric: a row per condition (its factor levels), n, mean ± SD, the 95 % CI."""
-    lines = ["## Per condition", "", "Mean ± SD (sample SD, ddof 1) and the 95 % t interval of the mean,"]
-    lines += ["over the trials that ran (status ok) and had a value (docs/study_metrics.md).", ""]
+    lines = ["## Per condition", "", "n, mean ± SD (sample SD, ddof 1) over the trials that ran (status ok)"]
+    lines += ["and had a value; the 95 % t interval of the mean over the units its column names: the"]
+    lines += ["subjects' means when the study has several subjects (one subject's trials are not"]
+    lines += ["independent), else the trials (docs/study_metrics.md).", ""]
     for metric in study.metrics:
-        show = shown(metric)
+        show = units[metric]
         unit = f" ({show.unit})" if show.unit else ""
         doc = METRICS[metric].doc if metric in METRICS else ""
         lines += [f"### {metric}{unit}", "", doc, ""]
-        header = ["condition", *study.factors, "n", f"mean ± SD{unit}", f"95 % CI{unit}"]
+        header = ["condition", *study.factors, "n", f"mean ± SD{unit}", f"95 % CI{unit}", "CI over"]
         body = []
         for condition in study.conditions:
             summary = summaries[condition.name][metric]
@@ -50,39 +67,40 @@ def condition_tables(study, summaries: Summaries) -> list[str]:
                     *levels,
                     summary.n,
                     mean_sd(summary.mean, summary.sd, show.factor),
-                    _interval(summary, show.factor),
+                    _interval(summary.ci_low, summary.ci_high, show.factor),
+                    units_text(summary.n_units, summary.ci_unit, "means"),
                 ]
             )
         lines += [*_table(header, body), ""]
     return lines
 
 
-def comparison_table(comparisons: Sequence[Comparison]) -> list[str]:
+def comparison_table(comparisons: Sequence[Comparison], units: Mapping[str, Shown]) -> list[str]:
     """The paired differences b - a, their CI, the Wilcoxon p and d_z."""
     if not comparisons:
         return []
-    lines = ["## Comparisons", "", "Trials paired on (subject, seed); the difference is b - a; Wilcoxon"]
-    lines += ["signed-rank p two-sided (- with fewer than 2 nonzero differences); d_z = mean / SD of the"]
-    lines += ["differences.", ""]
+    lines = ["## Comparisons", "", "Trials paired on (subject, seed); the difference is b - a. The mean"]
+    lines += ["difference, its 95 % t interval, the Wilcoxon signed-rank p (two-sided; - with fewer than 2"]
+    lines += ["nonzero) and d_z (mean / SD) are over the units the column `over` names: each subject's"]
+    lines += ["mean difference when the study has several subjects (one subject's trials are not"]
+    lines += ["independent), else each pair of trials.", ""]
     body = []
     for c in comparisons:
-        show = shown(c.metric)
+        show = units[c.metric]
         unit = f" {show.unit}" if show.unit else ""
-        interval = (
-            "-" if c.n_pairs < 2 else f"[{number(c.ci_low * show.factor)}, {number(c.ci_high * show.factor)}]"
-        )
         body.append(
             [
                 f"{c.b} - {c.a}",
                 c.metric,
                 c.n_pairs,
+                units_text(c.n_units, c.unit, "mean differences"),
                 f"{number(c.mean_diff * show.factor)}{unit}",
-                interval,
+                _interval(c.ci_low, c.ci_high, show.factor),
                 number(c.wilcoxon_p),
                 number(c.effect_size),
             ]
         )
-    header = ["b - a", "metric", "pairs", "mean difference", "95 % CI", "Wilcoxon p", "d_z"]
+    header = ["b - a", "metric", "pairs", "over", "mean difference", "95 % CI", "Wilcoxon p", "d_z"]
     return [*lines, *_table(header, body), ""]
 
 
@@ -110,7 +128,7 @@ def seed_table(study, summaries: Summaries) -> list[str]:
     body = []
     for condition, (label, seed_values) in table.rows.items():
         ours = summaries.get(condition, {})
-        line, counts = [condition, label], []
+        line, counts = [condition, label], []  # our n per column: numbers, sorted as numbers
         for metric, (_, scale, spread) in table.columns.items():
             summary = ours.get(metric)
             if metric in seed_values:  # the seed's numbers as the study file gives them
@@ -121,8 +139,9 @@ def seed_table(study, summaries: Summaries) -> list[str]:
             if spread is not None and summary is not None:
                 width = ours[spread].mean if spread in ours else math.nan
             line.append("-" if summary is None else mean_sd(summary.mean, width, scale))
-            counts.append(str(summary.n) if summary is not None else "-")
-        body.append([*line, "/".join(sorted(set(counts)))])
+            if summary is not None:
+                counts.append(summary.n)
+        body.append([*line, "/".join(str(n) for n in sorted(set(counts))) or "-"])
     return [*lines, *_table(header, body), ""]
 
 
@@ -152,24 +171,30 @@ def write_report(
     ok = sum(row["status"] == "ok" for row in rows)
     lines = [f"# Study `{study.name}`", "", f"Study file: `{study.file}`. Trials: {len(rows)} ({ok} ok,"]
     lines[-1] += f" {len(rows) - ok} failed); {len(study.conditions)} conditions."
-    lines += ["", *seed_table(study, summaries), *condition_tables(study, summaries)]
-    lines += [*comparison_table(comparisons), *failures(rows), "## Plots", ""]
+    # a metric's unit over all its values, the same in the tables and the plots (units.py)
+    units = {metric: shown_in_rows(metric, rows) for metric in study.metrics}
+    units |= {c.metric: shown_in_rows(c.metric, rows) for c in comparisons if c.metric not in units}
+    lines += ["", *seed_table(study, summaries), *condition_tables(study, summaries, units)]
+    lines += [*comparison_table(comparisons, units), *failures(rows), "## Plots", ""]
     lines += [f"![{image.stem}]({image.name})" for image in images]
     report = out / "report.md"
-    temporary = out / ".report.md.tmp"
-    temporary.write_text("\n".join(lines) + "\n")
-    os.replace(temporary, report)
+    _write_text(report, "\n".join(lines) + "\n")
     return [report, *images]
 
 
-def main_table(study, summaries: Summaries) -> str:
-    """A row per condition, a column per metric: mean ± SD (n) in the shown units; aligned text."""
-    header = ["condition"] + [shown(metric).label(metric) for metric in study.metrics]
+def main_table(study, summaries: Summaries, rows: Sequence[Mapping] | None = None) -> str:
+    """A row per condition, a column per metric: mean ± SD (n) in the shown units (chosen over
+    the rows as the report does, or over the summaries without them); aligned text."""
+    units = {
+        metric: shown_in_summaries(metric, summaries) if rows is None else shown_in_rows(metric, rows)
+        for metric in study.metrics
+    }
+    header = ["condition"] + [units[metric].label(metric) for metric in study.metrics]
     lines = [header]
     for condition in study.conditions:
         cells = [condition.name]
         for metric in study.metrics:
-            summary, factor = summaries[condition.name][metric], shown(metric).factor
+            summary, factor = summaries[condition.name][metric], units[metric].factor
             cells.append(f"{mean_sd(summary.mean, summary.sd, factor)} (n={summary.n})")
         lines.append(cells)
     widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
