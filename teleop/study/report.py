@@ -6,24 +6,16 @@ and the plots (teleop/study/plots.py); `main_table`, the table the terminal prin
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from teleop.study.metrics import METRICS
 from teleop.study.plots import write_plots
+from teleop.study.results import atomic_write_text
 from teleop.study.stats import Comparison, MetricSummary
 from teleop.study.units import Shown, mean_sd, number, shown_in_rows, shown_in_summaries
 
 Summaries = Mapping[str, Mapping[str, MetricSummary]]
-
-
-def _write_text(path: Path, text: str) -> None:
-    """Write `text` to `path` through a temporary file (a reader never sees half a file)."""
-    # -> teleop.study.results.atomic_write_text once merged
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(text)
-    os.replace(temporary, path)
 
 
 def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
@@ -178,7 +170,7 @@ def write_report(
     lines += [*comparison_table(comparisons, units), *failures(rows), "## Plots", ""]
     lines += [f"![{image.stem}]({image.name})" for image in images]
     report = out / "report.md"
-    _write_text(report, "\n".join(lines) + "\n")
+    atomic_write_text(report, "\n".join(lines) + "\n")
     return [report, *images]
 
 

@@ -187,7 +187,7 @@ def _analyse(config: StudyConfig, out: Path, rows: list[dict], paths: dict[str, 
     comparisons = stats.compare(rows, config.comparisons, config.metrics)
     paths["summary_csv"], paths["summary_json"] = stats.write_summary(out, summaries, comparisons)
     paths["report"] = report.write_report(out, config, rows, summaries, comparisons)
-    return report.main_table(config, summaries)
+    return report.main_table(config, summaries, rows)
 
 
 __all__ = [

@@ -17,7 +17,6 @@ import csv
 import io
 import json
 import math
-import os
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -25,6 +24,8 @@ from typing import Any
 
 import numpy as np
 from scipy import stats
+
+from teleop.study.results import atomic_write_text
 
 CONFIDENCE = 0.95  # the intervals' level
 
@@ -202,14 +203,6 @@ def _plain(value: Any) -> Any:
     return None if isinstance(value, float) and not math.isfinite(value) else value
 
 
-def _write_text(path: Path, text: str) -> None:
-    """Write `text` to `path` through a temporary file (a reader never sees half a file)."""
-    # -> teleop.study.results.atomic_write_text once merged
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(text)
-    os.replace(temporary, path)
-
-
 def _cell(value: Any) -> str:
     """A CSV cell: NaN empty, a float as repr (exact), anything else as text."""
     value = _plain(value)
@@ -231,7 +224,7 @@ def write_summary(
     csv_path, json_path = out / "summary.csv", out / "summary.json"
     buffer = io.StringIO(newline="")
     csv.writer(buffer).writerows(lines)
-    _write_text(csv_path, buffer.getvalue())
+    atomic_write_text(csv_path, buffer.getvalue())
     document = {
         "summaries": {
             condition: {m: {k: _plain(v) for k, v in asdict(s).items()} for m, s in by_metric.items()}
@@ -239,5 +232,5 @@ def write_summary(
         },
         "comparisons": [{k: _plain(v) for k, v in asdict(c).items()} for c in comparisons],
     }
-    _write_text(json_path, json.dumps(document, indent=1) + "\n")
+    atomic_write_text(json_path, json.dumps(document, indent=1) + "\n")
     return csv_path, json_path
