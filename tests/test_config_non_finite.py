@@ -41,9 +41,11 @@ def _replaced(document: dict, path: tuple, value: float) -> dict:
 
 @pytest.mark.parametrize("config", SHIPPED, ids=lambda path: path.name)
 def test_non_finite_numbers_are_refused_by_key(config: Path, tmp_path: Path) -> None:
-    # Sessions name their fixture file relative to themselves: keep the folder layout.
+    # Sessions name their fixture file, studies their base sessions, relative to themselves:
+    # keep the folder layout.
     shutil.copytree(ROOT / "configs" / "fixtures", tmp_path / "fixtures")
-    (tmp_path / "sessions").mkdir()
+    shutil.copytree(ROOT / "configs" / "sessions", tmp_path / "sessions")
+    (tmp_path / config.parent.name).mkdir(exist_ok=True)
     target = tmp_path / config.parent.name / f"non_finite_{config.name}"
     document = yaml.safe_load(config.read_text())
     paths = list(_numbers(document))
