@@ -71,8 +71,18 @@ def make_kalman_filter(params: FilterParams) -> KalmanFilter:
 
 
 def design_force_filter(params: FilterParams, max_iterations: int = 200_000) -> SteadyStateDesign:
-    """Iterate filterpy's covariance recursion (independent of the data) until it converges."""
+    """Iterate filterpy's covariance recursion (independent of the data) until it converges.
+    A design that cannot converge within `max_iterations` is refused before iterating: when
+    even half the steps `_steps_needed` estimates exceed it (the loop takes 0.79-0.98 of the
+    estimate: 63 of 64 for the default design, 50,766 of 64,091 at process_noise 1e-12). Without
+    that the loop ran its 200,000 filterpy steps first, 20 s on a slow machine."""
     kf = make_kalman_filter(params)
+    needed = _steps_needed(kf)
+    if needed / 2.0 > max_iterations:
+        raise ScalingError(
+            f"filter design: the covariance would need about {needed:.3g} steps to converge"
+            f" (at most {max_iterations}): process_noise too small for the measurement noise"
+        )
     previous = None
     for iteration in range(1, max_iterations + 1):
         kf.predict()
@@ -83,6 +93,22 @@ def design_force_filter(params: FilterParams, max_iterations: int = 200_000) -> 
             return SteadyStateDesign(kf.F.copy(), kf.K[:, 0].copy(), innovation, iteration, estimate)
         previous = kf.P.copy()
     raise ScalingError(f"filter design: covariance did not converge in {max_iterations} steps")
+
+
+def _steps_needed(kf: KalmanFilter) -> float:
+    """An estimate of the steps the covariance recursion takes to converge to 1e-14: near its
+    fixed point (scipy's discrete algebraic Riccati solution) the error shrinks by rho^2 a step,
+    rho the spectral radius of the closed loop (I - K H) F, so log(1e-14) / (2 log rho); inf
+    when there is no stabilizing solution."""
+    try:
+        prior = scipy.linalg.solve_discrete_are(kf.F.T, kf.H.T, kf.Q, kf.R)
+    except (np.linalg.LinAlgError, ValueError):
+        return math.inf
+    gain = prior @ kf.H.T / (kf.H @ prior @ kf.H.T + kf.R)
+    rho = float(np.max(np.abs(np.linalg.eigvals((np.eye(2) - gain @ kf.H) @ kf.F))))
+    if not rho < 1.0:
+        return math.inf
+    return 1.0 if rho == 0.0 else math.log(1e-14) / (2.0 * math.log(rho))
 
 
 def noise_gain(design: SteadyStateDesign) -> float:

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 
 from core.config import TICK_S
 from core.config import ConfigError as SessionConfigError
+from scaling.errors import ScalingError
 from scaling.force_filter import design_force_filter, noise_gain
 from scaling.limiting import LIMIT_MARGIN, guard_for
 from scaling.local_minimization import effective_lateral_gain
@@ -133,7 +134,8 @@ def loop_period(config: SessionConfig) -> float:
 
 
 def _check_filters_see_the_noise(config: SessionConfig) -> None:
-    """Each filter's design noise at least the tip sensor's noisiest reading SD: its gate
+    """Each filter's design noise at least the tip sensor's noisiest reading SD, and a design that
+    converges (scaling.force_filter.design_force_filter). The noise: its gate
     (gate_sigma innovation SDs) is set from the design, and a filter designed for 0.25 mN on a
     2 mN axis rejects about a third of the honest readings there (docs/sensing.md)."""
     noisiest = config.sim.tip_sensor.worst_reading_sigma
@@ -150,6 +152,16 @@ def _check_filters_see_the_noise(config: SessionConfig) -> None:
                 " (sim.tip_sensor): a filter designed for less noise gates honest readings out"
                 " (leave it out to take the sensor's)",
             )
+        try:
+            design_force_filter(params)
+        except ScalingError as exc:  # a design that cannot converge: refused here, at its key
+            raise SessionConfigError(
+                config.file,
+                f"scaling.{key}.process_noise",
+                params.process_noise,
+                f"a filter design that converges for a measurement noise of"
+                f" {params.measurement_noise:.4g} N ({exc})",
+            ) from None
 
 
 def estimate_noise(config: SessionConfig) -> float:

@@ -119,3 +119,14 @@ def test_a_resolution_coarser_than_two_noise_sds_is_refused_under_a_limit(tmp_pa
     # Twice the noise SD is still a noise the filter averages: admitted.
     fine = {axis: {"noise": 0.002, "quantization": 0.004}}
     load_session(session_variant(tmp_path, "membrane_peel", {"sim.tip_sensor": fine}, "fine"))
+
+
+def test_a_filter_design_that_cannot_converge_is_refused_at_its_key(tmp_path: Path) -> None:
+    """A tip sensor 250,000 N noisy (found by the config fuzzer): the filters, designed for it,
+    would need about 2e6 covariance steps; refused at the filter's key, not a ScalingError from
+    inside the loader."""
+    path = session_variant(tmp_path, "membrane_peel", {"sim.tip_sensor.transverse.noise": 250000.0})
+    with pytest.raises(SessionConfigError) as refused:
+        load_session(path)
+    assert refused.value.key == "scaling.filter.process_noise"
+    assert "would need about 2.03e+06 steps" in str(refused.value)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -219,3 +220,21 @@ def test_both_scalers_hand_the_held_readings_to_their_limiter() -> None:
     assert before > 0.0 and pushed > 0.0
     assert teleop.command((0.0, 0.0, 0.005, 0.0, 0.0, 0.0))[2] == 0.0
     assert cooperative.scale(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))[2] == 0.0
+
+
+def test_a_design_that_cannot_converge_is_refused_before_iterating() -> None:
+    """The step estimate from the Riccati solution's closed loop brackets the steps the loop
+    takes (0.79-0.98 of it), so a design needing far more than the limit is refused at once,
+    and one within it still converges."""
+    from scaling.force_filter import _steps_needed, make_kalman_filter
+
+    for noise in (1.0, 0.01, 1e-6, 1e-10):
+        params = dataclasses.replace(FilterParams(), process_noise=noise)
+        taken = design_force_filter(params).iterations
+        estimate = _steps_needed(make_kalman_filter(params))
+        assert 0.75 * estimate <= taken <= estimate, (noise, taken, estimate)
+    slow = dataclasses.replace(FilterParams(), process_noise=1e-10)  # about 16,000 steps
+    with pytest.raises(ScalingError, match=r"would need about 2\.03e\+04 steps .*at most 5000"):
+        design_force_filter(slow, max_iterations=5000)
+    # within the limit it iterates as before: 16,257 steps of 17,000 allowed
+    assert design_force_filter(slow, max_iterations=17_000).iterations == design_force_filter(slow).iterations

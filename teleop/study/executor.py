@@ -11,6 +11,7 @@ import os
 import signal
 import socket
 import sys
+import time
 from collections import deque
 from collections.abc import Callable, Generator, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -144,8 +145,7 @@ def _alone(fn: Callable[..., Any], args: tuple, died: Died) -> Any:
 def _how(processes: list) -> str:
     """How the worker ended: `signal SIGKILL`, `exit code 3`, or `exit code unknown`."""
     for process in processes:
-        process.join(timeout=5.0)
-        code = process.exitcode
+        code = _exit_code(process)
         if code is not None and code < 0:
             try:
                 return f"signal {signal.Signals(-code).name}"
@@ -154,6 +154,17 @@ def _how(processes: list) -> str:
         if code is not None:
             return f"exit code {code}"
     return "exit code unknown"
+
+
+def _exit_code(process, timeout: float = 5.0) -> int | None:
+    """The process's exit code once it has ended (None: not within `timeout` s). The pool's own
+    thread may reap the worker first: between its waitpid and its setting the code, ours finds
+    no child and reads None, so the code is read again until that thread has set it."""
+    deadline = time.monotonic() + timeout
+    process.join(timeout=timeout)
+    while process.exitcode is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return process.exitcode
 
 
 def probe(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
