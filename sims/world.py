@@ -46,21 +46,26 @@ class WorldParams:
 
 @contextlib.contextmanager
 def _silenced_stdout() -> Iterator[None]:
-    """PyBullet's C code prints 'argv[0]=' on stdout when it connects; keep stdout clean for
-    tools that read it (JSON summaries, benchmarks)."""
+    """PyBullet's C code prints 'argv[0]=' on stdout when it connects, and its build banner on
+    stderr when it is imported; keep both clean for tools that read them (JSON summaries,
+    benchmarks, a refused run's one error line). Only around the import and the connection:
+    a Python error there is raised, not printed, so nothing of ours is lost."""
     sys.stdout.flush()
+    sys.stderr.flush()
     try:
-        saved = os.dup(1)
-    except OSError:  # no file descriptor 1 (embedded interpreters): nothing to protect
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no file descriptors 1 and 2 (embedded interpreters): nothing to protect
         yield
         return
     try:
         with open(os.devnull, "w") as sink:
             os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
             yield
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip((1, 2), saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
 class World:

@@ -171,6 +171,9 @@ def command_run(arguments: argparse.Namespace) -> int:
     except KeyboardInterrupt:  # before the handlers are in place
         print(f"\ninterrupted: the trace of the ticks run is in {trace}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except ConfigError as exc:  # refused while building (needs the physics: a phantom crossing the tool)
+        print(f"ERROR {exc}; refused before the run (the trace holds the event: {trace})", file=sys.stderr)
+        return EXIT_INVALID
     except Exception as exc:  # a failure inside the simulation: say what, and where the trace is
         print(
             f"\nERROR {arguments.session}: the session failed ({type(exc).__name__}: {exc});"

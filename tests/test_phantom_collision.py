@@ -158,3 +158,23 @@ def test_a_phantom_crossing_the_tool_where_it_starts_is_refused_before_the_run(t
         run_session(load_session(path), tmp_path / "crossing.rrd", duration=0.01)
     assert error.value.key == key
     assert "clear of the tool at its start pose" in error.value.expected
+
+
+def test_teleop_run_refuses_a_phantom_crossing_the_tool_in_one_error_line(tmp_path) -> None:
+    """The command line says it as a refusal (exit 1, one ERROR line naming the file and the
+    key), not as a session that failed inside the simulation, and PyBullet's banner stays off
+    stderr (found by the config fuzzer on a freehand file)."""
+    import subprocess
+    import sys
+
+    from conftest import session_variant
+
+    path = session_variant(tmp_path, "sinus_forbidden_region", {"sim.phantom.port": None})
+    command = [sys.executable, "-m", "teleop.cli", "run", str(path), "--duration", "0.01"]
+    done = subprocess.run(
+        [*command, "--trace", str(tmp_path / "crossing.rrd"), "--json"], capture_output=True, text=True
+    )
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 1 and len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"ERROR {path}: sim.phantom.collide: got True, expected a phantom clear")
+    assert "refused before the run" in lines[0] and "the session failed" not in lines[0]
