@@ -128,12 +128,9 @@ def _table(summary: dict) -> str:
     return "\n".join(f"{key:<{width}}  {_cell(key, value)}" for key, value in summary.items())
 
 
-def command_run(arguments: argparse.Namespace) -> int:
-    try:
-        config = load_session(shipped.resolve(arguments.session))
-    except (*SessionErrors, SessionConfigError, ConfigError, shipped.UnknownConfigError) as exc:
-        print(f"ERROR {exc}", file=sys.stderr)
-        return EXIT_INVALID
+def _run_options(arguments: argparse.Namespace, config):
+    """The session with `run`'s options applied (--gui), or None after printing why an option
+    is refused (a usage error)."""
     if arguments.gui:
         from dataclasses import replace
 
@@ -142,13 +139,25 @@ def command_run(arguments: argparse.Namespace) -> int:
         ):
             # PyBullet's GUI would end the process from C ("cannot connect to X server").
             print("ERROR --gui: no display (DISPLAY is not set); run without --gui", file=sys.stderr)
-            return EXIT_USAGE
+            return None
         config = replace(config, sim=replace(config.sim, world=replace(config.sim.world, gui=True)))
     if arguments.duration is not None and not 0 < arguments.duration < float("inf"):
         print(f"ERROR --duration: got {arguments.duration}, expected finite seconds > 0", file=sys.stderr)
-        return EXIT_USAGE
+        return None
     if arguments.seed is not None and arguments.seed < 0:
         print(f"ERROR --seed: got {arguments.seed}, expected an integer >= 0", file=sys.stderr)
+        return None
+    return config
+
+
+def command_run(arguments: argparse.Namespace) -> int:
+    try:
+        config = load_session(shipped.resolve(arguments.session))
+    except (*SessionErrors, SessionConfigError, ConfigError, shipped.UnknownConfigError) as exc:
+        print(f"ERROR {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    config = _run_options(arguments, config)
+    if config is None:
         return EXIT_USAGE
     trace = Path(arguments.trace) if arguments.trace else Path("out") / f"{config.name}.rrd"
     try:
