@@ -124,13 +124,16 @@ class PeelableMembrane(Tissue):
         self.path = path
         self.field = field
         self.peeled_length = 0.0
-        self.front = path.at(0.0)
-        self._tangent = path.tangent_floats(0.0)
+        self._place(0.0)
         self.free_length = float(np.linalg.norm(np.asarray(grasp, dtype=float) - self.front))
         self.law = params.strain_law(self.free_length)
         soft = np.asarray(params.soft_direction, dtype=float)
         self._soft = soft / np.linalg.norm(soft)
         self._soft_floats = tuple(self._soft.tolist())
+        self._hard, self._soft_adhesion = params.adhesion_hard, params.adhesion_soft  # G_c w, N
+        # px, py, pz (front to tip), distance, strain, tension: the last `_balance`'s, at the
+        # front's place once the step is taken (what `_pull` needs, not computed twice)
+        self._last = (0.0,) * 6
         self.tension = 0.0
         self.strain = 0.0
         self.peel_angle = math.nan
@@ -181,14 +184,17 @@ class PeelableMembrane(Tissue):
 
     def _adhesion(self, px: float, py: float, u: float) -> float:
         """G_c w (N) at peeled length u for a pull (px, py) in the substrate plane."""
-        p = self.params
+        return self._critical(px, py, 1.0 if self.field is None else self.field.factor(u))
+
+    def _critical(self, px: float, py: float, field: float) -> float:
+        """`_adhesion` with the field's factor f(u) given."""
+        hard, soft = self._hard, self._soft_adhesion
         norm = math.sqrt(px * px + py * py)
-        field = 1.0 if self.field is None else self.field.factor(u)
-        if norm == 0.0 or p.adhesion_hard == p.adhesion_soft:
-            return (p.adhesion_hard if norm == 0.0 else p.adhesion_soft) * field
+        if norm == 0.0 or hard == soft:
+            return (hard if norm == 0.0 else soft) * field
         sx, sy, _ = self._soft_floats
         cos_phi = (px * sx + py * sy) / norm
-        return (p.adhesion_soft + (p.adhesion_hard - p.adhesion_soft) * (1.0 - cos_phi * cos_phi)) * field
+        return (soft + (hard - soft) * (1.0 - cos_phi * cos_phi)) * field
 
     def force_at(self, tip: Vec3, tip_velocity: Vec3, dt: float) -> Vec3:
         """The flap's world force (N) on the tool tip at `tip` (m), after the front's step of dt
@@ -197,26 +203,31 @@ class PeelableMembrane(Tissue):
         if self.torn:
             self.tension = 0.0
             return _NO_FORCE
-        release, critical = self._balance(tip, self.peeled_length)
+        u = self.peeled_length
+        if u != self._place_u:  # set from outside (tests place the front)
+            self._place(u)
+        release, critical = self._balance(tip, u, self._front, self._tangent, self._factor)
         if release > critical:
             advance, release, critical = self._advance(tip, release, critical, dt)
             self.surface_energy += critical * advance
             self.dissipated_energy += (release - critical) * advance
             self.peeled_length += advance
-            self._front = self.path.at_floats(self.peeled_length)
-            self._tangent = self.path.tangent_floats(self.peeled_length)
+            self._place(self.peeled_length)
         self.energy_release = release
-        return self._pull(tip)
+        return self._pull()
 
-    def _pull(self, tip: Vec3) -> Vec3:
-        """The flap's force on the tip from the front where it is; a tension past the tensile
-        strength tears it."""
-        tx, ty, tz = tip
-        fx, fy, fz = self._front
-        px, py, pz = tx - fx, ty - fy, tz - fz
-        distance = math.sqrt(px * px + py * py + pz * pz)
-        strain = distance / (self.free_length + self.peeled_length) - 1.0
-        tension = self.law.tension(strain)
+    def _place(self, u: float) -> None:
+        """The front's point, its path's tangent and the adhesion field's factor at peeled
+        length u: what every step's first balance and the pull read, kept until the front moves."""
+        self._place_u = u
+        self._front = self.path.at_floats(u)
+        self._tangent = self.path.tangent_floats(u)
+        self._factor = 1.0 if self.field is None else self.field.factor(u)
+
+    def _pull(self) -> Vec3:
+        """The flap's force on the tip from the front where it is (the last balance's geometry:
+        `_advance` ends at the front's new place); a tension past the tensile strength tears it."""
+        px, py, pz, distance, strain, tension = self._last
         if tension > self.params.tensile_strength:
             self.torn = True
             self.tear_events += 1
@@ -241,7 +252,7 @@ class PeelableMembrane(Tissue):
         regula falsi (Illinois); one evaluation when the explicit step already holds."""
         rate, u = dt / self.params.peel_viscosity, self.peeled_length
         hi = (release - critical) * rate
-        g_hi, c_hi = self._balance(tip, u + hi)
+        g_hi, c_hi = self._balance_at(tip, u + hi)
         r_hi = hi - max(g_hi - c_hi, 0.0) * rate
         if r_hi <= SOLVE_TOLERANCE * hi:  # G barely moved over the step (or rose)
             return hi, g_hi, c_hi
@@ -249,7 +260,7 @@ class PeelableMembrane(Tissue):
         step, g, c = hi, g_hi, c_hi
         for _ in range(SOLVE_ITERATIONS):
             step = hi - r_hi * (hi - lo) / (r_hi - r_lo)
-            g, c = self._balance(tip, u + step)
+            g, c = self._balance_at(tip, u + step)
             residual = step - max(g - c, 0.0) * rate
             if abs(residual) <= SOLVE_TOLERANCE * (release - critical) * rate:
                 break
@@ -263,17 +274,24 @@ class PeelableMembrane(Tissue):
                 side = -1
         return step, max(g, c), c
 
-    def _balance(self, tip: Vec3, u: float) -> tuple[float, float]:
+    def _balance_at(self, tip: Vec3, u: float) -> tuple[float, float]:
         """(G w, G_c w) (N) for the tip held where it is and the front at peeled length u."""
-        fx, fy, fz = self.path.at_floats(u)
+        path = self.path
+        factor = 1.0 if self.field is None else self.field.factor(u)
+        return self._balance(tip, u, path.at_floats(u), path.tangent_floats(u), factor)
+
+    def _balance(self, tip: Vec3, u: float, front: Vec3, tangent: Vec3, factor: float) -> tuple[float, float]:
+        """`_balance_at` with the front's point, tangent and adhesion factor at u given."""
+        fx, fy, fz = front
         px, py, pz = tip[0] - fx, tip[1] - fy, tip[2] - fz
         distance = math.sqrt(px * px + py * py + pz * pz)
-        critical = self._adhesion(px, py, u)
+        critical = self._critical(px, py, factor)
         strain = distance / (self.free_length + u) - 1.0
         tension = self.law.tension(strain)
+        self._last = (px, py, pz, distance, strain, tension)
         if tension <= 0.0 or distance == 0.0:
             return 0.0, critical
-        dx, dy, dz = self.path.tangent_floats(u)
+        dx, dy, dz = tangent
         cos_theta = -(px * dx + py * dy + pz * dz) / distance
         return tension * (1.0 + strain - cos_theta) - self.law.energy(strain), critical
 
@@ -283,4 +301,6 @@ class PeelableMembrane(Tissue):
 
     @front.setter
     def front(self, value: np.ndarray) -> None:
+        """Place the front (at the path's point of `peeled_length`, set before it)."""
         self._front = tuple(np.asarray(value, dtype=float).tolist())
+        self._place_u = math.nan  # the next step reads the tangent and the field there
