@@ -11,6 +11,10 @@ from sims.sensor import SensorModel
 from sims.tissue import Tissue, Vec3
 from sims.world import World
 
+# PyBullet's (Bullet's) collision filter groups of a loaded body: moving links in the default
+# group, colliding with all; a fixed base in the static group, colliding with all but static.
+DYNAMIC_GROUP, STATIC_GROUP, ALL_GROUPS = 1, 2, -1
+
 
 class SlaveSide:
     """Steps the world with the tissue's force on the tip and reads both sensors.
@@ -52,8 +56,33 @@ class SlaveSide:
         self.handle_force_sensed: Vec3 = (0.0, 0.0, 0.0)
         self._dt = world.timestep
         self._rate = 1.0 / world.timestep
-        self.phantom_body: int | None = None  # a phantom loaded into the physics (SimConfig.build)
+        self._phantom_body: int | None = None
+        self._collisions_off = False  # the tool's links out of the collision detection
         self.phantom_peak = [0.0, 0.0]  # N: the largest `phantom_contact()` read, per part
+
+    @property
+    def phantom_body(self) -> int | None:
+        """The phantom loaded into the physics (SimConfig.build sets it), None without one."""
+        return self._phantom_body
+
+    @phantom_body.setter
+    def phantom_body(self, body: int | None) -> None:
+        """Without a phantom the tool has nothing in the physics to touch (tissues are forces
+        computed here, the robot's links never collide with each other): its links are taken
+        out of PyBullet's collision detection, whose broadphase then pairs nothing (~6 % of a
+        step; no contact, so the same dynamics)."""
+        self._phantom_body = body
+        if (body is None) == self._collisions_off:
+            return
+        self._collisions_off = body is None
+        client, tool = self.world.client, self.robot.body
+        for link in range(-1, client.getNumJoints(tool)):
+            if body is None:
+                client.setCollisionFilterGroupMask(tool, link, 0, 0)
+            elif link == -1 and self.robot.fixed_base:  # back to PyBullet's own: a static base
+                client.setCollisionFilterGroupMask(tool, link, STATIC_GROUP, ~STATIC_GROUP)
+            else:  # a moving link
+                client.setCollisionFilterGroupMask(tool, link, DYNAMIC_GROUP, ALL_GROUPS)
 
     def phantom_contact(self) -> tuple[float, float]:
         """The phantom's contact forces on the tool now (N, the normal forces' sums): on the tip
