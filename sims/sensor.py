@@ -144,6 +144,9 @@ class SensorModel:
         self._normals: list[list[float]] = []
         self._uniforms: list[list[float]] = []
         self._next = 0
+        # Without spikes or dropouts the uniform numbers decide nothing: drawn, not read.
+        self._events = params.spike_probability > 0.0 or params.dropout_probability > 0.0
+        self._no_events = [[1.0, 1.0, 1.0, 1.0]] * _BLOCK
 
     @property
     def bias(self) -> np.ndarray:
@@ -151,8 +154,13 @@ class SensorModel:
         return np.array(self._bias)
 
     def _draw(self) -> None:
-        self._normals = self._rng.standard_normal((_BLOCK, 6)).tolist()
-        self._uniforms = self._rng.random((_BLOCK, 4)).tolist()
+        """The next block's draws, the normals scaled by each axis's noise SD and bias step
+        (numpy's products are the floats' own: the same bits as multiplying in `read`)."""
+        normals = self._rng.standard_normal((_BLOCK, 6))
+        normals *= self._sigma + self._drift
+        self._normals = normals.tolist()
+        uniforms = self._rng.random((_BLOCK, 4))
+        self._uniforms = uniforms.tolist() if self._events else self._no_events
         self._next = 0
 
     def take_clipped(self) -> bool:
@@ -175,20 +183,19 @@ class SensorModel:
         dropout, spike, spike_axis, spike_sign = self._uniforms[self._next]
         self._next += 1
         bias = self._bias
-        if self._drifting:
-            sx, sy, sz = self._drift
-            bias[0] += sx * dx
-            bias[1] += sy * dy
-            bias[2] += sz * dz
+        if self._drifting:  # the steps are the normals times the drift's SD per step
+            bias[0] += dx
+            bias[1] += dy
+            bias[2] += dz
         (a, b, c), (d, e, f), (g, h, i) = world_R_tool
         ex, ey, ez = exact[:3].tolist() if isinstance(exact, np.ndarray) else exact[:3]
         ox, oy, oz = self.offset
         ex, ey, ez = ex + ox, ey + oy, ez + oz
-        sigma_x, sigma_y, sigma_z = self._sigma
-        # R^T f: the exact force (and the injected bias) in the tool frame, then corrupted there.
-        rx = a * ex + d * ey + g * ez + sigma_x * nx + bias[0]
-        ry = b * ex + e * ey + h * ez + sigma_y * ny + bias[1]
-        rz = c * ex + f * ey + i * ez + sigma_z * nz + bias[2]
+        # R^T f: the exact force (and the injected bias) in the tool frame, then corrupted there
+        # (n: the noise, its SD applied in `_draw`).
+        rx = a * ex + d * ey + g * ez + nx + bias[0]
+        ry = b * ex + e * ey + h * ez + ny + bias[1]
+        rz = c * ex + f * ey + i * ez + nz + bias[2]
         if spike < params.spike_probability:
             kick = params.spike_magnitude * (1.0 if spike_sign < 0.5 else -1.0)
             axis = int(spike_axis * 3)
