@@ -110,6 +110,8 @@ class FreehandTool:
         tip_state = pybullet.getLinkState(
             self.body, _TIP, computeForwardKinematics=True, physicsClientId=client_id
         )
+        # the grip's rotation: the handle sensor's frame after a step, the weight's arm before the next
+        self._grip_rows = rotation_rows(*self._grip_quaternion)
         self._tip_position, self._tip_quaternion = tip_state[0], tip_state[1]
         # As sims/robots.py: the reaction in the bead's frame is minus its load (its weight and
         # the environment's push): to the world, less the weight.
@@ -165,7 +167,7 @@ class FreehandTool:
         """The tip's and the grip's world_R_link as rows of floats (the sensors' frames, z along
         the shaft: sims/sensor.py), from the same refresh as the forces."""
         self._refresh()
-        return self._tip_rows, rotation_rows(*self._grip_quaternion)
+        return self._tip_rows, self._grip_rows
 
     def tip_and_handle_force(self) -> tuple[tuple[float, ...], Vector]:
         self._refresh()
@@ -194,7 +196,7 @@ class FreehandTool:
         self._operator = values
         support = self.grip.support
         gx, gy, gz = self.grip.torque(self._grip_quaternion, self._grip_angular)
-        (_, _, c), (_, _, f), _ = rotation_rows(*self._grip_quaternion)
+        (_, _, c), (_, _, f), _ = self._grip_rows
         arm = self._centre_below_grip  # (c, f, .) * arm: the centre's offset; x (0, 0, support)
         force = (values[0], values[1], values[2] + support)
         torque = (values[3] + gx + f * arm * support, values[4] + gy - c * arm * support, values[5] + gz)
