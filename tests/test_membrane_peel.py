@@ -261,3 +261,47 @@ def test_a_patch_multiplies_the_adhesion_over_its_span() -> None:
     with pytest.raises(SimError, match="factor"):
         AdhesionPatch(factor=0.0)
     assert AdhesionField(AdhesionFieldParams()).factor(0.01) == 1.0  # uniform: no field
+
+
+def _reference_step(membrane: PeelableMembrane, tip: tuple[float, float, float]) -> tuple[float, ...]:
+    """The flap's step as first written: every balance, and the pull, computed afresh from the
+    path and the field at the peeled length (no place kept between steps). Returns the force on
+    the tool; it advances `membrane` (its `_advance` is the solver under test elsewhere)."""
+    if membrane.torn:
+        membrane.tension = 0.0
+        return (0.0, 0.0, 0.0)
+    u = membrane.peeled_length
+    release, critical = membrane._balance_at(tip, u)
+    if release > critical:
+        advance, release, critical = membrane._advance(tip, release, critical, DT)
+        membrane.surface_energy += critical * advance
+        membrane.dissipated_energy += (release - critical) * advance
+        membrane.peeled_length += advance
+    membrane.energy_release = release
+    front = membrane.path.at_floats(membrane.peeled_length)
+    membrane._balance_at(tip, membrane.peeled_length)  # the geometry at the front's new place
+    membrane._place(membrane.peeled_length)
+    assert membrane._front == front
+    return membrane._pull()
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31), circle=st.booleans())
+def test_the_kept_place_gives_the_same_floats_as_each_step_afresh(seed: int, circle: bool) -> None:
+    rng = np.random.default_rng(seed)
+    field = AdhesionField(AdhesionFieldParams(cv=0.3, seed=seed % 1000, extent=0.01))
+    path = FrontPath(np.zeros(3), center=[-0.003, 0.0, 0.0]) if circle else None
+    params = MembraneParams(adhesion_hard=0.004, adhesion_soft=0.003, soft_direction=(0.6, 0.8, 0.0))
+    kept = PeelableMembrane(params, path or FrontPath(np.zeros(3), direction=[1.0, 0.0, 0.0]), LIFT, field)
+    afresh = PeelableMembrane(params, kept.path, LIFT, field)
+    tip = LIFT.copy()
+    for _ in range(400):
+        tip = tip + rng.normal(0.0, 2e-6, 3) + np.array([0.0, 0.0, 4e-6])  # a lift, wandering
+        point = tuple(tip.tolist())
+        assert kept.force_at(point, (0.0, 0.0, 0.0), DT) == _reference_step(afresh, point)
+        assert (kept.peeled_length, kept.tension, kept.energy_release) == (
+            afresh.peeled_length,
+            afresh.tension,
+            afresh.energy_release,
+        )
+    assert kept.peeled_length > 0.0 or kept.torn  # the pull peeled (or tore): both paths ran
