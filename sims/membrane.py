@@ -287,13 +287,13 @@ class PeelableMembrane(Tissue):
         distance = math.sqrt(px * px + py * py + pz * pz)
         critical = self._critical(px, py, factor)
         strain = distance / (self.free_length + u) - 1.0
-        tension = self.law.tension(strain)
+        tension, energy = self.law.tension_and_energy(strain)
         self._last = (px, py, pz, distance, strain, tension)
         if tension <= 0.0 or distance == 0.0:
             return 0.0, critical
         dx, dy, dz = tangent
         cos_theta = -(px * dx + py * dy + pz * dz) / distance
-        return tension * (1.0 + strain - cos_theta) - self.law.energy(strain), critical
+        return tension * (1.0 + strain - cos_theta) - energy, critical
 
     @property
     def front(self) -> np.ndarray:

@@ -146,6 +146,22 @@ class StrainLaw:
         over = strain - self.toe_strain
         return self._toe_energy + self.toe_tension * over + 0.5 * self.modulus * over * over
 
+    def tension_and_energy(self, strain: float) -> tuple[float, float]:
+        """`tension(strain)` and `energy(strain)` in one call, the same floats (the peel's
+        balance reads both, several times a physics step; the two methods are the reference)."""
+        if strain <= 0.0:
+            return 0.0, 0.0
+        t_toe, toe = self.toe_tension, self.toe_strain
+        if strain < toe:
+            b = self.curvature
+            grown = math.expm1(b * strain)
+            return t_toe * grown / self._span, t_toe / self._span * (grown / b - strain)
+        over = strain - toe
+        tension = t_toe + self.modulus * over
+        if strain == toe:  # the toe's end: `energy` takes the toe's branch there
+            return tension, self.energy(strain)
+        return tension, self._toe_energy + t_toe * over + 0.5 * self.modulus * over * over
+
     def strain_for(self, tension: float) -> float:
         """Inverse of `tension`."""
         if tension <= 0.0:

@@ -210,6 +210,17 @@ def test_the_strain_energy_is_the_integral_of_the_tension() -> None:
             MembraneParams(toe_curvature=curvature, toe_stretch=stretch)
 
 
+@settings(max_examples=300, deadline=None)
+@given(
+    strain=st.one_of(st.floats(-1.0, 3.0), st.sampled_from([0.0, 0.25, 1e-300])),
+    length=st.floats(1e-4, 0.01),
+)
+def test_tension_and_energy_in_one_call_are_the_two_methods_floats(strain: float, length: float) -> None:
+    law = MembraneParams().strain_law(length)
+    for eps in (strain, law.toe_strain, math.nextafter(law.toe_strain, 0.0)):  # the toe's end too
+        assert law.tension_and_energy(eps) == (law.tension(eps), law.energy(eps))
+
+
 # --- the adhesion field ---------------------------------------------------------------------
 
 
