@@ -8,6 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import qp_reference as reference
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sims.phantoms import sinus_cavity
 from sims.robots import ARM_HOME
@@ -17,6 +19,7 @@ from teleop.controller import (
     ConstrainedController,
     JointMotion,
     MeshBoundary,
+    MoveAlongCurve,
     PoseTracking,
     PostureTarget,
     RemoteCenterOfMotion,
@@ -29,6 +32,7 @@ from teleop.controller import (
     Targets,
     TipTracking,
 )
+from teleop.controller.state import CycleState
 
 MODEL = pin.buildModelFromXML(iiwa_tool_urdf())
 TIP = MODEL.getFrameId("tool_tip")
@@ -179,3 +183,52 @@ def test_pose_and_posture_objectives_solve_pinks_problem() -> None:
     ours = ConstrainedController(MODEL, TIP, objectives, dt=1e-3, limit_gain=0.5)
     found = ours.step(ARM_HOME, Targets(pose=target, posture=ARM_HOME))  # the targets override
     np.testing.assert_allclose(found.q_dot, expected, atol=1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(-0.05, 0.05), min_size=7, max_size=7),
+    st.integers(1, 5),
+    st.sampled_from([0.0, 0.01]),
+    st.booleans(),
+    st.integers(0, 2**31 - 1),
+)
+def test_slave_collision_rows_in_floats_are_the_array_rows(offset, points, shaft_point, moving, seed) -> None:
+    """`SlaveCollision.write` (plain floats) against `reference_write` (numpy), at random
+    configurations, other slaves' points and motions, on the tip and on a shaft point."""
+    rng = np.random.default_rng(seed)
+    state = CycleState(MODEL, TIP)
+    state.update(ARM_HOME + np.array(offset))
+    others = state.tip_position + rng.uniform(-0.02, 0.02, (points, 3))
+    motions = rng.uniform(-1e-4, 1e-4, (points, 3)) if moving else np.zeros((points, 3))
+    collision = SlaveCollision("other", others, motions, 0.005, shaft_point=shaft_point)
+    found, expected = np.zeros((points, 6)), np.zeros((points, 6))
+    found_bound, expected_bound = np.zeros(points), np.zeros(points)
+    assert collision.write(state, found, found_bound) == collision.reference_write(
+        state, expected, expected_bound
+    )
+    np.testing.assert_allclose(found, expected, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(found_bound, expected_bound, rtol=0, atol=1e-15)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([1e-5, 2e-4, 1e-3]))
+def test_curve_nearest_segment_among_candidates_is_the_global_one(seed, step) -> None:
+    """`MoveAlongCurve.nearest_segment` (among candidates near the anchor) is the reference's
+    search of every segment, along a random walk of the tip about a wavy curve that comes back
+    near itself (equal distances at the vertices included), with jumps and a non-finite tip."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, 300)
+    curve = np.stack((0.05 * t, 0.004 * np.sin(40 * t), 0.002 * np.cos(25 * t)), axis=1)
+    wire = MoveAlongCurve("wire", curve)
+    tip = curve[rng.integers(len(curve))] + rng.uniform(-0.003, 0.003, 3)
+    for tick in range(400):
+        if tick % 97 == 96:
+            tip = curve[rng.integers(len(curve))] + rng.uniform(-0.003, 0.003, 3)  # a jump
+        tip = tip + rng.normal(0.0, step, 3)
+        if tick % 50 == 0:
+            tip = curve[rng.integers(len(curve))].copy()  # on a vertex: two segments as near
+        assert wire.nearest_segment(tip) == wire.nearest_segment_reference(tip)
+    nan_tip = np.full(3, np.nan)
+    assert wire.nearest_segment(nan_tip) == wire.nearest_segment_reference(nan_tip)
+    assert wire.nearest_segment(tip) == wire.nearest_segment_reference(tip)

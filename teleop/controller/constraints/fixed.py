@@ -4,6 +4,7 @@ the curve and the shaft planes have a `FixedForm` (constant rows, h = h0 - K p_t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -167,9 +168,29 @@ class MoveAlongLine(FixedRows):
         self._fix(*rows, _band_labels(self.name, "uv"))
 
 
+def _squared_distances(
+    tip: np.ndarray, starts: np.ndarray, segments: np.ndarray, squared_lengths: np.ndarray
+) -> np.ndarray:
+    """The squared distance (m^2) from `tip` to each segment start + [0, 1] segment, (k,). The
+    same floating-point operations on every row, so a subset of rows gives the same values."""
+    t = np.clip(np.einsum("ij,ij->i", tip - starts, segments) / squared_lengths, 0, 1)
+    offset = starts + t[:, None] * segments - tip
+    return np.einsum("ij,ij->i", offset, offset)
+
+
 class MoveAlongCurve(Constraint):
     """Slide 62: a polyline curve (N, 3), linearized each cycle as the line along the segment
-    nearest the tip."""
+    nearest the tip.
+
+    The nearest segment is searched among candidates, not all N segments: those within
+    2 SEARCH_RADIUS (+ a margin for rounding) of the nearest, chosen where the tip was
+    (`_anchor`). While the tip stays within SEARCH_RADIUS of that point, every other segment
+    is farther than the candidate nearest at the anchor (distances are 1-Lipschitz in the
+    tip), so the candidates' argmin is the global one, the first of equals included
+    (`nearest_segment_reference`); beyond it, all N are searched again."""
+
+    SEARCH_RADIUS = 0.0005  # m
+    _MARGIN = 1e-9  # m: far above the rounding of the distances
 
     def __init__(
         self, name: str, curve: np.ndarray, tolerance: float = 1e-6, soft: Softness | None = None
@@ -180,9 +201,10 @@ class MoveAlongCurve(Constraint):
         segments = curve[1:] - curve[:-1]
         starts = curve[:-1]
         self._lines = [MoveAlongLine(name, s, d, tolerance) for s, d in zip(starts, segments, strict=True)]
-        self._starts = curve[:-1]
-        self._squared_lengths = np.einsum("ij,ij->i", segments, segments)
-        self._segments = segments
+        self._all = (starts, segments, np.einsum("ij,ij->i", segments, segments))
+        self._anchor = (math.inf, math.inf, math.inf)  # none yet: search all at the first cycle
+        self._candidates: tuple[np.ndarray, ...] = self._all
+        self._candidate_index: list[int] = []
 
     def labels(self) -> tuple[str, ...]:
         return self._lines[0].labels()
@@ -190,12 +212,29 @@ class MoveAlongCurve(Constraint):
     def path(self) -> np.ndarray:
         return np.asarray(self.curve, dtype=float)
 
+    def nearest_segment_reference(self, tip: np.ndarray) -> int:
+        """The segment nearest `tip` (the first of equals), among all of them."""
+        return int(np.argmin(_squared_distances(tip, *self._all)))
+
+    def nearest_segment(self, tip: np.ndarray) -> int:
+        """`nearest_segment_reference`, among the candidates while the tip is near the anchor."""
+        x, y, z = tip.tolist()
+        ax, ay, az = self._anchor
+        if (x - ax) ** 2 + (y - ay) ** 2 + (z - az) ** 2 <= self.SEARCH_RADIUS**2:  # False for nan
+            return self._candidate_index[int(np.argmin(_squared_distances(tip, *self._candidates)))]
+        squared = _squared_distances(tip, *self._all)
+        nearest = int(np.argmin(squared))
+        distances = np.sqrt(squared)
+        reach = distances[nearest] + 2.0 * self.SEARCH_RADIUS + self._MARGIN
+        if math.isfinite(reach):  # a non-finite tip searches all again next cycle
+            index = np.flatnonzero(distances <= reach)
+            self._candidates = tuple(part[index] for part in self._all)
+            self._candidate_index = index.tolist()
+            self._anchor = (x, y, z)
+        return nearest
+
     def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
-        starts, tip = self._starts, state.tip_position
-        t = np.clip(np.einsum("ij,ij->i", tip - starts, self._segments) / self._squared_lengths, 0, 1)
-        nearest = starts + t[:, None] * self._segments
-        i = int(np.argmin(np.einsum("ij,ij->i", nearest - tip, nearest - tip)))
-        return self._lines[i].write(state, coefficients, bound)
+        return self._lines[self.nearest_segment(state.tip_position)].write(state, coefficients, bound)
 
 
 @dataclass(frozen=True)

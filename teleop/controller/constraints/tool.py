@@ -4,6 +4,8 @@ cycle (`write`); the rows are normalized (see `constraints.base`)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from core.so3 import perpendicular_rows, skew
@@ -51,8 +53,7 @@ class RemoteCenterOfMotion(Constraint):
         # J_v dq - a dtheta x axis: along u by u^T J_v dq - a v^T J_w dq, along v by
         # v^T J_v dq + a u^T J_w dq. Four (4, 6) coefficient rows in floats, each of norm
         # sqrt(1 + a^2) before the scaling.
-        ax, ay, az = state.tip_rotation[:, 2].tolist()
-        px, py, pz = state.tip_position.tolist()
+        (_, _, ax, px), (_, _, ay, py), (_, _, az, pz) = state.tip_pose[:3].tolist()  # [R | p]
         ox, oy, oz = self._port
         a = min(max((px - ox) * ax + (py - oy) * ay + (pz - oz) * az, 0.0), self.shaft_length)
         (ux, uy, uz), (vx, vy, vz) = perpendicular_rows(ax, ay, az)
@@ -93,7 +94,9 @@ class SlaveCollision(Constraint):
         self._moving = bool(self.other_motions.any())
         k = len(self.other_points)
         self._labels = tuple(f"{name}[{i}]" for i in range(k))
-        # Scratch buffers for `write`, reused every cycle.
+        # (point, motion) per row as floats, for `write`.
+        self._others = list(zip(self.other_points.tolist(), self.other_motions.tolist(), strict=True))
+        # Scratch buffers for `reference_write`, reused every cycle.
         self._separation = np.zeros((k, 3))
         self._squares = np.zeros((k, 3))
         self._distance = np.zeros((k, 1))
@@ -104,6 +107,34 @@ class SlaveCollision(Constraint):
         return self._labels
 
     def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        """The rows in plain floats: a few points each cycle, where numpy's cost per call would
+        be most of the work. `reference_write` is the same in arrays (tested to agree)."""
+        (_, _, ax, px), (_, _, ay, py), (_, _, az, pz) = state.tip_pose[:3].tolist()  # [R | p]
+        d, safe, moving = self.shaft_point, self.safe_distance, self._moving
+        if d:
+            px, py, pz = px - d * ax, py - d * ay, pz - d * az
+        rows, bounds = [], []
+        for (ox, oy, oz), (mx, my, mz) in self._others:
+            ux, uy, uz = px - ox, py - oy, pz - oz
+            distance = math.sqrt(ux * ux + uy * uy + uz * uz)
+            ux, uy, uz = ux / distance, uy / distance, uz / distance
+            b = safe - distance
+            if moving:
+                b += mx * ux + my * uy + mz * uz
+            if d:  # [u, d (u x axis)] (`shaft_coefficients`), normalized
+                cx, cy, cz = d * (uy * az - uz * ay), d * (uz * ax - ux * az), d * (ux * ay - uy * ax)
+                norm = math.sqrt(ux * ux + uy * uy + uz * uz + cx * cx + cy * cy + cz * cz)
+                rows += (ux / norm, uy / norm, uz / norm, cx / norm, cy / norm, cz / norm)
+                b /= norm
+            else:
+                rows += (ux, uy, uz, 0.0, 0.0, 0.0)
+            bounds.append(b)
+        coefficients.reshape(-1)[:] = rows
+        bound[:] = bounds
+        return len(bounds)
+
+    def reference_write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        """`write` in numpy: the readable form of the rows."""
         if self.shaft_point:
             axis = state.tool_axis
             d_hat = self._separation
