@@ -7,7 +7,7 @@ What makes the cycle cheap (about 1 us per numpy call on a small array, so calls
 - every constraint row is coefficients C (6 per row, on the tip twist) times the tip Jacobian:
   constraints write C and h, and one product C @ J_tip gives all rows;
 - fixed rows (`Constraint.fixed()`: world half-spaces, polyhedra, point/line/plane fixtures) have
-  constant C, written once here, and h = h0 - K p_tip for all of them in one product;
+  constant C, written once here, and h / dt = (h0 - K p_tip) / dt for all of them in one product;
 - rows stay in the two-sided form h / dt <= C J q_dot (+ slack) <= inf that daqp takes, so
   nothing is negated; slack columns are +1 (rows are normalized) and the slack block of the
   Hessian and the slack bounds are constant;
@@ -102,15 +102,18 @@ class Assembler:
         # Constraint rows: C (rows, 6) and h (rows,); A = [C J | slack], lower = [lb; h / dt].
         self.coefficients = np.zeros((rows, 6))
         self.bound = np.zeros(rows)
-        self._row_view, self._lower_rows = self.qp.A[:, :n], self.qp.lower[self.qp.size :]
+        self._row_view = self.qp.A[:, :n]
         if fixed_count:
+            # h / dt = [-K, h0] [p_tip; 1] / dt: the fixed rows' lower bounds in one product
+            # with the tip pose's last column.
             forms = [c.fixed() for c in constraints[:fixed_count]]
             self.coefficients[:fixed_rows] = np.vstack([f.coefficients for f in forms])
-            self._fixed_offsets = np.concatenate([f.offsets for f in forms])
-            self._fixed_gain = np.vstack([f.gain for f in forms])
-        self._fixed_bound = self.bound[:fixed_rows]
-        self._fixed_product = np.zeros(fixed_rows)
-        self._has_fixed = bool(fixed_count)
+            offsets_column = np.concatenate([f.offsets for f in forms])[:, None]
+            self._fixed_affine = np.hstack((-np.vstack([f.gain for f in forms]), offsets_column)) / dt
+        self._fixed_lower = self.qp.lower[self.qp.size : self.qp.size + fixed_rows]
+        self._dynamic_bound = self.bound[fixed_rows:]
+        self._dynamic_lower = self.qp.lower[self.qp.size + fixed_rows :]
+        self._has_fixed, self._has_dynamic = bool(fixed_count), rows > fixed_rows
         self._dynamic = [
             (c, self.coefficients[offsets[i] : offsets[i + 1]], self.bound[offsets[i] : offsets[i + 1]])
             for i, c in enumerate(constraints)
@@ -168,8 +171,7 @@ class Assembler:
 
     def _constraint_rows(self, state: CycleState) -> None:
         if self._has_fixed:
-            np.matmul(self._fixed_gain, state.tip_position, out=self._fixed_product)
-            np.subtract(self._fixed_offsets, self._fixed_product, out=self._fixed_bound)
+            np.matmul(self._fixed_affine, state.tip_pose[:, 3], out=self._fixed_lower)
         for constraint, coefficients, bound in self._dynamic:
             k = constraint.write(state, coefficients, bound)
             if constraint.variable_rows:
@@ -181,7 +183,8 @@ class Assembler:
                 self.row_labels[a:b] = [*labels, *[None] * (b - a - len(labels))]
         if self.rows:
             np.matmul(self.coefficients, state.jacobian, out=self._row_view)
-            np.multiply(self.bound, self._inverse_dt, out=self._lower_rows)
+        if self._has_dynamic:
+            np.multiply(self._dynamic_bound, self._inverse_dt, out=self._dynamic_lower)
 
     def _objective(self, state: CycleState, targets: Targets) -> None:
         jacobian, gradient, multiply, matmul = state.jacobian, self._gradient, np.multiply, np.matmul

@@ -211,10 +211,14 @@ class ConstrainedController:
     def _solution(
         self, qp: QpBuffers, x: np.ndarray, active: np.ndarray, status: SolveStatus, solve_us: float
     ) -> ControlSolution:
-        assembler, dt = self._assembler, self.dt
-        q_dot = x[: qp.n]
+        assembler, n = self._assembler, qp.n
+        scaled = x * self.dt  # [dq; slack (m)] in one product
+        if qp.slack_rows:
+            q_dot, dq, slack = x[:n], scaled[:n], scaled[n:]
+        else:
+            q_dot, dq, slack = x, scaled, _NO_SLACK_VALUES
         return ControlSolution(
-            q_dot * dt,
+            dq,
             q_dot,
             status,
             assembler.build_us,
@@ -222,7 +226,7 @@ class ConstrainedController:
             assembler.labels(),
             active,
             assembler.slack_labels(qp),
-            x[qp.n :] * dt if qp.slack_rows else _NO_SLACK_VALUES,
+            slack,
         )
 
     def problem(self) -> ControlProblem:

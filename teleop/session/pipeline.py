@@ -234,5 +234,9 @@ class RobotPipeline(Pipeline):
     def set_target(self, twist: Sequence[float]) -> None:
         """The controller's tip target: the twist (6 values, m/s and rad/s) over one controller
         period."""
-        np.multiply(twist, self.session.control_dt, out=self.target_tip)
-        self.twist_values = tuple(twist)
+        # In floats: numpy would convert a tuple, and the trace row takes floats faster than
+        # numpy scalars.
+        values = twist.tolist() if isinstance(twist, np.ndarray) else twist
+        dt = self.session.control_dt
+        self.target_tip[:] = [v * dt for v in values]
+        self.twist_values = tuple(values)
