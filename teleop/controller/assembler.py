@@ -14,7 +14,9 @@ What makes the cycle cheap (about 1 us per numpy call on a small array, so calls
 - objectives declare what is constant (`Objective.precompute`): the Hessian is A^T A with
   A = [sqrt(2) W J_tip per tip-tracking objective; R, R^T R = the constant Hessians], one
   product;
-- every buffer view is made once.
+- every buffer view is made once;
+- products go through np.dot where the output buffer is contiguous: the same BLAS call as
+  np.matmul (the same bits, tests/test_reference_traces.py) at half numpy's overhead.
 
 Rows are stacked in this order: fixed constraints, then the others (rows, slack variables and
 `active` follow it). A constraint whose row count varies (anatomy boundaries) reserves
@@ -39,6 +41,12 @@ from teleop.controller.state import CycleState
 INFINITY = 1e30  # daqp's bound for "no bound"
 RELAXED_COST = 1e9  # per (row unit)^2: steeper than any configured soft layer
 RELAXED = Softness(RELAXED_COST, np.inf)
+
+
+def _product(out: np.ndarray):
+    """np.dot where it may write `out` (C-contiguous: no slack columns beside it), else
+    np.matmul (which takes any view): both the same BLAS product."""
+    return np.dot if out.flags.c_contiguous else np.matmul
 
 
 class QpBuffers:
@@ -103,6 +111,7 @@ class Assembler:
         self.coefficients = np.zeros((rows, 6))
         self.bound = np.zeros(rows)
         self._row_view = self.qp.A[:, :n]
+        self._rows_product = _product(self._row_view)
         if fixed_count:
             # h / dt = [-K, h0] [p_tip; 1] / dt: the fixed rows' lower bounds in one product
             # with the tip pose's last column.
@@ -157,6 +166,7 @@ class Assembler:
             self._tracking.append((rows, rows.T, root_weights[:, None], -root_weights / dt, np.zeros(6)))
         self._objective_rows_t = self._objective_rows.T
         self._hessian, self._gradient = self.qp.P[:n, :n], self.qp.c[:n]
+        self._hessian_product = _product(self._hessian)
         self._constant_hessian = constant
 
     def assemble(self, q: np.ndarray, targets: Targets) -> None:
@@ -171,7 +181,7 @@ class Assembler:
 
     def _constraint_rows(self, state: CycleState) -> None:
         if self._has_fixed:
-            np.matmul(self._fixed_affine, state.tip_pose[:, 3], out=self._fixed_lower)
+            np.dot(self._fixed_affine, state.tip_pose[:, 3], out=self._fixed_lower)
         for constraint, coefficients, bound in self._dynamic:
             k = constraint.write(state, coefficients, bound)
             if constraint.variable_rows:
@@ -182,22 +192,22 @@ class Assembler:
                 labels = constraint.labels()
                 self.row_labels[a:b] = [*labels, *[None] * (b - a - len(labels))]
         if self.rows:
-            np.matmul(self.coefficients, state.jacobian, out=self._row_view)
+            self._rows_product(self.coefficients, state.jacobian, out=self._row_view)
         if self._has_dynamic:
             np.multiply(self._dynamic_bound, self._inverse_dt, out=self._dynamic_lower)
 
     def _objective(self, state: CycleState, targets: Targets) -> None:
-        jacobian, gradient, multiply, matmul = state.jacobian, self._gradient, np.multiply, np.matmul
+        jacobian, gradient, multiply = state.jacobian, self._gradient, np.multiply
         if self._tracking:
             desired = targets.tip
             for index, (rows, rows_t, scale, target_scale, scaled_target) in enumerate(self._tracking):
                 multiply(jacobian, scale, out=rows)
                 multiply(desired, target_scale, out=scaled_target)
                 if index == 0:
-                    matmul(rows_t, scaled_target, out=gradient)
+                    np.dot(rows_t, scaled_target, out=gradient)
                 else:
                     gradient += rows_t @ scaled_target
-            matmul(self._objective_rows_t, self._objective_rows, out=self._hessian)
+            self._hessian_product(self._objective_rows_t, self._objective_rows, out=self._hessian)
         else:
             self._hessian[:] = self._constant_hessian
             gradient[:] = 0.0

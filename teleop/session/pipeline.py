@@ -186,7 +186,8 @@ class RobotPipeline(Pipeline):
         constraints (a band returning in a cycle, a boundary pushing the tool out) may ask
         faster than the bounded target did, and the robot's bound wins; the step is scaled, its
         direction kept."""
-        vx, vy, vz, wx, wy, wz = (self.session.controller.state.jacobian @ dq).tolist()  # at this q
+        # At this q; dot: @'s bits at less overhead.
+        vx, vy, vz, wx, wy, wz = self.session.controller.state.jacobian.dot(dq).tolist()
         linear, angular = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz
         if linear <= self._step_linear and angular <= self._step_angular:  # the usual case
             self.supervisor.step_bounded(k, False, 0.0)

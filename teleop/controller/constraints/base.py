@@ -67,7 +67,7 @@ class FixedForm:
 
     def write(self, tip_position: np.ndarray, coefficients: np.ndarray, bound: np.ndarray) -> int:
         coefficients[:] = self.coefficients
-        np.subtract(self.offsets, self.gain @ tip_position, out=bound)
+        np.subtract(self.offsets, self.gain.dot(tip_position), out=bound)  # dot: @'s bits, faster
         return len(self.offsets)
 
 
