@@ -35,6 +35,7 @@ def main() -> None:
     objectives = [pose, PostureTarget(ARM_HOME, cost=1e-3)]
     ours = ConstrainedController(model, tip, objectives, dt=DT, limit_gain=0.5)
 
+    targets = Targets()  # the pose is PoseTracking's own (set_target), as Pink's FrameTask's
     q_pink, q_ours = ARM_HOME.copy(), ARM_HOME.copy()
     pink_us, ours_us, differences = [], [], []
     for tick in range(2000):
@@ -42,7 +43,8 @@ def main() -> None:
         target.translation = start.translation + 0.01 * np.array(
             [np.sin(tick / 200), np.cos(tick / 200) - 1, 0.3 * np.sin(tick / 100)]
         )
-        frame_task.set_target(target)
+        frame_task.set_target(target)  # both targets set outside the timed step
+        pose.set_target(target)
 
         begin = time.perf_counter()
         configuration = pink.Configuration(model, data, q_pink)
@@ -52,7 +54,7 @@ def main() -> None:
         pink_us.append((time.perf_counter() - begin) * 1e6)
 
         begin = time.perf_counter()
-        solution = ours.step(q_ours, Targets(pose=target))
+        solution = ours.step(q_ours, targets)
         ours_us.append((time.perf_counter() - begin) * 1e6)
 
         # Same state for both, so the solutions are comparable step by step.

@@ -212,12 +212,12 @@ class Assembler:
             self._hessian[:] = self._constant_hessian
             gradient[:] = 0.0
         for objective, scaled_t in self._moving:
-            gradient += scaled_t @ objective.term(state, targets).target
+            gradient += scaled_t.dot(objective.term(state, targets).target)
         for objective in self._generic:
             term = objective.term(state, targets)
             weighted_t = term.matrix.T * (term.weights * term.weights)
-            self._hessian += 2.0 * (weighted_t @ term.matrix)
-            gradient -= (2.0 / self.dt) * (weighted_t @ term.target)
+            self._hessian += 2.0 * weighted_t.dot(term.matrix)
+            gradient -= (2.0 / self.dt) * weighted_t.dot(term.target)
 
     def relax(self) -> None:
         """The relaxed problem of this cycle into `relaxed`: the same rows, objective and

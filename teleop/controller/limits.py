@@ -15,12 +15,10 @@ the position bound is absent and only the velocity limit applies.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 import pinocchio as pin
-
-
-def _within(low: float, value: float, high: float) -> bool:
-    return low <= value <= high
 
 
 def tangent_limits(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -72,7 +70,11 @@ class JointBounds:
         operations, and no write at all while they stay so."""
         if self._q_index is not None:
             q = q[self._q_index]
-        if all(map(_within, self._interior_low, q.tolist(), self._interior_high)):
+        values = q.tolist()
+        # operator.le, not a Python function per joint: C calls only (nan is not within).
+        if all(map(operator.le, self._interior_low, values)) and all(
+            map(operator.le, values, self._interior_high)
+        ):
             if not self._at_speed_limits:
                 self.out[:] = self._speed_bounds
                 self._at_speed_limits = True

@@ -41,6 +41,14 @@ def _identity(n: int) -> np.ndarray:
     return identity
 
 
+@cache
+def _constant(n: int, value: float) -> np.ndarray:
+    """np.full(n, value), shared and read-only: constant weights returned every cycle."""
+    weights = np.full(n, value)
+    weights.flags.writeable = False
+    return weights
+
+
 def _no_motion() -> np.ndarray:
     return np.zeros(6)
 
@@ -191,6 +199,7 @@ class PoseTracking(Objective):
         self.target = target
         self.position_cost, self.orientation_cost, self.gain = position_cost, orientation_cost, gain
         self._costs = np.array([position_cost] * 3 + [orientation_cost] * 3)
+        self._to_body = np.zeros((6, 6))  # diag(R^T, R^T): world-aligned -> body twists
 
     def set_target(self, target: pin.SE3) -> None:
         self.target = target
@@ -199,8 +208,12 @@ class PoseTracking(Objective):
         target = self.target if targets.pose is None else targets.pose
         tip = state.data.oMf[state.tip_frame]
         error = pin.log6(tip.actInv(target)).vector
-        matrix = -pin.Jlog6(target.actInv(tip)) @ state.body_jacobian
-        return Term(matrix, -self.gain * error, self._costs)
+        # J_body = diag(R^T, R^T) J (`CycleState.body_jacobian`) folded into Jlog6's product;
+        # the term is returned as (-A, -b), the same ||W (A dq - b)|| without two negations.
+        to_body, rotation_t = self._to_body, tip.rotation.T
+        to_body[:3, :3] = to_body[3:, 3:] = rotation_t
+        matrix = pin.Jlog6(target.actInv(tip)).dot(to_body).dot(state.jacobian)
+        return Term(matrix, self.gain * error, self._costs)
 
 
 @dataclass(frozen=True)
@@ -216,8 +229,7 @@ class PostureTarget(Objective):
     def term(self, state: CycleState, targets: Targets) -> Term:
         target = self.target if targets.posture is None else targets.posture
         error = pin.difference(state.model, state.q, target)
-        n = state.model.nv
-        return Term(_identity(n), self.gain * error, np.full(n, self.cost))
+        return Term(_identity(len(error)), self.gain * error, _constant(len(error), self.cost))
 
     def precompute(self, nv: int) -> ConstantHessian:
         return ConstantHessian(_identity(nv), np.full(nv, self.cost), moving_target=True)
