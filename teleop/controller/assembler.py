@@ -7,14 +7,16 @@ What makes the cycle cheap (about 1 us per numpy call on a small array, so calls
 - every constraint row is coefficients C (6 per row, on the tip twist) times the tip Jacobian:
   constraints write C and h, and one product C @ J_tip gives all rows;
 - fixed rows (`Constraint.fixed()`: world half-spaces, polyhedra, point/line/plane fixtures) have
-  constant C, written once here, and h = h0 - K p_tip for all of them in one product;
+  constant C, written once here, and h / dt = (h0 - K p_tip) / dt for all of them in one product;
 - rows stay in the two-sided form h / dt <= C J q_dot (+ slack) <= inf that daqp takes, so
   nothing is negated; slack columns are +1 (rows are normalized) and the slack block of the
   Hessian and the slack bounds are constant;
 - objectives declare what is constant (`Objective.precompute`): the Hessian is A^T A with
   A = [sqrt(2) W J_tip per tip-tracking objective; R, R^T R = the constant Hessians], one
   product;
-- every buffer view is made once.
+- every buffer view is made once;
+- products go through np.dot where the output buffer is contiguous: the same BLAS call as
+  np.matmul (the same bits, tests/test_reference_traces.py) at half numpy's overhead.
 
 Rows are stacked in this order: fixed constraints, then the others (rows, slack variables and
 `active` follow it). A constraint whose row count varies (anatomy boundaries) reserves
@@ -39,6 +41,12 @@ from teleop.controller.state import CycleState
 INFINITY = 1e30  # daqp's bound for "no bound"
 RELAXED_COST = 1e9  # per (row unit)^2: steeper than any configured soft layer
 RELAXED = Softness(RELAXED_COST, np.inf)
+
+
+def _product(out: np.ndarray):
+    """np.dot where it may write `out` (C-contiguous: no slack columns beside it), else
+    np.matmul (which takes any view): both the same BLAS product."""
+    return np.dot if out.flags.c_contiguous else np.matmul
 
 
 class QpBuffers:
@@ -102,15 +110,19 @@ class Assembler:
         # Constraint rows: C (rows, 6) and h (rows,); A = [C J | slack], lower = [lb; h / dt].
         self.coefficients = np.zeros((rows, 6))
         self.bound = np.zeros(rows)
-        self._row_view, self._lower_rows = self.qp.A[:, :n], self.qp.lower[self.qp.size :]
+        self._row_view = self.qp.A[:, :n]
+        self._rows_product = _product(self._row_view)
         if fixed_count:
+            # h / dt = [-K, h0] [p_tip; 1] / dt: the fixed rows' lower bounds in one product
+            # with the tip pose's last column.
             forms = [c.fixed() for c in constraints[:fixed_count]]
             self.coefficients[:fixed_rows] = np.vstack([f.coefficients for f in forms])
-            self._fixed_offsets = np.concatenate([f.offsets for f in forms])
-            self._fixed_gain = np.vstack([f.gain for f in forms])
-        self._fixed_bound = self.bound[:fixed_rows]
-        self._fixed_product = np.zeros(fixed_rows)
-        self._has_fixed = bool(fixed_count)
+            offsets_column = np.concatenate([f.offsets for f in forms])[:, None]
+            self._fixed_affine = np.hstack((-np.vstack([f.gain for f in forms]), offsets_column)) / dt
+        self._fixed_lower = self.qp.lower[self.qp.size : self.qp.size + fixed_rows]
+        self._dynamic_bound = self.bound[fixed_rows:]
+        self._dynamic_lower = self.qp.lower[self.qp.size + fixed_rows :]
+        self._has_fixed, self._has_dynamic = bool(fixed_count), rows > fixed_rows
         self._dynamic = [
             (c, self.coefficients[offsets[i] : offsets[i + 1]], self.bound[offsets[i] : offsets[i + 1]])
             for i, c in enumerate(constraints)
@@ -154,6 +166,7 @@ class Assembler:
             self._tracking.append((rows, rows.T, root_weights[:, None], -root_weights / dt, np.zeros(6)))
         self._objective_rows_t = self._objective_rows.T
         self._hessian, self._gradient = self.qp.P[:n, :n], self.qp.c[:n]
+        self._hessian_product = _product(self._hessian)
         self._constant_hessian = constant
 
     def assemble(self, q: np.ndarray, targets: Targets) -> None:
@@ -168,8 +181,7 @@ class Assembler:
 
     def _constraint_rows(self, state: CycleState) -> None:
         if self._has_fixed:
-            np.matmul(self._fixed_gain, state.tip_position, out=self._fixed_product)
-            np.subtract(self._fixed_offsets, self._fixed_product, out=self._fixed_bound)
+            np.dot(self._fixed_affine, state.tip_pose[:, 3], out=self._fixed_lower)
         for constraint, coefficients, bound in self._dynamic:
             k = constraint.write(state, coefficients, bound)
             if constraint.variable_rows:
@@ -180,31 +192,32 @@ class Assembler:
                 labels = constraint.labels()
                 self.row_labels[a:b] = [*labels, *[None] * (b - a - len(labels))]
         if self.rows:
-            np.matmul(self.coefficients, state.jacobian, out=self._row_view)
-            np.multiply(self.bound, self._inverse_dt, out=self._lower_rows)
+            self._rows_product(self.coefficients, state.jacobian, out=self._row_view)
+        if self._has_dynamic:
+            np.multiply(self._dynamic_bound, self._inverse_dt, out=self._dynamic_lower)
 
     def _objective(self, state: CycleState, targets: Targets) -> None:
-        jacobian, gradient, multiply, matmul = state.jacobian, self._gradient, np.multiply, np.matmul
+        jacobian, gradient, multiply = state.jacobian, self._gradient, np.multiply
         if self._tracking:
             desired = targets.tip
             for index, (rows, rows_t, scale, target_scale, scaled_target) in enumerate(self._tracking):
                 multiply(jacobian, scale, out=rows)
                 multiply(desired, target_scale, out=scaled_target)
                 if index == 0:
-                    matmul(rows_t, scaled_target, out=gradient)
+                    np.dot(rows_t, scaled_target, out=gradient)
                 else:
                     gradient += rows_t @ scaled_target
-            matmul(self._objective_rows_t, self._objective_rows, out=self._hessian)
+            self._hessian_product(self._objective_rows_t, self._objective_rows, out=self._hessian)
         else:
             self._hessian[:] = self._constant_hessian
             gradient[:] = 0.0
         for objective, scaled_t in self._moving:
-            gradient += scaled_t @ objective.term(state, targets).target
+            gradient += scaled_t.dot(objective.term(state, targets).target)
         for objective in self._generic:
             term = objective.term(state, targets)
             weighted_t = term.matrix.T * (term.weights * term.weights)
-            self._hessian += 2.0 * (weighted_t @ term.matrix)
-            gradient -= (2.0 / self.dt) * (weighted_t @ term.target)
+            self._hessian += 2.0 * weighted_t.dot(term.matrix)
+            gradient -= (2.0 / self.dt) * weighted_t.dot(term.target)
 
     def relax(self) -> None:
         """The relaxed problem of this cycle into `relaxed`: the same rows, objective and

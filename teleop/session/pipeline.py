@@ -186,7 +186,8 @@ class RobotPipeline(Pipeline):
         constraints (a band returning in a cycle, a boundary pushing the tool out) may ask
         faster than the bounded target did, and the robot's bound wins; the step is scaled, its
         direction kept."""
-        vx, vy, vz, wx, wy, wz = (self.session.controller.state.jacobian @ dq).tolist()  # at this q
+        # At this q; dot: @'s bits at less overhead.
+        vx, vy, vz, wx, wy, wz = self.session.controller.state.jacobian.dot(dq).tolist()
         linear, angular = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz
         if linear <= self._step_linear and angular <= self._step_angular:  # the usual case
             self.supervisor.step_bounded(k, False, 0.0)
@@ -234,5 +235,9 @@ class RobotPipeline(Pipeline):
     def set_target(self, twist: Sequence[float]) -> None:
         """The controller's tip target: the twist (6 values, m/s and rad/s) over one controller
         period."""
-        np.multiply(twist, self.session.control_dt, out=self.target_tip)
-        self.twist_values = tuple(twist)
+        # In floats: numpy would convert a tuple, and the trace row takes floats faster than
+        # numpy scalars.
+        values = twist.tolist() if isinstance(twist, np.ndarray) else twist
+        dt = self.session.control_dt
+        self.target_tip[:] = [v * dt for v in values]
+        self.twist_values = tuple(values)
