@@ -1,4 +1,7 @@
-"""Per-tick cost of each mode's full pipeline (filter + scaling + limiting); one JSON line."""
+"""Per-tick cost of each mode's full pipeline (filter + scaling + limiting), and of the
+teleoperation master's tick (device dynamics, tip estimate -> feedback -> passivity -> safety ->
+device, no fixtures); one JSON line. Each figure is the fastest of its rounds: on a shared
+machine the others are the same work slowed by its neighbours."""
 
 from __future__ import annotations
 
@@ -7,6 +10,15 @@ import time
 
 import numpy as np
 
+from compliance import FixtureSet
+from haptics import (
+    MasterLoop,
+    PassivityController,
+    PassivityParams,
+    SafetyLayer,
+    SimulatedMaster,
+    device_spec,
+)
 from scaling import (
     AdmittanceParams,
     CooperativeScaler,
@@ -25,7 +37,7 @@ def per_tick_us(step, ticks: int = 50_000, rounds: int = 5) -> float:
         for tick in range(ticks):
             step(tick)
         samples.append((time.perf_counter() - start) / ticks * 1e6)
-    return float(np.median(samples))
+    return min(samples)
 
 
 def main() -> None:
@@ -54,10 +66,33 @@ def main() -> None:
         teleop.command(intent)
 
     teleop_us = per_tick_us(teleop_tick)
+    master_us = per_tick_us(_master_tick(readings, filter_params, limit, spring_speed))
+    figures = {
+        "cooperative_tick_us": cooperative_us,
+        "teleop_tick_us": teleop_us,
+        "master_tick_us": master_us,
+    }
+    print(json.dumps({name: round(value, 2) for name, value in figures.items()}))
 
-    print(
-        json.dumps({"cooperative_tick_us": round(cooperative_us, 2), "teleop_tick_us": round(teleop_us, 2)})
-    )
+
+def _master_tick(readings: np.ndarray, filter_params: FilterParams, limit: LimitParams, spring_speed: float):
+    """A teleoperated session's master side at 1 kHz: the hand on the Touch, its dynamics, the
+    tip reading into the filters and the master loop's cycle."""
+    touch = device_spec("Touch")
+    device = SimulatedMaster(touch)
+    device.enable()
+    passivity = PassivityController(PassivityParams(), touch.max_damping, 0.001)
+    loop = MasterLoop(device, FixtureSet([]), SafetyLayer(touch), passivity=passivity)
+    scaler = TeleopScaler(FeedbackParams(gamma=100.0), filter_params, limit, spring_speed=spring_speed)
+    hand = np.array([0.05, -0.02, 0.1, 0.0, 0.0, 0.0])
+    master_R_slave = np.eye(3)
+
+    def tick(k: int) -> None:
+        device.step(hand)
+        scaler.observe(readings[k])
+        loop.step(k, scaler.feedback_force(master_R_slave), True)
+
+    return tick
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ re-armed."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -67,19 +68,22 @@ class MasterLoop:
         self.fixture_wrench = self.fixtures.evaluate(position, rotation, velocity, angular_velocity)
         present = self.device.buttons().operator_present
         feedback = feedback_force if present else np.zeros(3)
-        finite = bool(np.isfinite(feedback).all())
+        fx, fy, fz = np.asarray(feedback, dtype=float).tolist()
+        finite = math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)
         if self.passivity is not None:
             x, y, z = position.tolist()
             self.passivity.observe(x, y, z)
             # A non-finite force never reaches the observer (it would stay NaN for good): the
             # channel renders nothing this cycle, and the safety layer reports the command.
-            channel = feedback.tolist() if finite else (0.0, 0.0, 0.0)
-            damped = np.array(self.passivity.control(*channel, *velocity.tolist()))
-            feedback = damped if finite else feedback
+            channel = (fx, fy, fz) if finite else (0.0, 0.0, 0.0)
+            damped = self.passivity.control(*channel, *velocity.tolist())
+            if finite:
+                feedback = np.array(damped)
+                fx, fy, fz = damped
         self.feedback_force = feedback
-        if present:
-            command = self.fixture_wrench.copy()
-            command[:3] += feedback
+        if present:  # the fixtures' wrench plus the channel's force, in floats
+            wx, wy, wz, tx, ty, tz = self.fixture_wrench.tolist()
+            command = np.array((wx + fx, wy + fy, wz + fz, tx, ty, tz))
         else:
             command = np.zeros(6)
         self.command_before_safety = command

@@ -7,6 +7,7 @@ its cycles counted; the start-up gate that stays closed past `startup_timeout` i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +41,21 @@ class SafetyParams:
         check_bounds(self, "safety", (*positive, "startup_cycles", "watchdog_cycles", "brake_damping_share"))
 
 
+_ZERO6 = (0.0,) * 6
+
+
+def _norm3(values: list[float]) -> float:
+    """The norm of the force part of a wrench; numpy's 3-norm, the same bits."""
+    x, y, z = values[0], values[1], values[2]
+    return math.sqrt(x * x + y * y + z * z)
+
+
+def _scale3(values: list[float], factor: float) -> None:
+    values[0] *= factor
+    values[1] *= factor
+    values[2] *= factor
+
+
 _KINDS = {
     "non_finite_master_command": "the master renders zero force",
     "startup_gate": "no force is rendered until the command stays below the start-up force",
@@ -71,7 +87,7 @@ class SafetyLayer:
         self._ready_tick: int | None = None
         self._ramped = False
         self._stale = 0
-        self._previous = np.zeros(6)
+        self._previous = [0.0] * 6  # the last cycle's wrench
         self.share = 0.0  # of the last command, rendered (`_rendered_share`)
 
     @property
@@ -88,75 +104,82 @@ class SafetyLayer:
     def apply(
         self, tick: int, command: np.ndarray, fresh: bool, velocity: np.ndarray, brake: bool = False
     ) -> np.ndarray:
-        """The wrench to send to the device for this cycle; `brake` asks for damping only."""
+        """The wrench to send to the device for this cycle; `brake` asks for damping only. In
+        floats (numpy's per-call cost was most of a 6-vector's stages); the norms are
+        sqrt(x^2 + y^2 + z^2), summed in numpy's order (tests compare the two bit for bit)."""
         params = self.params
-        wrench = np.asarray(command, dtype=float).copy()
-        finite = bool(np.isfinite(wrench).all())
+        asked = np.asarray(command, dtype=float).tolist()
+        finite = all(map(math.isfinite, asked))
         self._non_finite.update(tick, not finite)
-        if not finite:
-            wrench[:] = 0.0
+        wrench = asked[:] if finite else [0.0] * 6
         self._start_up(tick, wrench)
 
-        norm = float(np.linalg.norm(wrench[:3]))
+        norm = _norm3(wrench)
         saturated = norm > self.spec.max_force
         if saturated:
-            wrench[:3] *= self.spec.max_force / norm
+            _scale3(wrench, self.spec.max_force / norm)
         self._saturation.update(tick, saturated, norm)
 
         self._stale = 0 if fresh else self._stale + 1
         starved = self._stale > params.watchdog_cycles
         if starved:
-            wrench[:] = 0.0
+            wrench[:] = _ZERO6
         self._watchdog.update(tick, starved, float(self._stale))
 
         # The brake is the device's own damping (Force Dimension's BRAKE mode shorts the
         # motors): it needs no command, so a stale one does not silence it.
-        speed = float(np.linalg.norm(velocity))
+        vx, vy, vz = np.asarray(velocity, dtype=float).tolist()
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
         braking = speed > params.brake_velocity
         if braking or brake:
-            wrench[:3] = (
-                -params.brake_damping_share * self.spec.max_damping * np.asarray(velocity, dtype=float)
-            )
-            wrench[3:] = 0.0
+            damping = -params.brake_damping_share * self.spec.max_damping
+            wrench[:] = (damping * vx, damping * vy, damping * vz, 0.0, 0.0, 0.0)
         self._brake.update(tick, braking, speed)
 
-        change = wrench[:3] - self._previous[:3]
-        step = float(np.linalg.norm(change))
-        limited = step > params.max_force_step
+        self._limit_impulse(tick, wrench)
+        self._previous = wrench
+        rendering = finite and not (starved or braking or brake)
+        self.share = self._rendered_share(asked, wrench, rendering)
+        return np.array(wrench)
+
+    def _limit_impulse(self, tick: int, wrench: list[float]) -> None:
+        """The force-impulse limit (in place): the force moves at most max_force_step from the
+        last cycle's."""
+        (px, py, pz), limit = self._previous[:3], self.params.max_force_step
+        cx, cy, cz = wrench[0] - px, wrench[1] - py, wrench[2] - pz
+        step = math.sqrt(cx * cx + cy * cy + cz * cz)
+        limited = step > limit
         if limited:
-            wrench[:3] = self._previous[:3] + change * (params.max_force_step / step)
+            share = limit / step
+            wrench[:3] = (px + cx * share, py + cy * share, pz + cz * share)
         self._impulse.update(tick, limited, step)
 
-        self._previous = wrench.copy()
-        self.share = self._rendered_share(command, wrench, finite and not (starved or braking or brake))
-        return wrench
-
-    def _rendered_share(self, command: np.ndarray, wrench: np.ndarray, rendering: bool) -> float:
+    def _rendered_share(self, command: list[float], wrench: list[float], rendering: bool) -> float:
         """The share (0-1) of the commanded force the device rendered this cycle: the ramp,
         saturation and impulse limit scale it; a zeroed, stale or braked command is not it."""
         if not rendering or self._ready_tick is None:
             return 0.0
-        asked = float(np.linalg.norm(command[:3]))
-        return min(float(np.linalg.norm(wrench[:3])) / asked, 1.0) if asked > 0.0 else 1.0
+        asked = _norm3(command)
+        return min(_norm3(wrench) / asked, 1.0) if asked > 0.0 else 1.0
 
-    def _start_up(self, tick: int, wrench: np.ndarray) -> None:
+    def _start_up(self, tick: int, wrench: list[float]) -> None:
         """Stage 1: wait for a quiet command, then ramp the force in (in place)."""
         params = self.params
         if self._ready_tick is None:
             if self._first_tick is None:
                 self._first_tick = tick
-            force_norm = float(np.linalg.norm(wrench[:3]))
+            force_norm = _norm3(wrench)
             self._quiet_cycles = self._quiet_cycles + 1 if force_norm < params.startup_force else 0
             if self._quiet_cycles > params.startup_cycles:
                 self._ready_tick = tick
                 self.log.note(tick, "startup_ready", "start-up gate open: forces ramp in", force_norm)
             waited = (tick - self._first_tick) * self.dt
             self._gate.update(tick, self._ready_tick is None and waited > params.startup_timeout, force_norm)
-            wrench[:] = 0.0
+            wrench[:] = _ZERO6
             return
         share = (tick - self._ready_tick) * self.dt / params.ramp_time
         if share < 1.0:
-            wrench *= share
+            wrench[:] = [value * share for value in wrench]
         elif not self._ramped:
             self._ramped = True
             self.log.note(tick, "ramp_done", "force ramp done", share)

@@ -3,6 +3,8 @@ wrench plus the commanded wrench, inside a spherical workspace bounded by a stif
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,6 +12,9 @@ import pinocchio as pin
 
 from core.checks import bounded
 from haptics.device import Buttons, DeviceSpec, OperatingState
+
+_ZERO3 = (0.0, 0.0, 0.0)
+_ZERO6 = (0.0,) * 6
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,7 @@ class SimulatedMaster:
         self.dynamics = dynamics or MasterDynamics()
         self.dt = dt
         self.center = np.zeros(3) if center is None else np.asarray(center, dtype=float)
+        self._center = tuple(self.center.tolist())
         self.position = self.center.copy()
         self.rotation = np.eye(3)
         self.velocity = np.zeros(3)
@@ -95,6 +101,28 @@ class SimulatedMaster:
 
     def stop_force(self) -> np.ndarray:
         """The workspace end stop's force on the handle (N)."""
+        px, py, pz = self.position.tolist()
+        return np.array(self._stop_force(px, py, pz, *self.velocity.tolist()))
+
+    def _stop_force(
+        self, px: float, py: float, pz: float, vx: float, vy: float, vz: float
+    ) -> tuple[float, float, float]:
+        """`stop_force` in floats, for position p and velocity v (numpy's per-call cost is most
+        of a 3-vector's arithmetic); the same operations in the same order as the array form,
+        `stop_force_reference`, so the same bits (tests check it)."""
+        cx, cy, cz = self._center
+        ox, oy, oz = px - cx, py - cy, pz - cz
+        distance = math.sqrt(ox * ox + oy * oy + oz * oz)
+        beyond = distance - self.spec.workspace_radius
+        if beyond <= 0.0:
+            return _ZERO3
+        ux, uy, uz = ox / distance, oy / distance, oz / distance
+        d = self.dynamics
+        push = -(d.stop_stiffness * beyond + d.stop_damping * max(vx * ux + vy * uy + vz * uz, 0.0))
+        return push * ux, push * uy, push * uz
+
+    def stop_force_reference(self) -> np.ndarray:
+        """The end stop's force written with arrays, for reading (tests check the kernel)."""
         offset = self.position - self.center
         distance = float(np.linalg.norm(offset))
         beyond = distance - self.spec.workspace_radius
@@ -106,11 +134,38 @@ class SimulatedMaster:
             -(d.stop_stiffness * beyond + d.stop_damping * max(float(self.velocity @ outward), 0.0)) * outward
         )
 
-    def step(self, hand_wrench: np.ndarray) -> None:
-        """Advance one `dt` under the hand's wrench (6,) and the current command."""
+    def step(self, hand_wrench: np.ndarray | Sequence[float]) -> None:
+        """Advance one `dt` under the hand's wrench (6,) and the current command; in floats, the
+        operations of `step_reference` in its order (the same bits)."""
+        d, dt = self.dynamics, self.dt
+        hx, hy, hz, htx, hty, htz = np.asarray(hand_wrench, dtype=float).tolist()
+        enabled = self._state is OperatingState.ENABLED
+        cx, cy, cz, ctx, cty, ctz = self.command.tolist() if enabled else _ZERO6
+        px, py, pz = self.position.tolist()
+        vx, vy, vz = self.velocity.tolist()
+        wx, wy, wz = self.angular_velocity.tolist()
+        sx, sy, sz = self._stop_force(px, py, pz, vx, vy, vz)
+        b, ab = d.damping, d.angular_damping
+        gain, angular_gain = dt / d.mass, dt / d.inertia
+        vx += gain * (hx + cx + sx - b * vx)
+        vy += gain * (hy + cy + sy - b * vy)
+        vz += gain * (hz + cz + sz - b * vz)
+        wx += angular_gain * (htx + ctx - ab * wx)
+        wy += angular_gain * (hty + cty - ab * wy)
+        wz += angular_gain * (htz + ctz - ab * wz)
+        self.velocity = np.array((vx, vy, vz))
+        self.angular_velocity = np.array((wx, wy, wz))
+        self.position = np.array((px + dt * vx, py + dt * vy, pz + dt * vz))
+        # exp3(0) is the identity: a handle that does not turn keeps its rotation (a device
+        # without torques, the usual case, skips the exponential and the product).
+        if wx != 0.0 or wy != 0.0 or wz != 0.0:
+            self.rotation = pin.exp3(np.array((dt * wx, dt * wy, dt * wz))) @ self.rotation
+
+    def step_reference(self, hand_wrench: np.ndarray) -> None:
+        """`step` written with arrays, for reading (tests check the two agree)."""
         d, dt = self.dynamics, self.dt
         command = self.command if self._state is OperatingState.ENABLED else np.zeros(6)
-        force = hand_wrench[:3] + command[:3] + self.stop_force() - d.damping * self.velocity
+        force = hand_wrench[:3] + command[:3] + self.stop_force_reference() - d.damping * self.velocity
         torque = hand_wrench[3:] + command[3:] - d.angular_damping * self.angular_velocity
         self.velocity = self.velocity + dt / d.mass * force
         self.angular_velocity = self.angular_velocity + dt / d.inertia * torque

@@ -206,29 +206,36 @@ class TipForceFilter:
             self._rejections[:] = (0, 0, 0)
             self.initialised = True
             return force
+        gate, k_force, k_rate = self._gate, self._k_force, self._k_rate
+        rejections, hold_left = self._rejections, self._hold_left
         for axis in range(3):
             predicted = force[axis] + dt * rate[axis]
             value = values[axis]
             innovation = value - predicted
-            if abs(innovation) > self._gate:
-                self.outliers += 1
-                self._rejections[axis] += 1
-                if self._rejections[axis] >= self.params.max_rejections:
-                    # That many in a row is the force itself moving, not a spike: restart there.
-                    force[axis], rate[axis] = value, 0.0
-                    self._rejections[axis] = 0
-                    self.step_restarts += 1
-                else:
-                    force[axis] = predicted
-                if guarding:
-                    self._hold(axis, value)
+            if abs(innovation) > gate:
+                self._reject(axis, value, predicted)
                 continue
-            self._rejections[axis] = 0
-            force[axis] = predicted + self._k_force * innovation
-            rate[axis] += self._k_rate * innovation
-            if guarding and self._hold_left[axis]:
+            rejections[axis] = 0
+            force[axis] = predicted + k_force * innovation
+            rate[axis] += k_rate * innovation
+            if guarding and hold_left[axis]:
                 self._hold(axis, None)
         return force
+
+    def _reject(self, axis: int, value: float, predicted: float) -> None:
+        """A reading the gate rejected on `axis`: the prediction stands, or after
+        `max_rejections` in a row the state restarts at the reading."""
+        self.outliers += 1
+        self._rejections[axis] += 1
+        if self._rejections[axis] >= self.params.max_rejections:
+            # That many in a row is the force itself moving, not a spike: restart there.
+            self.force[axis], self.rate[axis] = value, 0.0
+            self._rejections[axis] = 0
+            self.step_restarts += 1
+        else:
+            self.force[axis] = predicted
+        if self._guarding:
+            self._hold(axis, value)
 
     def _hold(self, axis: int, rejected: float | None) -> None:
         """`held[axis]` after this reading; `rejected` the axis' reading if the gate rejected it.

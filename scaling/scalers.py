@@ -201,22 +201,27 @@ class CooperativeScaler:
         """The tool twist (6,) for the handle wrench (6 values, arrays or floats: the slave
         side's tuples) and the latest tip-force estimates. `hold`: the operator's intent is
         unknown (a dead handle sensor): no motion but the limit's back-off."""
+        return np.array(self.scale_values(handle_wrench, hold))
+
+    def scale_values(
+        self, handle_wrench: np.ndarray | Sequence[float], hold: bool = False
+    ) -> tuple[float, ...]:
+        """`scale` as 6 floats (the loop's form: no array to build and read back)."""
         status = self.status
-        force = self.feedback_filter.force
         if status.sensor_fault:
             status.speed_saturated = status.non_finite = False
-            return np.array(self._stage.hold())
+            return self._stage.hold()
         if hold:
-            return np.array(self._stage.command(_HOLD, self.filter.force, _ZERO3, self.filter.held))
+            return self._stage.command(_HOLD, self.filter.force, _ZERO3, self.filter.held)
         if isinstance(handle_wrench, np.ndarray):
             handle_wrench = handle_wrench.tolist()
         hx, hy, hz = handle_wrench[:3]
-        a = self.admittance
+        force, a = self.feedback_filter.force, self.admittance
         vx, vy, vz = lateral_velocity(
             hx, hy, hz, force[0], force[1], force[2], a.alpha, a.gamma, self._gamma_lateral
         )
         twist = (vx, vy, vz, 0.0, 0.0, 0.0)
-        return np.array(self._stage.command(twist, self.filter.force, (hx, hy, hz), self.filter.held))
+        return self._stage.command(twist, self.filter.force, (hx, hy, hz), self.filter.held)
 
 
 class TeleopScaler:

@@ -69,6 +69,7 @@ class TeleopMapping:
         self.state = MappingState.CLUTCHED
         self._master_start = np.zeros(3)
         self._slave_start = np.zeros(3)
+        self._starts = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # slave's, master's: floats for the loop
         self._offset = np.eye(3)
         self.desired_position = np.zeros(3)
         self.desired_rotation = np.eye(3)
@@ -89,6 +90,7 @@ class TeleopMapping:
         """Capture the start poses; from here the slave follows the master's motion."""
         self._master_start = master_position.copy()
         self._slave_start = slave_position.copy()
+        self._starts = (tuple(self._slave_start.tolist()), tuple(self._master_start.tolist()))
         self._offset = master_rotation.T @ slave_rotation  # slave = master @ offset at engage
         self.desired_position, self.desired_rotation = slave_position.copy(), slave_rotation.copy()
         self.position_error = self.orientation_error = 0.0
@@ -107,7 +109,10 @@ class TeleopMapping:
     ) -> tuple[np.ndarray, np.ndarray]:
         """The slave's desired tip pose (world); the held pose unless engaged."""
         if self.state is MappingState.ENGAGED:
-            self.desired_position = self._slave_start + self.scale * (master_position - self._master_start)
+            # p_s0 + s (p_m - p_m0) in floats: numpy's elementwise operations, in its order.
+            (mx, my, mz), s = master_position.tolist(), self.scale
+            (sx, sy, sz), (m0x, m0y, m0z) = self._starts
+            self.desired_position = np.array((sx + s * (mx - m0x), sy + s * (my - m0y), sz + s * (mz - m0z)))
             if not self.lock_rotation:
                 self.desired_rotation = master_rotation @ self._offset
         return self.desired_position, self.desired_rotation
@@ -116,11 +121,7 @@ class TeleopMapping:
         """The slave tip's position (world, m) mapped back into the master frame (m): the master
         position that would ask for it, p_m0 + (p_s - p_s0) / s, with the start poses of the last
         engage. Comparing it with the master's position shows the tracking in the hand's frame."""
-        (sx, sy, sz), (s0x, s0y, s0z), (m0x, m0y, m0z) = (
-            slave_position,
-            self._slave_start.tolist(),
-            self._master_start.tolist(),
-        )
+        (sx, sy, sz), ((s0x, s0y, s0z), (m0x, m0y, m0z)) = slave_position, self._starts
         inverse = 1.0 / self.scale
         return (m0x + (sx - s0x) * inverse, m0y + (sy - s0y) * inverse, m0z + (sz - s0z) * inverse)
 

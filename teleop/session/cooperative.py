@@ -80,7 +80,7 @@ class CooperativePipeline(RobotPipeline):
         if self.schedule.non_finite_intent:
             hx = math.nan
         # No reading of the operator's intent: the tool holds (the limit may still back it off).
-        twist = self.scaler.scale((hx, hy, hz, 0.0, 0.0, 0.0), hold=handle_dead)
+        twist = self.scaler.scale_values((hx, hy, hz, 0.0, 0.0, 0.0), hold=handle_dead)
         supervisor.sensed(k, status, slave.tip_sensor)
         supervisor.handle(k, handle_dead, self.handle_misses, slave.handle_sensor)
         supervisor.commanded(k, status)
