@@ -64,7 +64,9 @@ class MasterLoop:
             for fixture in self._kept:
                 fixture.rearm()
         for fixture, expired in self._timed:  # no cycle left: this evaluation renders nothing
-            expired.update(tick, fixture.remaining_cycles == 0)
+            silent = fixture.remaining_cycles == 0
+            if silent or expired.active:  # an update that would do nothing is skipped
+                expired.update(tick, silent)
         self.fixture_wrench = self.fixtures.evaluate(position, rotation, velocity, angular_velocity)
         present = self.device.buttons().operator_present
         feedback = feedback_force if present else np.zeros(3)

@@ -3,6 +3,8 @@ a non-finite command replaced by zero, start-up wait and force ramp, norm-preser
 saturation, watchdog, velocity brake (or a brake requested by a fault elsewhere), force-impulse
 limit. Each trigger is an episode (`core.EpisodeLog`): one event at onset, one at recovery, and
 its cycles counted; the start-up gate that stays closed past `startup_timeout` is one too.
+An episode's update with its condition off while it is not open does nothing: `apply` skips
+the call then (`condition or episode.active`), a cycle without a trigger's usual case.
 """
 
 from __future__ import annotations
@@ -110,7 +112,8 @@ class SafetyLayer:
         params = self.params
         asked = np.asarray(command, dtype=float).tolist()
         finite = all(map(math.isfinite, asked))
-        self._non_finite.update(tick, not finite)
+        if not finite or self._non_finite.active:
+            self._non_finite.update(tick, not finite)
         wrench = asked[:] if finite else [0.0] * 6
         self._start_up(tick, wrench)
 
@@ -118,13 +121,15 @@ class SafetyLayer:
         saturated = norm > self.spec.max_force
         if saturated:
             _scale3(wrench, self.spec.max_force / norm)
-        self._saturation.update(tick, saturated, norm)
+        if saturated or self._saturation.active:
+            self._saturation.update(tick, saturated, norm)
 
         self._stale = 0 if fresh else self._stale + 1
         starved = self._stale > params.watchdog_cycles
         if starved:
             wrench[:] = _ZERO6
-        self._watchdog.update(tick, starved, float(self._stale))
+        if starved or self._watchdog.active:
+            self._watchdog.update(tick, starved, float(self._stale))
 
         # The brake is the device's own damping (Force Dimension's BRAKE mode shorts the
         # motors): it needs no command, so a stale one does not silence it.
@@ -134,7 +139,8 @@ class SafetyLayer:
         if braking or brake:
             damping = -params.brake_damping_share * self.spec.max_damping
             wrench[:] = (damping * vx, damping * vy, damping * vz, 0.0, 0.0, 0.0)
-        self._brake.update(tick, braking, speed)
+        if braking or self._brake.active:
+            self._brake.update(tick, braking, speed)
 
         self._limit_impulse(tick, wrench)
         self._previous = wrench
@@ -152,7 +158,8 @@ class SafetyLayer:
         if limited:
             share = limit / step
             wrench[:3] = (px + cx * share, py + cy * share, pz + cz * share)
-        self._impulse.update(tick, limited, step)
+        if limited or self._impulse.active:
+            self._impulse.update(tick, limited, step)
 
     def _rendered_share(self, command: list[float], wrench: list[float], rendering: bool) -> float:
         """The share (0-1) of the commanded force the device rendered this cycle: the ramp,

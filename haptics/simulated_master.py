@@ -159,7 +159,8 @@ class SimulatedMaster:
         # exp3(0) is the identity: a handle that does not turn keeps its rotation (a device
         # without torques, the usual case, skips the exponential and the product).
         if wx != 0.0 or wy != 0.0 or wz != 0.0:
-            self.rotation = pin.exp3(np.array((dt * wx, dt * wy, dt * wz))) @ self.rotation
+            turn = pin.exp3(np.array((dt * wx, dt * wy, dt * wz)))
+            self.rotation = np.dot(turn, self.rotation)  # @'s BLAS product, less per-call cost
 
     def step_reference(self, hand_wrench: np.ndarray) -> None:
         """`step` written with arrays, for reading (tests check the two agree)."""

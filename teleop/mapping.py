@@ -71,6 +71,7 @@ class TeleopMapping:
         self._slave_start = np.zeros(3)
         self._starts = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # slave's, master's: floats for the loop
         self._offset = np.eye(3)
+        self._rotation_seen = b""  # the master rotation whose product `desired_rotation` holds
         self.desired_position = np.zeros(3)
         self.desired_rotation = np.eye(3)
         self.position_error = 0.0  # m, |p_desired - p_tip| at the last intent
@@ -92,6 +93,7 @@ class TeleopMapping:
         self._slave_start = slave_position.copy()
         self._starts = (tuple(self._slave_start.tolist()), tuple(self._master_start.tolist()))
         self._offset = master_rotation.T @ slave_rotation  # slave = master @ offset at engage
+        self._rotation_seen = b""  # the master rotation of the last product (a new offset: none)
         self.desired_position, self.desired_rotation = slave_position.copy(), slave_rotation.copy()
         self.position_error = self.orientation_error = 0.0
         self.state = MappingState.ENGAGED
@@ -114,7 +116,12 @@ class TeleopMapping:
             (sx, sy, sz), (m0x, m0y, m0z) = self._starts
             self.desired_position = np.array((sx + s * (mx - m0x), sy + s * (my - m0y), sz + s * (mz - m0z)))
             if not self.lock_rotation:
-                self.desired_rotation = master_rotation @ self._offset
+                # The product only changes with the master's rotation (bits compared: a still
+                # handle, the usual case, keeps the last product).
+                rotation = master_rotation.tobytes()
+                if rotation != self._rotation_seen:
+                    self.desired_rotation = np.dot(master_rotation, self._offset)
+                    self._rotation_seen = rotation
         return self.desired_position, self.desired_rotation
 
     def slave_in_master(self, slave_position: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -137,8 +144,10 @@ class TeleopMapping:
         if self.state is not MappingState.ENGAGED:
             return _HOLD
         p = self.params
-        ex, ey, ez = (self.desired_position - tip_position).tolist()
-        rx, ry, rz = pin.log3(self.desired_rotation @ tip_rotation.T).tolist()
+        (dx, dy, dz), (tx, ty, tz) = self.desired_position.tolist(), tip_position.tolist()
+        ex, ey, ez = dx - tx, dy - ty, dz - tz
+        # np.dot: the same BLAS product as @ (the same bits) at less per-call cost.
+        rx, ry, rz = pin.log3(np.dot(self.desired_rotation, tip_rotation.T)).tolist()
         self.position_error = math.sqrt(ex * ex + ey * ey + ez * ez)
         self.orientation_error = math.sqrt(rx * rx + ry * ry + rz * rz)
         if self.position_error > p.tracking_error_limit or self.orientation_error > p.orientation_error_limit:

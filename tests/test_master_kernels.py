@@ -77,3 +77,13 @@ def test_norm3_is_numpys_norm_bit_for_bit() -> None:
             assert _norm3(values) == float(np.linalg.norm(wrench[:3]))
             x, y, z = values[3:]
             assert math.sqrt(x * x + y * y + z * z) == float(np.linalg.norm(wrench[3:]))
+
+
+def test_dot_is_matmuls_product_bit_for_bit() -> None:
+    """The mapping and the master take 3x3 products with np.dot (less per-call cost than @):
+    the same BLAS product, the same bits, transposed operands included."""
+    rng = np.random.default_rng(5)
+    for _ in range(5000):
+        a, b = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+        assert np.array_equal(np.dot(a, b), a @ b)
+        assert np.array_equal(np.dot(a, b.T), a @ b.T)
