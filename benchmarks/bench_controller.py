@@ -1,17 +1,21 @@
 """The controller (its one assembler, solved with daqp and, from the same buffers, with quadprog
 through qpsolvers) on the standard problem (7-DOF arm; 6 boundary planes, a 3 mm sphere as a
 4x4 polyhedron, 4 RCM rows, 4 collision rows, joint and velocity limits), along a moving tip
-command; and anatomy-boundary generation on the sinus mesh. One JSON line."""
+command; and the anatomy boundary's rows on the sinus session's 327,680-triangle cavity along that
+session's own trajectory (`sinus_trajectory`). One JSON line."""
 
 from __future__ import annotations
 
 import json
+import tempfile
 import time
+from collections.abc import Callable
+from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pinocchio as pin
 
-from sims.phantoms import sinus_cavity
 from sims.robots import ARM_HOME
 from sims.urdf import iiwa_tool_urdf
 from teleop.controller import (
@@ -25,6 +29,11 @@ from teleop.controller import (
     Targets,
     TipTracking,
 )
+from teleop.controller.state import CycleState
+from teleop.session import load_session, run_session
+
+SINUS = Path(__file__).resolve().parents[1] / "configs" / "sessions" / "sinus_forbidden_region.yaml"
+REPLAYS = 3  # the boundary's figures are the best of these replays, each with a fresh boundary
 
 
 def standard_problem(model: pin.Model, tip_frame: int) -> list:
@@ -39,6 +48,50 @@ def standard_problem(model: pin.Model, tip_frame: int) -> list:
     around = np.array([[1.0, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]])
     others = [SlaveCollision("other_slave", tip + 0.02 * around, np.zeros((4, 3)), 0.005)]
     return [planes, sphere, rcm, *others]
+
+
+def sinus_trajectory() -> tuple[CycleState, Callable[[], MeshBoundary], list[np.ndarray]]:
+    """The sinus session's commanded q at each of its controller cycles, recorded from one run of
+    the shipped file (deterministic), with its controller's state to replay them on and a maker
+    of fresh boundaries like its own (the file's parameters on the phantom's mesh)."""
+    config = load_session(SINUS)
+    recorded: list[np.ndarray] = []
+    controllers: list[ConstrainedController] = []
+    step = ConstrainedController.step
+
+    def recording_step(self: ConstrainedController, q: np.ndarray, targets: Targets):
+        controllers[:] = [self]
+        recorded.append(q.copy())
+        return step(self, q, targets)
+
+    with (
+        tempfile.TemporaryDirectory() as folder,
+        mock.patch.object(ConstrainedController, "step", recording_step),
+    ):
+        run_session(config, Path(folder) / "sinus.rrd")
+    controller = controllers[0]
+    mesh = next(c for c in controller.constraints if isinstance(c, MeshBoundary)).mesh
+    spec = next(c for c in config.controller.constraints if c.kind == "phantom_boundary")
+    geometry = {"vertices": mesh.vertices, "triangles": mesh.triangles}
+    return controller.state, lambda: spec.resolve(geometry), recorded
+
+
+def boundary_timings() -> tuple[list[list[float]], list[int], int]:
+    """`rows` of a fresh boundary at each cycle of the sinus session, replayed REPLAYS times:
+    the times (us) per replay, the row counts and the mesh's triangle count."""
+    state, fresh, trajectory = sinus_trajectory()
+    timings = []
+    for _ in range(REPLAYS):
+        boundary = fresh()
+        times, counts = [], []
+        for q in trajectory:
+            state.update(q)
+            start = time.perf_counter()
+            rows = boundary.rows(state)
+            times.append((time.perf_counter() - start) * 1e6)
+            counts.append(len(rows.bound))
+        timings.append(times)
+    return timings, counts, len(boundary.mesh.triangles)
 
 
 def main() -> None:
@@ -65,22 +118,7 @@ def main() -> None:
             q = q + solution.dq
     cycle = timings["daqp"]
 
-    # Boundary generation: the tool moving over the cavity floor, 20,480- and 327,680-triangle
-    # meshes (the seed's model: 182,000).
-    cavity = sinus_cavity(seed=0)
-    controller.state.update(ARM_HOME)
-    tip = controller.state.tip_position
-    vertices = cavity.vertices + (tip - cavity.vertices[np.argmin(cavity.vertices[:, 2])] + [0, 0, 0.0015])
-    boundary = MeshBoundary("sinus", vertices, cavity.triangles, shaft_length=0.03)
-    boundary_us = []
-    q = ARM_HOME.copy()
-    for tick in range(1000):
-        q = q + 2e-5 * np.array([np.sin(tick / 100), 0.5, np.cos(tick / 100), -0.5, 0.3, 0.2, 0.0])
-        controller.state.update(q)
-        start = time.perf_counter()
-        boundary.rows(controller.state)
-        boundary_us.append((time.perf_counter() - start) * 1e6)
-
+    boundary_us, boundary_rows, triangles = boundary_timings()
     print(
         json.dumps(
             {
@@ -89,9 +127,11 @@ def main() -> None:
                 "solve_p50_us": round(float(np.median(solve)), 1),
                 "quadprog_cycle_p50_us": round(float(np.median(timings["quadprog"])), 1),
                 "rows": rows,
-                "boundary_p50_us": round(float(np.median(boundary_us)), 1),
-                "boundary_p99_us": round(float(np.percentile(boundary_us, 99)), 1),
-                "boundary_triangles": len(cavity.triangles),
+                "boundary_p50_us": round(min(float(np.median(us)) for us in boundary_us), 1),
+                "boundary_p99_us": round(min(float(np.percentile(us, 99)) for us in boundary_us), 1),
+                "boundary_triangles": triangles,
+                "boundary_cycles": len(boundary_rows),
+                "boundary_rows_max": max(boundary_rows),
             }
         )
     )
