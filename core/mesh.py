@@ -255,6 +255,12 @@ class MeshQuery:
 
     def closest_triangle(self, point: np.ndarray) -> tuple[np.ndarray, int]:
         """Closest point (3,) on the mesh, m, and the index of the triangle it lies on."""
+        x, y, z, triangle = self.closest(point)
+        return np.array((x, y, z)), triangle
+
+    def closest(self, point: np.ndarray) -> tuple[float, float, float, int]:
+        """`closest_triangle` as plain floats, for callers that go on in floats: the closest
+        point's x, y, z (m) and the triangle's index."""
         px, py, pz = point.tolist()
         self._query_pose.setTranslation(point)
         result = self._result
@@ -269,9 +275,8 @@ class MeshQuery:
         if last is None:
             result.clear()
             self._distance(self._mesh_pose, self._query_pose, self._request, result)
-        nearest = result.getNearestPoint1()
-        self._last_nearest = tuple(nearest.tolist())
-        return nearest, result.b1
+        x, y, z = self._last_nearest = tuple(result.getNearestPoint1().tolist())
+        return x, y, z, result.b1
 
     def closest_triangles(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`closest_triangle` for (N, 3) points in turn: (N, 3) closest points, (N,) triangles."""

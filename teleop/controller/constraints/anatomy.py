@@ -1,13 +1,32 @@
 """Anatomy boundary constraints (seed slides 49-54): the tool shaft against a triangle mesh.
 
 Each cycle, for sample points along the shaft (tip first), coal's BVH gives the nearest triangle
-(`core.mesh.MeshQuery`: a distance query seeded with the last answer, never a loop over
-triangles). Where it is closer than `threshold`, that triangle and its one-ring neighbours
-(triangles sharing a vertex, `TriangleMesh.one_ring`) are candidate features: those whose plane
-lies within the threshold of the point. Near-duplicate planes are pruned (normals within
-`merge_angle`, offsets within `merge_distance`: the most restrictive survives), and each feature
-becomes a boundary row n^T (P_k + dP_k - c) >= margin for its shaft point P_k, n the triangle's
-normal (the mesh's triangles face the free space the tool moves in).
+(`core.mesh.MeshQuery`: a distance query, never a loop over triangles). Where it is closer than
+`threshold`, that triangle and its one-ring neighbours (triangles sharing a vertex,
+`TriangleMesh.one_ring`) are candidate features: those whose plane lies within the threshold of
+the point. Near-duplicate planes are pruned (normals within `merge_angle`, offsets within
+`merge_distance`: the most restrictive survives), and each feature becomes a boundary row
+n^T (P_k + dP_k - c) >= margin for its shaft point P_k, n the triangle's normal (the mesh's
+triangles face the free space the tool moves in). At most `max_rows` rows, the most restrictive.
+
+`reference_features` computes that from scratch, the readable definition. The cycle
+(`features`) gives the same features incrementally, from what the last cycles found:
+- a point is queried only if it may now lie within the threshold: its last queried distance
+  minus how far it has moved since (the triangle inequality, whatever the motion: a jump too)
+  is a lower bound on its distance, and where that bound is >= threshold the point can have no
+  feature;
+- most cycles not even those bounds are needed: a bound on how far any shaft point moved in the
+  cycle (|d tip| + shaft length |d axis|, from the measured poses, so a fast motion or a jump
+  counts in full) adds up to a travel, and the points whose bound cleared the threshold by more
+  than that travel at the last full check cannot need a query; only the few points near the
+  wall (`_HOT`) are checked each cycle;
+- a queried point's BVH search is seeded with its last nearest point, whose distance bounds the
+  new one from above (`MeshQuery`), so coal prunes all but the BVs near the wall;
+- the one-ring of a nearest triangle, with its normals, plane offsets and similar pairs, is
+  kept per triangle: the nearest triangle changes only when the point crosses into another's
+  region; rows on the tip (d = 0) do not depend on the tool axis, and are kept per feature set.
+The features, rows and clearance are the reference's, bit for bit (tests/test_controller_boundary.py,
+which also walks the tool fast and by jumps); the row count stays capped at `max_rows`.
 
 Features far along the surface from every sample's nearest point are not collected: space the
 samples closer than the threshold (`sample_spacing`) so that each wall near the shaft is some
@@ -26,6 +45,13 @@ from teleop.controller.constraints.base import Constraint, Softness
 from teleop.controller.state import CycleState
 
 DEFAULT_MARGIN = 0.0005  # m: the clearance a boundary keeps unless its file says otherwise
+_CACHE_SIZE = 65536  # entries per cache (one-rings: about 1 kB each); past it a cache starts afresh
+_HOT = 0.00025  # m: points whose bound is within this of the threshold are checked every cycle
+_ROUNDING = 1e-9  # m: covers the rounding of the points and of the travel (~1e-16 m)
+
+# The features of a cycle: triangle indices (m,), each one's shaft distance behind the tip (m,)
+# and that shaft point (m, 3), most restrictive first.
+Features = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class MeshBoundary(Constraint):
@@ -54,50 +80,63 @@ class MeshBoundary(Constraint):
         self.threshold, self.margin = threshold, margin
         self.soft = soft
         self.samples = np.arange(0.0, shaft_length + 1e-12, sample_spacing)
+        self._sample_column = self.samples[:, None]
         # One tracking query per sample (each warm-starts from its own last answer), one BVH.
         self._queries = [MeshQuery(self.mesh) for _ in self.samples]
+        self._cold = MeshQuery(self.mesh)  # the reference's: every query unseeded
         self._cos_merge = math.cos(merge_angle)
         self._merge_distance = merge_distance
         self._offsets = self.mesh.face_offsets
+        # triangle -> (its one-ring, their normals (r, 3), plane offsets (r,), similar pairs)
+        self._rings: dict[int, tuple] = {}
         self._labels: tuple[str, ...] = ()
+        self._label_cache: dict[tuple[int, ...], tuple[str, ...]] = {}
         self._clearance = math.nan
+        self._reach = float(self.samples[-1])  # the farthest sample behind the tip, m
+        self._last_pose: tuple[float, ...] | None = None  # the last cycle's tip and axis
+        self._travel = math.inf  # m: a bound on any point's motion since the last full check
+        self._calm = 0.0  # m: the travel below which the points not hot need no query
+        self._hot: list[int] = []
         self._last_points = np.zeros((len(self.samples), 3))
         self._last_distances = np.full(len(self.samples), -np.inf)  # unknown: query first
+        self._last_distance_list = self._last_distances.tolist()  # the same, as floats
+        self._sample_list = self.samples.tolist()
+        # triangles -> their rows' coefficients and norms, for rows all on the tip (d = 0: the
+        # coefficients [n, 0] / |[n, 0]| do not depend on the tool axis)
+        self._tip_rows: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
 
-    def features(self, state: CycleState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The features that become rows, most restrictive first: triangle indices (m,), the
-        shaft distance behind the tip of each one's sample point (m,) and that point (m, 3)."""
+    def sample_points(self, state: CycleState) -> np.ndarray:
+        """The shaft's sample points (S, 3), tip first, `samples` m behind the tip."""
+        return state.tip_position - self._sample_column * state.tool_axis
+
+    def reference_features(self, state: CycleState) -> Features:
+        """The features from scratch (the definition `features` keeps): every sample point's
+        nearest triangle by an unseeded BVH query, its one-ring, the planes within the
+        threshold, pruned and capped by `merge`."""
         normals = self.mesh.face_normals
+        points = self.sample_points(state)
         triangles: list[np.ndarray] = []
         samples: list[np.ndarray] = []
-        sample_points = state.tip_position - self.samples[:, None] * state.tool_axis
-        # A wall that was `distance` away last cycle from a point that has moved by `moved` is
-        # still beyond the threshold if distance - moved >= threshold: no query needed there.
-        moved = np.sqrt(
-            np.einsum("ij,ij->i", sample_points - self._last_points, sample_points - self._last_points)
-        )
-        bounds = self._last_distances - moved
-        queried = np.flatnonzero(bounds < self.threshold)
-        for k in queried:
-            point = sample_points[k]
-            nearest, triangle = self._queries[k].closest_triangle(point)
-            offset = point - nearest
-            distance = float(offset @ offset) ** 0.5
-            self._last_points[k], self._last_distances[k] = point, distance
-            if distance >= self.threshold:
+        for k, point in enumerate(points):
+            self._cold.forget()
+            nearest, triangle = self._cold.closest_triangle(point)
+            if np.linalg.norm(point - nearest) >= self.threshold:
                 continue
             ring = self.mesh.one_ring(triangle)
-            clearance = normals[ring] @ point - self._offsets[ring]
-            near = ring[np.abs(clearance) < self.threshold]
+            near = ring[np.abs(normals[ring] @ point - self._offsets[ring]) < self.threshold]
             triangles.append(near)
             samples.append(np.full(len(near), k))
-        # The points not queried are farther than their bound, itself >= threshold.
-        self._clearance = float(self._last_distances[queried].min() if len(queried) else bounds.min())
+        return self.merge(points, triangles, samples)
+
+    def merge(self, points: np.ndarray, triangles: list[np.ndarray], samples: list[np.ndarray]) -> Features:
+        """Per queried point, its candidate triangles and (as many) sample indices: the features,
+        most restrictive first, near-duplicate planes pruned, at most `max_rows`."""
         if not triangles:
             return np.zeros(0, dtype=int), np.zeros(0), np.zeros((0, 3))
+        normals = self.mesh.face_normals
         candidates = np.concatenate(triangles)
         sample = np.concatenate(samples)
-        at = sample_points[sample]
+        at = points[sample]
         clearance = np.einsum("ij,ij->i", normals[candidates], at) - self._offsets[candidates]
         order = np.argsort(clearance, kind="stable")  # most restrictive first
         candidates, sample, at, clearance = candidates[order], sample[order], at[order], clearance[order]
@@ -115,6 +154,121 @@ class MeshBoundary(Constraint):
                 suppressed |= duplicate[i]
         kept = np.array(kept[: self.max_rows])
         return candidates[kept], self.samples[sample[kept]], at[kept]
+
+    def features(self, state: CycleState) -> Features:
+        """The cycle's features, equal to `reference_features`, from the last cycles' answers
+        (the module's docstring); updates `clearance`."""
+        tip, axis = state.tip_position, state.tool_axis
+        self._travel += self._motion(tip, axis)
+        found = self._hot_queries(tip, axis) if self._travel < self._calm else None
+        if found is None:
+            found = self._all_queries(tip - self._sample_column * axis)
+        near = [(k, point, candidates) for k, point, candidates in found if candidates is not None]
+        if len(near) == 1:  # one point near the wall: the common case, in plain Python
+            return self._single(*near[0])
+        points = self.sample_points(state)
+        triangles = [ring[indices] for _, _, (ring, indices, _, _) in near]
+        samples = [np.full(len(indices), k) for k, _, (_, indices, _, _) in near]
+        return self.merge(points, triangles, samples)
+
+    def _motion(self, tip: np.ndarray, axis: np.ndarray) -> float:
+        """A bound on how far any sample point has moved since the last cycle (inf at the first):
+        a point d behind the tip moves by |d tip - d d axis| <= |d tip| + d |d axis|."""
+        pose = (*tip.tolist(), *axis.tolist())
+        last, self._last_pose = self._last_pose, pose
+        if last is None:
+            return math.inf
+        x, y, z, a, b, c = (now - then for now, then in zip(pose, last, strict=True))
+        return (x * x + y * y + z * z) ** 0.5 + self._reach * (a * a + b * b + c * c) ** 0.5
+
+    def _all_queries(self, points: np.ndarray) -> list[tuple]:
+        """Every sample's bound checked (numpy), the points that need it queried: (k, point,
+        `_near`) each. Sets `clearance`, the hot points and the travel they leave the others."""
+        # A wall that was `distance` away from a point that has moved by `moved` since is still
+        # beyond the threshold if distance - moved >= threshold: no query needed there.
+        moved = points - self._last_points
+        bounds = self._last_distances - np.sqrt(np.einsum("ij,ij->i", moved, moved))
+        queried = np.flatnonzero(bounds < self.threshold).tolist()
+        found = [(k, points[k], self._near(k, points[k])) for k in queried]
+        # The points not queried are farther than their bound, itself >= threshold.
+        self._clearance = float(self._last_distances[queried].min() if queried else bounds.min())
+        # From here each point's bound falls at most by the travel: those that stay clear of the
+        # threshold by _HOT are not checked again until the travel has eaten the least margin.
+        bounds[queried] = self._last_distances[queried]
+        margins = bounds - self.threshold
+        hot = margins < _HOT
+        self._hot = np.flatnonzero(hot).tolist()
+        self._calm = float(margins[~hot].min()) - _ROUNDING if len(self._hot) < len(margins) else math.inf
+        self._travel = 0.0
+        return found
+
+    def _hot_queries(self, tip: np.ndarray, axis: np.ndarray) -> list[tuple] | None:
+        """`_all_queries` when only the hot points can need a query (the others' bounds stay
+        above the threshold by the travel): their bounds in floats. None when none of them needs
+        one (the clearance is then the least bound of all: `_all_queries`)."""
+        found = []
+        clearance = math.inf
+        (tx, ty, tz), (ax, ay, az) = self._last_pose[:3], self._last_pose[3:]
+        for k in self._hot:
+            d = self._sample_list[k]
+            px, py, pz = tx - d * ax, ty - d * ay, tz - d * az  # the bits of sample_points' row
+            lx, ly, lz = self._last_points[k].tolist()
+            distance = self._last_distance_list[k]
+            if distance - ((px - lx) ** 2 + (py - ly) ** 2 + (pz - lz) ** 2) ** 0.5 < self.threshold:
+                point = np.array((px, py, pz))
+                found.append((k, point, self._near(k, point)))
+                clearance = min(clearance, self._last_distance_list[k])  # the new distance
+        if not found:
+            return None
+        self._clearance = clearance
+        return found
+
+    def _near(self, k: int, point: np.ndarray) -> tuple | None:
+        """Sample k's candidates at `point`: the one-ring of its nearest triangle, the ring's
+        positions within the threshold, their clearances and the ring's similar pairs (None
+        beyond the threshold). Records its distance for the next cycles' bounds."""
+        nx, ny, nz, triangle = self._queries[k].closest(point)
+        px, py, pz = point.tolist()
+        dx, dy, dz = px - nx, py - ny, pz - nz
+        distance = (dx * dx + dy * dy + dz * dz) ** 0.5  # the bits of |point - nearest| in numpy
+        self._last_points[k], self._last_distances[k] = point, distance
+        self._last_distance_list[k] = distance
+        if distance >= self.threshold:
+            return None
+        ring, ring_normals, ring_offsets, similar = self._ring(triangle)
+        clearance = (ring_normals @ point - ring_offsets).tolist()
+        threshold = self.threshold
+        near = [i for i, c in enumerate(clearance) if abs(c) < threshold]
+        return ring, near, clearance, similar
+
+    def _single(self, k: int, point: np.ndarray, near: tuple) -> Features:
+        """`merge` for the candidates of one point: the same greedy pruning, over the clearances
+        already at hand and the similar normals of the ring found once."""
+        ring, indices, clearance, similar = near
+        kept: list[int] = []
+        for i in sorted(indices, key=clearance.__getitem__):  # stable: as merge's argsort
+            for j in kept:
+                if similar[i][j] and abs(clearance[i] - clearance[j]) < self._merge_distance:
+                    break
+            else:
+                kept.append(i)
+                if len(kept) == self.max_rows:
+                    break
+        count = len(kept)
+        return ring[kept], np.full(count, self.samples[k]), np.repeat(point[None], count, axis=0)
+
+    def _ring(self, triangle: int) -> tuple:
+        """The one-ring of `triangle` with its normals, plane offsets and which pairs of them
+        lie within `merge_angle` (lists), kept once computed."""
+        entry = self._rings.get(triangle)
+        if entry is None:
+            if len(self._rings) >= _CACHE_SIZE:
+                self._rings.clear()
+            ring = self.mesh.one_ring(triangle)
+            normals = self.mesh.face_normals[ring]
+            entry = (ring, normals, self._offsets[ring], (normals @ normals.T > self._cos_merge).tolist())
+            self._rings[triangle] = entry
+        return entry
 
     @property
     def clearance(self) -> float:
@@ -134,17 +288,47 @@ class MeshBoundary(Constraint):
         """n^T (P_k + dP_k - c) >= margin per feature, normalized; returns the row count."""
         triangles, distances, points = self.features(state)
         k = len(triangles)
-        self._labels = tuple(f"{self.name}[triangle {t}]" for t in triangles.tolist())
+        key = tuple(triangles.tolist())
+        self._labels = self._row_labels(key)
         if not k:
             return 0
         normals = self.mesh.face_normals[triangles]
-        rows = coefficients[:k]
-        # [n, d n^T [axis]x] for a shaft point d behind the tip (constraints.shaft_coefficients)
-        rows[:, :3] = normals
-        np.matmul(normals, skew(state.tool_axis), out=rows[:, 3:])
-        rows[:, 3:] *= distances[:, None]
-        norms = np.sqrt(np.einsum("ij,ij->i", rows, rows))
-        rows /= norms[:, None]
+        on_tip = not distances.any()
+        cached = self._tip_rows.get(key) if on_tip else None
+        if cached is None:
+            rows, norms = self._coefficients(normals, distances, state.tool_axis, coefficients[:k])
+            if on_tip:
+                self._cache_tip_rows(key, rows, norms)
+        else:
+            coefficients[:k], norms = cached
         clearance = np.einsum("ij,ij->i", normals, points) - self._offsets[triangles]
         bound[:k] = (self.margin - clearance) / norms
         return k
+
+    @staticmethod
+    def _coefficients(
+        normals: np.ndarray, distances: np.ndarray, axis: np.ndarray, rows: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The normalized rows [n, d n^T [axis]x] into `rows` (a shaft point d behind the tip:
+        constraints.shaft_coefficients), and the norms they were divided by."""
+        rows[:, :3] = normals
+        np.matmul(normals, skew(axis), out=rows[:, 3:])
+        rows[:, 3:] *= distances[:, None]
+        norms = np.sqrt(np.einsum("ij,ij->i", rows, rows))
+        rows /= norms[:, None]
+        return rows, norms
+
+    def _cache_tip_rows(self, key: tuple[int, ...], rows: np.ndarray, norms: np.ndarray) -> None:
+        if len(self._tip_rows) >= _CACHE_SIZE:
+            self._tip_rows.clear()
+        self._tip_rows[key] = (rows.copy(), norms)
+
+    def _row_labels(self, key: tuple[int, ...]) -> tuple[str, ...]:
+        """`name[triangle t]` per row; the same triangles come back cycle after cycle."""
+        labels = self._label_cache.get(key)
+        if labels is None:
+            if len(self._label_cache) >= _CACHE_SIZE:
+                self._label_cache.clear()
+            labels = tuple(f"{self.name}[triangle {t}]" for t in key)
+            self._label_cache[key] = labels
+        return labels
