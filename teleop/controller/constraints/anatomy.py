@@ -101,9 +101,9 @@ class MeshBoundary(Constraint):
         self._last_distances = np.full(len(self.samples), -np.inf)  # unknown: query first
         self._last_distance_list = self._last_distances.tolist()  # the same, as floats
         self._sample_list = self.samples.tolist()
-        # triangles -> their rows' coefficients and norms, for rows all on the tip (d = 0: the
-        # coefficients [n, 0] / |[n, 0]| do not depend on the tool axis)
-        self._tip_rows: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
+        # triangles -> their rows' coefficients, norms, normals and offsets, for rows all on the
+        # tip (d = 0: the coefficients [n, 0] / |[n, 0]| do not depend on the tool axis)
+        self._tip_rows: dict[tuple[int, ...], tuple[np.ndarray, ...]] = {}
 
     def sample_points(self, state: CycleState) -> np.ndarray:
         """The shaft's sample points (S, 3), tip first, `samples` m behind the tip."""
@@ -178,8 +178,10 @@ class MeshBoundary(Constraint):
         last, self._last_pose = self._last_pose, pose
         if last is None:
             return math.inf
-        x, y, z, a, b, c = (now - then for now, then in zip(pose, last, strict=True))
-        return (x * x + y * y + z * z) ** 0.5 + self._reach * (a * a + b * b + c * c) ** 0.5
+        x, y, z, a, b, c = pose
+        lx, ly, lz, la, lb, lc = last
+        moved = ((x - lx) ** 2 + (y - ly) ** 2 + (z - lz) ** 2) ** 0.5
+        return moved + self._reach * ((a - la) ** 2 + (b - lb) ** 2 + (c - lc) ** 2) ** 0.5
 
     def _all_queries(self, points: np.ndarray) -> list[tuple]:
         """Every sample's bound checked (numpy), the points that need it queried: (k, point,
@@ -255,7 +257,8 @@ class MeshBoundary(Constraint):
                 if len(kept) == self.max_rows:
                     break
         count = len(kept)
-        return ring[kept], np.full(count, self.samples[k]), np.repeat(point[None], count, axis=0)
+        at = point[None] if count == 1 else np.repeat(point[None], count, axis=0)
+        return ring[kept], np.full(count, self.samples[k]), at
 
     def _ring(self, triangle: int) -> tuple:
         """The one-ring of `triangle` with its normals, plane offsets and which pairs of them
@@ -292,16 +295,16 @@ class MeshBoundary(Constraint):
         self._labels = self._row_labels(key)
         if not k:
             return 0
-        normals = self.mesh.face_normals[triangles]
-        on_tip = not distances.any()
+        on_tip = not any(distances.tolist())
         cached = self._tip_rows.get(key) if on_tip else None
         if cached is None:
+            normals, offsets = self.mesh.face_normals[triangles], self._offsets[triangles]
             rows, norms = self._coefficients(normals, distances, state.tool_axis, coefficients[:k])
             if on_tip:
-                self._cache_tip_rows(key, rows, norms)
+                self._cache_tip_rows(key, (rows.copy(), norms, normals, offsets))
         else:
-            coefficients[:k], norms = cached
-        clearance = np.einsum("ij,ij->i", normals, points) - self._offsets[triangles]
+            coefficients[:k], norms, normals, offsets = cached
+        clearance = np.einsum("ij,ij->i", normals, points) - offsets
         bound[:k] = (self.margin - clearance) / norms
         return k
 
@@ -318,10 +321,11 @@ class MeshBoundary(Constraint):
         rows /= norms[:, None]
         return rows, norms
 
-    def _cache_tip_rows(self, key: tuple[int, ...], rows: np.ndarray, norms: np.ndarray) -> None:
+    def _cache_tip_rows(self, key: tuple[int, ...], entry: tuple[np.ndarray, ...]) -> None:
+        """Keep (coefficients, norms, normals, offsets) of rows all on the tip."""
         if len(self._tip_rows) >= _CACHE_SIZE:
             self._tip_rows.clear()
-        self._tip_rows[key] = (rows.copy(), norms)
+        self._tip_rows[key] = entry
 
     def _row_labels(self, key: tuple[int, ...]) -> tuple[str, ...]:
         """`name[triangle t]` per row; the same triangles come back cycle after cycle."""
