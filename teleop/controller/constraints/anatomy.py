@@ -87,6 +87,7 @@ class MeshBoundary(Constraint):
         self._cos_merge = math.cos(merge_angle)
         self._merge_distance = merge_distance
         self._offsets = self.mesh.face_offsets
+        self.mesh.one_ring(0)  # its vertex -> triangle map now, not in a cycle (0.2 s at 327,680)
         # triangle -> (its one-ring, their normals (r, 3), plane offsets (r,), similar pairs)
         self._rings: dict[int, tuple] = {}
         self._labels: tuple[str, ...] = ()
