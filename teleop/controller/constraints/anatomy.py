@@ -305,8 +305,12 @@ class MeshBoundary(Constraint):
                 self._cache_tip_rows(key, (rows.copy(), norms, normals, offsets))
         else:
             coefficients[:k], norms, normals, offsets = cached
-        clearance = np.einsum("ij,ij->i", normals, points) - offsets
-        bound[:k] = (self.margin - clearance) / norms
+        if k == 1:  # the common case: in floats, np.einsum's own order ((x + z) + y), ~6 us less
+            (nx, ny, nz), (px, py, pz) = normals[0].tolist(), points[0].tolist()
+            bound[0] = (self.margin - ((nx * px + nz * pz + ny * py) - float(offsets[0]))) / float(norms[0])
+        else:
+            clearance = np.einsum("ij,ij->i", normals, points) - offsets
+            bound[:k] = (self.margin - clearance) / norms
         return k
 
     @staticmethod
