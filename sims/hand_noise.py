@@ -24,7 +24,7 @@ import math
 import numpy as np
 from scipy import signal
 
-BLOCK = 1024  # ticks of noise drawn at a time
+BLOCK = 4096  # ticks of noise drawn at a time (any size gives the same bits: the state is carried)
 TREMOR_BAND_HZ = (8.0, 12.0)  # docs/operator.md, "Tremor"
 TREMOR_ORDER = 6  # Butterworth order of the band-pass's low-pass prototype: 94 % of the power in band
 _WARM_UP_S = 2.0  # the filter runs this long before the first sample: stationary from t = 0
@@ -72,6 +72,10 @@ class Tremor:
         self._index += 1
         return value
 
+    def block(self) -> np.ndarray:
+        """The next BLOCK ticks of `next()` at once (m, (BLOCK, 3)); not to be mixed with it."""
+        return np.zeros((BLOCK, 3)) if self.off else self._filter(BLOCK)
+
 
 def tremor_reference(rms: float, dt: float, rng: np.random.Generator, count: int) -> np.ndarray:
     """`count` ticks of `Tremor` (m, (count, 3)) in one pass: the same draws (warm-up first),
@@ -99,16 +103,26 @@ class Drift:
         if self.off:
             return [0.0, 0.0, 0.0]
         if self._index == len(self._block):
-            noise = self.rng.standard_normal((BLOCK, 3))
-            # x[k] = a x[k-1] + b w[k]: a first-order recursion, run by lfilter with its state
-            block, _ = signal.lfilter(
-                [self.b], [1.0, -self.a], noise, axis=0, zi=(self.a * self.last)[None, :]
-            )
-            self.last = block[-1]
-            self._block, self._index = block.tolist(), 0
+            self._block, self._index = self._recur().tolist(), 0
         value = self._block[self._index]
         self._index += 1
         return value
+
+    def _recur(self) -> np.ndarray:
+        """The BLOCK ticks after `last` (m, (BLOCK, 3)); `last` becomes the final one."""
+        noise = self.rng.standard_normal((BLOCK, 3))
+        # x[k] = a x[k-1] + b w[k]: a first-order recursion, run by lfilter with its state
+        block, _ = signal.lfilter([self.b], [1.0, -self.a], noise, axis=0, zi=(self.a * self.last)[None, :])
+        self.last = block[-1]
+        return block
+
+    def block(self) -> np.ndarray:
+        """The next BLOCK ticks of `next()` at once (m, (BLOCK, 3)); not to be mixed with it.
+        `last` is the block's first tick (the start state, then each recursion's final one)."""
+        if self.off:
+            return np.zeros((BLOCK, 3))
+        first = self.last
+        return np.vstack((first[None, :], self._recur()[:-1]))
 
 
 def drift_reference(sigma: float, tau: float, dt: float, rng: np.random.Generator, count: int) -> np.ndarray:
@@ -128,3 +142,41 @@ def drift_reference(sigma: float, tau: float, dt: float, rng: np.random.Generato
             out[index] = x
             index += 1
     return out
+
+
+class HandNoise:
+    """What the operator adds to its hand's point each tick, a block at a time: the tremor plus
+    the drift (m) and the tremor's rate (m/s, its step's difference over `dt`; 0 at the first
+    tick), as 6 floats per tick. The numpy sums and differences are the very operations the
+    per-tick form (`hand_noise_reference`) does on floats, so the values are bit for bit its."""
+
+    def __init__(self, tremor: Tremor, drift: Drift, dt: float) -> None:
+        self.tremor, self.drift, self.rate = tremor, drift, 1.0 / dt
+        self._previous: np.ndarray | None = None  # the last tremor of the block before
+        self._rows: list[list[float]] = []
+        self._index = 0
+
+    def next(self) -> list[float]:
+        """(n_x, n_y, n_z, tremor rate x, y, z) of this tick."""
+        if self._index == len(self._rows):
+            self._rows, self._index = self._block().tolist(), 0
+        row = self._rows[self._index]
+        self._index += 1
+        return row
+
+    def _block(self) -> np.ndarray:
+        tremor, drift = self.tremor.block(), self.drift.block()
+        before = np.vstack((tremor[:1] if self._previous is None else self._previous, tremor[:-1]))
+        self._previous = tremor[-1:]
+        return np.hstack((tremor + drift, (tremor - before) * self.rate))
+
+
+def hand_noise_reference(tremor: Tremor, drift: Drift, dt: float, count: int) -> np.ndarray:
+    """`count` ticks of `HandNoise`, a tick at a time from `Tremor.next` and `Drift.next`."""
+    rate, last, rows = 1.0 / dt, None, []
+    for _ in range(count):
+        (ax, ay, az), (dx, dy, dz) = tremor.next(), drift.next()
+        lx, ly, lz = last or (ax, ay, az)
+        last = (ax, ay, az)
+        rows.append((ax + dx, ay + dy, az + dz, (ax - lx) * rate, (ay - ly) * rate, (az - lz) * rate))
+    return np.array(rows).reshape(count, 6)

@@ -30,7 +30,7 @@ from collections import deque
 import numpy as np
 
 from sims.hand import PUSH_N, REACH_M, SEGMENT_S, SPEED_M_S, HandParams
-from sims.hand_noise import Drift, Tremor
+from sims.hand_noise import Drift, HandNoise, Tremor
 from sims.plan import Plan
 from sims.script import (
     MOVES,
@@ -60,10 +60,11 @@ class ScriptedOperator:
         self.params, self.dt = params, dt
         self.plan = Plan(script, start, params, dt)
         rng = np.random.default_rng([_NOISE_STREAM, seed])
-        self._tremor = Tremor(params.tremor_amplitude, dt, np.random.default_rng(rng.integers(2**63)))
-        self._drift = Drift(
+        tremor = Tremor(params.tremor_amplitude, dt, np.random.default_rng(rng.integers(2**63)))
+        drift = Drift(
             params.drift_sigma, params.drift_time_constant, dt, np.random.default_rng(rng.integers(2**63))
         )
+        self._noise = HandNoise(tremor, drift, dt)  # tremor + drift and the tremor's rate, a tick
         here = self.plan.position
         self.visual_ticks = round(params.visual_delay / dt)
         # (plan, tip) pairs: the seen one is the oldest, visual_ticks old
@@ -83,8 +84,6 @@ class ScriptedOperator:
         self.ceiling_episodes = 0  # runs of such ticks
         self.ceiling_bound = False
         self._target: Vec3 = here
-        self._noise_last: Vec3 | None = None  # the tremor of the last tick (None: none yet)
-        self._rate = 1.0 / dt
         self.clutch = False
         self.holding = True
 
@@ -119,30 +118,28 @@ class ScriptedOperator:
         self._look(handle if tip_position is None else _floats(tip_position))
         plan = self.plan
         plan.advance(self.slow, self.seen_tip)
-        segment = plan.segment
-        self.clutch = segment.kind == "clutch"
-        self.holding = segment.kind != "release"
+        kind = plan.kind
+        self.clutch = kind == "clutch"
+        self.holding = kind != "release"
         self._reaction.append((plan.position, plan.velocity))
         (rx, ry, rz), (ux, uy, uz) = self._reaction[0]
         (cx, cy, cz), (wx, wy, wz) = self.correction, self.correction_rate
         self._target = (rx + cx, ry + cy, rz + cz)
-        (ax, ay, az), (dx, dy, dz) = self._tremor.next(), self._drift.next()
-        nx, ny, nz = ax + dx, ay + dy, az + dz
-        # The tremor moves the hand's point as a whole: its rate enters the damper as the plan's.
-        # Not the drift's: an Ornstein-Uhlenbeck path has white increments (22 mm/s of rate per
-        # 1 ms step at the defaults), which no hand's slow wander has.
-        (lx, ly, lz), rate = self._noise_last or (ax, ay, az), self._rate
-        self._noise_last = (ax, ay, az)
+        # n = tremor + drift; s, the tremor's rate: the tremor moves the hand's point as a whole,
+        # its rate enters the damper as the plan's. Not the drift's: an Ornstein-Uhlenbeck path
+        # has white increments (22 mm/s of rate per 1 ms step at the defaults), which no hand's
+        # slow wander has.
+        nx, ny, nz, sx, sy, sz = self._noise.next()
         if not self.holding:
             self.ceiling_bound = False
             return _NO_WRENCH
         k, b = self.params.stiffness, self.params.damping
         (px, py, pz), (vx, vy, vz) = handle, _floats(handle_velocity)
-        fx = k * (rx + cx + nx - px) + b * (ux + wx + (ax - lx) * rate - vx)
-        fy = k * (ry + cy + ny - py) + b * (uy + wy + (ay - ly) * rate - vy)
-        fz = k * (rz + cz + nz - pz) + b * (uz + wz + (az - lz) * rate - vz)
-        if segment.kind == "push":
-            gx, gy, gz = segment.force.tolist()
+        fx = k * (rx + cx + nx - px) + b * (ux + wx + sx - vx)
+        fy = k * (ry + cy + ny - py) + b * (uy + wy + sy - vy)
+        fz = k * (rz + cz + nz - pz) + b * (uz + wz + sz - vz)
+        if kind == "push":
+            gx, gy, gz = plan.segment.force.tolist()
             fx, fy, fz = fx + gx, fy + gy, fz + gz
         return self._ceiling(fx, fy, fz)
 
@@ -160,7 +157,7 @@ class ScriptedOperator:
             return
         self.seen_tip, self.seen_error = seen, error
         self.slow = 1.0 / (1.0 + error / params.accuracy) if params.speed_accuracy else 1.0
-        kind = self.plan.segment.kind
+        kind = self.plan.kind
         # No wind-up: the hand is held (its ceiling), off, clutching, or pushing on purpose (the
         # push moves the tool off the plan; correcting it would erode the scripted force).
         if self.ceiling_bound or kind in ("release", "clutch", "push") or params.correction_gain == 0.0:

@@ -16,7 +16,7 @@ import bisect
 import math
 
 import numpy as np
-from ruckig import InputParameter, OutputParameter, Result, Ruckig
+from ruckig import InputParameter, Result, Ruckig, Trajectory
 
 from sims.errors import SimError
 from sims.hand import HandParams
@@ -33,14 +33,20 @@ class Plan:
         self.segments, self.params, self.dt = segments, params, dt
         self.position: Vec3 = tuple(float(x) for x in start)
         self.velocity: Vec3 = (0.0, 0.0, 0.0)
+        # ruckig plans a segment's trajectory once (`calculate`) and the plan samples it each
+        # tick (`at_time`, the time summed a dt at a time): what `Ruckig.update` does, with the
+        # update's bookkeeping (its input compared, its output passed back) off the tick.
         self._moves = Ruckig(3, dt)
-        self._move_in, self._move_out = InputParameter(3), OutputParameter(3)
+        self._move_in, self._move_path = InputParameter(3), Trajectory(3)
         self._move_in.current_position = list(self.position)
         self._move_in.current_velocity = [0.0, 0.0, 0.0]
         self._move_in.current_acceleration = [0.0, 0.0, 0.0]
         self._arc = Ruckig(1, dt)
-        self._arc_in, self._arc_out = InputParameter(1), OutputParameter(1)
+        self._arc_in, self._arc_path = InputParameter(1), Trajectory(1)
+        self._time: float | None = None  # s along the segment's trajectory (None: not planned)
+        self._arc_state = (0.0, 0.0, 0.0)  # the arc's last sample: s, its rate and acceleration
         self.index, self._ticks, self._start = 0, 0, 0
+        self.kind = segments[0].kind  # the current segment's
         self.finished = False
         # `operator/segment`: the current segment's index as a float (the number of segments once
         # the script is over), kept here so that the trace row reads one attribute a tick
@@ -49,11 +55,12 @@ class Plan:
 
     @property
     def segment(self) -> Segment:
-        return self.segments[min(self.index, len(self.segments) - 1)]
+        return self.segments[self.index]  # the last one once the script is over
 
     def _begin(self) -> None:
-        self._start = self._ticks
+        self._start, self._time = self._ticks, None
         segment, params = self.segments[self.index], self.params
+        self.kind = segment.kind
         if segment.kind == "move":
             inp = self._move_in
             # from where the plan is (a path or a peel may have ended it elsewhere, or moving)
@@ -108,19 +115,32 @@ class Plan:
 
     def _step(self, slow: float, seen: Vec3) -> bool:
         """Move r one tick; True when the segment is over."""
-        segment = self.segments[self.index]
-        if segment.kind == "move":
-            result = self._moves.update(self._move_in, self._move_out)
-            if result not in (Result.Working, Result.Finished):
-                raise SimError(f"operator.script: segment {self.index}: ruckig failed with {result}")
-            self.position = tuple(self._move_out.new_position)
-            self.velocity = tuple(self._move_out.new_velocity)
-            self._move_out.pass_to_input(self._move_in)
-            return result == Result.Finished
-        if segment.kind == "path":
-            return self._step_path(segment, slow, seen)
+        kind = self.kind
+        if kind == "move":
+            return self._step_move()
+        if kind == "path":
+            return self._step_path(self.segments[self.index], slow, seen)
         self.velocity = (0.0, 0.0, 0.0)
-        return (self._ticks - self._start) * self.dt >= segment.duration
+        return (self._ticks - self._start) * self.dt >= self.segments[self.index].duration
+
+    def _plan(self, ruckig: Ruckig, inp: InputParameter, path: Trajectory) -> None:
+        """The trajectory from `inp` into `path`, its time back at 0."""
+        result = ruckig.calculate(inp, path)
+        if result not in (Result.Working, Result.Finished):
+            raise SimError(f"operator.script: segment {self.index}: ruckig failed with {result}")
+        self._time = 0.0
+
+    def _step_move(self) -> bool:
+        if self._time is None:  # planned at its first tick, from where _begin left the input
+            self._plan(self._moves, self._move_in, self._move_path)
+        self._time += self.dt
+        position, velocity, acceleration = self._move_path.at_time(self._time)
+        self.position, self.velocity = tuple(position), tuple(velocity)
+        if self._time > self._move_path.duration:
+            # the next move starts from this acceleration (ruckig's update passed it back)
+            self._move_in.current_acceleration = acceleration
+            return True
+        return False
 
     def _step_path(self, segment: Segment, slow: float, seen: Vec3) -> bool:
         if self._peel_from is None:
@@ -129,14 +149,20 @@ class Plan:
         if abs(limit - self._limit) > _RETUNE * self._path_speed:
             self._limit = limit
             self._arc_in.max_velocity = [limit]
-        result = self._arc.update(self._arc_in, self._arc_out)
-        if result not in (Result.Working, Result.Finished):
-            raise SimError(f"operator.script: segment {self.index}: ruckig failed with {result}")
-        (s,), (speed,) = self._arc_out.new_position, self._arc_out.new_velocity
-        self._arc_out.pass_to_input(self._arc_in)
+            if self._time is not None:  # replanned from the last sample (ruckig's update would)
+                (s,), (speed,), (acceleration,) = self._arc_state
+                inp = self._arc_in
+                inp.current_position, inp.current_velocity = [s], [speed]
+                inp.current_acceleration = [acceleration]
+                self._time = None
+        if self._time is None:
+            self._plan(self._arc, self._arc_in, self._arc_path)
+        self._time += self.dt
+        self._arc_state = state = self._arc_path.at_time(self._time)
+        (s,), (speed,) = state[0], state[1]
         self.position, self.velocity = self._at(s, speed)
         if segment.direction is None:
-            return result == Result.Finished
+            return self._time > self._arc_path.duration
         (x0, y0, z0), (x, y, z), (dx, dy, dz) = self._peel_from, seen, segment.direction.tolist()
         along = ((x - x0) * dx + (y - y0) * dy + (z - z0) * dz) / math.sqrt(dx * dx + dy * dy + dz * dz)
         return along >= segment.distance  # the seen pull, closed loop

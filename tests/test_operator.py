@@ -274,3 +274,64 @@ def test_the_segment_value_follows_the_script_and_its_kinds_index_it() -> None:
     assert np.all(np.diff(values) >= 0.0) and set(values) == {0.0, 1.0, 2.0, 3.0, 4.0}
     # the hold of 5 ms: advanced at ticks 0..4, it ends on the 5th tick (its 5 ticks seen: 5)
     assert np.count_nonzero(values == 0.0) == 5 and np.count_nonzero(values == 3.0) == 3
+
+
+def _update_reference(segments, start: np.ndarray, params: HandParams, slows: list[float]) -> list:
+    """The plan's positions and velocities, a tick a `slows` factor, with ruckig's own `update`
+    each tick (its input compared, its output passed back): what `Plan` samples with `at_time`.
+    Moves and paths only; a path's speed limit re-set as `Plan` does (`_RETUNE`)."""
+    from ruckig import InputParameter, OutputParameter, Result, Ruckig
+
+    from sims.plan import _RETUNE, Plan
+
+    plan = Plan(segments, start, params, DT)  # for its geometry of each path
+    position, velocity, out = tuple(start.tolist()), (0.0, 0.0, 0.0), []
+    moves, move_in, move_out = Ruckig(3, DT), InputParameter(3), OutputParameter(3)
+    move_in.current_acceleration = [0.0, 0.0, 0.0]
+    arc, arc_out = Ruckig(1, DT), OutputParameter(1)
+    for index, segment in enumerate(segments):
+        plan.index, plan.position, plan.velocity = index, position, velocity
+        plan._begin()  # sets the path's input (arc_in is Plan's own)
+        if segment.kind == "move":
+            move_in.current_position, move_in.current_velocity = list(position), list(velocity)
+            move_in.target_position, move_in.target_velocity = segment.target.tolist(), [0.0] * 3
+            move_in.target_acceleration = [0.0] * 3
+            move_in.max_velocity = [params.speed(segment.speed)] * 3
+            move_in.max_acceleration, move_in.max_jerk = [params.max_acceleration] * 3, [params.max_jerk] * 3
+        result = Result.Working
+        while result == Result.Working and len(out) < len(slows):
+            if segment.kind == "move":
+                result = moves.update(move_in, move_out)
+                position, velocity = tuple(move_out.new_position), tuple(move_out.new_velocity)
+                move_out.pass_to_input(move_in)
+            else:
+                limit = plan._path_speed * slows[len(out)]
+                if abs(limit - plan._limit) > _RETUNE * plan._path_speed:
+                    plan._limit = limit
+                    plan._arc_in.max_velocity = [limit]
+                result = arc.update(plan._arc_in, arc_out)
+                (s,), (speed,) = arc_out.new_position, arc_out.new_velocity
+                arc_out.pass_to_input(plan._arc_in)
+                position, velocity = plan._at(s, speed)
+            out.append((position, velocity))
+    return out
+
+
+def test_the_plan_samples_the_very_trajectories_of_ruckigs_update() -> None:
+    """Bit for bit, with a speed-accuracy factor that re-plans the path now and then."""
+    points = [[0.012, 0.003, -0.002], [0.012, 0.013, 0.001], [0.0, 0.013, 0.001]]
+    entries = [{"move_by": [0.01, 0.003, -0.002], "speed": 0.004}, {"trace_path": points, "speed": 0.003}]
+    entries.append({"move_by": [0.0, -0.004, 0.002]})
+    script = parse_script(entries, "s.yaml", np.zeros(3))
+    params = HandParams(**STILL)
+    slows = (0.55 + 0.45 * np.cos(np.arange(20000) * 0.002) ** 2).tolist()
+    reference = _update_reference(script, np.zeros(3), params, slows)
+    from sims.plan import Plan
+
+    plan, sampled = Plan(script, np.zeros(3), params, DT), []
+    for slow in slows[: len(reference)]:
+        plan.advance(slow, (0.0, 0.0, 0.0))
+        sampled.append((plan.position, plan.velocity))
+    assert plan.finished and len(reference) < len(slows)  # every segment ran to its end
+    assert sampled[:-1] == reference[:-1]
+    assert sampled[-1] == (reference[-1][0], (0.0, 0.0, 0.0))  # the script over: the plan still

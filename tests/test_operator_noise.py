@@ -12,8 +12,10 @@ from scipy import signal
 from sims.hand_noise import (
     BLOCK,
     Drift,
+    HandNoise,
     Tremor,
     drift_reference,
+    hand_noise_reference,
     noise_power,
     tremor_filter,
     tremor_reference,
@@ -97,3 +99,42 @@ def test_the_default_drift_lies_below_2_hz() -> None:
 def test_zero_amplitudes_are_still() -> None:
     assert not draw(Tremor(0.0, DT, np.random.default_rng(0)), 10).any()
     assert not draw(Drift(0.0, 1.0, DT, np.random.default_rng(0)), 10).any()
+
+
+def test_a_generator_draws_the_same_normals_in_blocks_as_at_once() -> None:
+    # the noise's blocks rest on it: BLOCK rows twice are the first and second halves of 2 BLOCK
+    at_once = np.random.default_rng(9).standard_normal((2 * BLOCK, 3))
+    rng = np.random.default_rng(9)
+    blocks = np.vstack((rng.standard_normal((BLOCK, 3)), rng.standard_normal((BLOCK, 3))))
+    assert blocks.tobytes() == at_once.tobytes()
+
+
+@pytest.mark.parametrize("rms, sigma", [(1e-4, 5e-4), (2e-5, 5e-4), (0.0, 5e-4), (1e-4, 0.0), (0.0, 0.0)])
+def test_the_noise_blocks_are_bit_for_bit_the_ticks_of_tremor_and_drift(rms: float, sigma: float) -> None:
+    def sources() -> tuple[Tremor, Drift]:
+        return Tremor(rms, DT, np.random.default_rng(1)), Drift(sigma, 0.5, DT, np.random.default_rng(2))
+
+    count = 3 * BLOCK + 5
+    tremor, drift = sources()
+    blocks = np.vstack([tremor.block() for _ in range(4)]), np.vstack([drift.block() for _ in range(4)])
+    tremor, drift = sources()
+    ticks = draw(tremor, 4 * BLOCK), draw(drift, 4 * BLOCK)
+    assert blocks[0].tobytes() == ticks[0].tobytes() and blocks[1].tobytes() == ticks[1].tobytes()
+    fast = draw(HandNoise(*sources(), DT), count)
+    reference = hand_noise_reference(*sources(), DT, count)
+    assert fast.tobytes() == reference.tobytes()
+    assert fast[0, 3:].tolist() == [0.0, 0.0, 0.0]  # no rate before the first tick
+
+
+def test_any_block_size_gives_the_same_bits(monkeypatch: pytest.MonkeyPatch) -> None:
+    # the filters' state is carried and the generator's stream is one: BLOCK is a speed choice
+    import sims.hand_noise as hand_noise
+
+    def ticks() -> np.ndarray:
+        tremor = Tremor(1e-4, DT, np.random.default_rng(3))
+        drift = Drift(5e-4, 0.5, DT, np.random.default_rng(4))
+        return draw(HandNoise(tremor, drift, DT), 2 * BLOCK + 7)
+
+    at_shipped = ticks()
+    monkeypatch.setattr(hand_noise, "BLOCK", 1000)
+    assert ticks().tobytes() == at_shipped.tobytes()

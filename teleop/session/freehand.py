@@ -74,10 +74,11 @@ class FreehandPipeline(Pipeline):
 
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:
         """The tick's row (in the order of `channels.frame_layout` on FREEHAND_FRAME)."""
-        session, slave = self.session, self.slave
+        slave, operator = self.slave, self.operator
         self.record_tissue(k)
         exact = slave.tip_wrench
-        session.frame[k % self.rows] = (
+        self.write_row(
+            (k % self.rows) * self.row_bytes,
             *hand,
             *slave.tip_force_sensed,
             self.saturated(),
@@ -88,8 +89,8 @@ class FreehandPipeline(Pipeline):
             *slave.tissue_force,
             *tip_xyz,
             *tip_quaternion,
-            *self.operator.target_xyz,
-            self.operator.plan.segment_value,
+            *operator.target_xyz,
+            operator.plan.segment_value,
             *self.tissue_state,
             *self.contact_row,
         )

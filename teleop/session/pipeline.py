@@ -19,6 +19,7 @@ from teleop.controller import ControlSolution, SolveStatus, Targets
 from teleop.session.build import Session
 from teleop.session.channels import STATUS_CODE
 from teleop.session.stopwatch import Stopwatch
+from teleop.trace_rows import row_writer
 
 CEILING_EVENTS = 20  # the hand-force-ceiling episodes given an event each
 
@@ -41,6 +42,9 @@ class Pipeline:
         self.contact_row: tuple[float, ...] = (0.0, 0.0) if self.colliding else ()
         self.phantom_contacts = 0  # episodes of the phantom's walls pushing on the tool
         self.rows = session.trace.chunk_ticks  # tick k's trace row: k % rows (the rings hold a chunk)
+        # the frame's row of tick k: write_row((k % rows) * row_bytes, *values), one call
+        self.write_row, self.row_bytes = row_writer(session.frame)
+        self.scene_every = session.scene.every  # the scene's rows: on the ticks it divides
         self.ceiling_seen = 0  # the hand's force-ceiling episodes already in the trace's events
         self.saturations_seen = 0  # the tip sensor's clipped readings already in the trace
 
@@ -124,6 +128,8 @@ class Pipeline:
         tissues = self.tissues
         if len(tissues) == 1:
             return tissues[0].state()
+        if len(tissues) == 2:  # a membrane on its substrate: no generator a tick
+            return tissues[0].state() + tissues[1].state()
         return tuple(value for tissue in tissues for value in tissue.state())
 
 
@@ -201,15 +207,15 @@ class RobotPipeline(Pipeline):
 
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:
         """The tick's row of every-tick channels (in the order of `channels.frame_layout`)."""
-        session = self.session
         self.record_tissue(k)
-        status, solution, slave = self.scaler.status, self.solution, self.slave
+        status, solution, slave, operator = self.scaler.status, self.solution, self.slave, self.operator
         exact = slave.tip_wrench
-        saturated = self.saturated()
-        session.frame[k % self.rows] = (
+        row = k % self.rows
+        self.write_row(
+            row * self.row_bytes,
             *hand,
             *slave.tip_force_sensed,
-            saturated,
+            self.saturated(),
             *status.filtered_force,
             exact[0],
             exact[1],
@@ -223,13 +229,14 @@ class RobotPipeline(Pipeline):
             *status.limit_factors,
             solution.solve_us,
             len(solution.active_rows),
-            *self.operator.target_xyz,
-            self.operator.plan.segment_value,
+            *operator.target_xyz,
+            operator.plan.segment_value,
             *self.tissue_state,
             *self.clearance_row,
             *self.contact_row,
         )
-        session.scene.record(k, k % self.rows, self.q)
+        if not k % self.scene_every:
+            self.session.scene.record(k, row, self.q)
 
     def set_target(self, twist: Sequence[float]) -> None:
         """The controller's tip target: the twist (6 values, m/s and rad/s) over one controller

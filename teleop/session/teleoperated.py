@@ -35,6 +35,7 @@ from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.pipeline import RobotPipeline
 from teleop.session.stopwatch import CONTROLLER, MASTER_LOOP, OPERATOR, PHYSICS, TRACE
 from teleop.supervision import Supervisor
+from teleop.trace_rows import row_writer
 
 _EYE = np.eye(3)
 _NAN3 = np.full(3, math.nan)
@@ -76,6 +77,7 @@ class TeleopPipeline(RobotPipeline):
         self.holding = False  # a fault holds the slave: re-anchor when it clears
         self.fresh = False  # a valid tip sample came since the last master cycle
         self.frame = session.trace.frame(TELEOP_FRAME)
+        self.write_master_row, self.master_row_bytes = row_writer(self.frame)  # one call a row
         self.scene = MasterScene(session.trace, session.scene.every, self.fixtures)
         self.fixture_count = len(self.fixtures) if config.teleop.fixtures is not None else 0
         self.channels = self._fixture_channels(session) if self.fixture_count else {}
@@ -189,7 +191,8 @@ class TeleopPipeline(RobotPipeline):
         """The tick's row of teleoperation's every-tick channels (`channels.TELEOP_FRAME`)."""
         loop, mapping, passivity = self.loop, self.mapping, self.passivity
         row = k % self.rows
-        self.frame[row] = (
+        self.write_master_row(
+            row * self.master_row_bytes,
             *master_position,
             *loop.command_before_safety,
             *self.command,
@@ -205,7 +208,8 @@ class TeleopPipeline(RobotPipeline):
             *desired_position,
             *mapping.slave_in_master(tip_xyz),
         )
-        self.scene.record(k, row, mapping)
+        if not k % self.scene_every:
+            self.scene.record(k, row, mapping)
         if self.fixture_count:
             fixtures, ch = self.fixtures, self.channels
             ch["fixtures/remaining_cycles"][row] = [
