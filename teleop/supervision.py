@@ -45,6 +45,8 @@ SLAVE_WATCHDOG_TICKS = 10  # ticks past its period without a controller cycle (1
 class _Unwatched:
     """A kind a mode does not have: its condition is never true, nothing is recorded."""
 
+    active = False
+
     def update(self, tick: int, active: bool, value: float = math.nan) -> bool:
         return False
 
@@ -65,7 +67,11 @@ def _kinds(mode: str) -> dict[str, str]:
 
 class Supervisor:
     """Holds the session's `EpisodeLog` (shared with the master's safety layer) and the
-    episodes of the kinds above; `f_max` None: no limit to be over."""
+    episodes of the kinds above; `f_max` None: no limit to be over.
+
+    `Episode.update` of a condition that is off on an episode that is not open does nothing:
+    the every-tick and every-cycle checks below skip the call then (`x or episode.active`), the
+    usual case of a run without faults."""
 
     def __init__(self, f_max: float | None, tick_s: float, mode: str) -> None:
         self.log = EpisodeLog()
@@ -101,13 +107,19 @@ class Supervisor:
 
     def sensed(self, tick: int, status: ScalerStatus, tip: SensorModel) -> None:
         """After the scaler read the tip: a dead or saturated sensor, the force over its limit."""
-        self._tip_dead.update(tick, status.sensor_fault, status.consecutive_misses)
-        self._tip_saturated.update(tick, tip.take_clipped())
+        fault = status.sensor_fault
+        if fault or self._tip_dead.active:
+            self._tip_dead.update(tick, fault, status.consecutive_misses)
+        clipped = tip.take_clipped()
+        if clipped or self._tip_saturated.active:
+            self._tip_saturated.update(tick, clipped)
         fx, fy, fz = status.filtered_force
         force = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if force > self.max_sensed_force and not status.sensor_fault:
+        if force > self.max_sensed_force and not fault:
             self.max_sensed_force = force
-        self._over.update(tick, force > self.threshold and not status.sensor_fault, force)
+        over = force > self.threshold and not fault
+        if over or self._over.active:
+            self._over.update(tick, over, force)
 
     def read(self, tick: int, misses: int, dead: bool, tip: SensorModel, force: float) -> None:
         """Freehand, at each tip reading (nothing filters it): a dead or saturated sensor, and
@@ -119,30 +131,46 @@ class Supervisor:
 
     def biased(self, tick: int, active: bool) -> None:
         """Every tick: whether an injected bias step is on the tip readings (a fault schedule's)."""
-        self._tip_bias.update(tick, active)
+        if active or self._tip_bias.active:
+            self._tip_bias.update(tick, active)
 
     def handle(self, tick: int, dead: bool, misses: int, sensor: SensorModel) -> None:
-        self._handle_dead.update(tick, dead, misses)
-        self._handle_saturated.update(tick, sensor.take_clipped())
+        if dead or self._handle_dead.active:
+            self._handle_dead.update(tick, dead, misses)
+        clipped = sensor.take_clipped()
+        if clipped or self._handle_saturated.active:
+            self._handle_saturated.update(tick, clipped)
 
     def commanded(self, tick: int, status: ScalerStatus) -> None:
-        self._speed.update(tick, status.speed_saturated)
-        self._non_finite.update(tick, status.non_finite)
+        if status.speed_saturated or self._speed.active:
+            self._speed.update(tick, status.speed_saturated)
+        if status.non_finite or self._non_finite.active:
+            self._non_finite.update(tick, status.non_finite)
 
     def solved(self, tick: int, status: SolveStatus, finite: bool) -> None:
+        if status is SolveStatus.OPTIMAL and finite:  # the usual cycle: only an open episode ends
+            if self._relaxed.active or self._held.active or self._non_finite_step.active:
+                self._relaxed.update(tick, False)
+                self._held.update(tick, False)
+                self._non_finite_step.update(tick, False)
+            return
         self._relaxed.update(tick, status is SolveStatus.RELAXED)
         self._held.update(tick, status is SolveStatus.HELD)
         self._non_finite_step.update(tick, not finite)
 
     def step_bounded(self, tick: int, cut: bool, speed: float) -> None:
-        self._step_speed.update(tick, cut, speed)
+        if cut or self._step_speed.active:
+            self._step_speed.update(tick, cut, speed)
 
     def slave_cycle(self, tick: int, ticks_since: int, period: int) -> None:
         """Every tick: the ticks since the slave's controller last ran, against its period."""
-        self._slave_watchdog.update(tick, ticks_since > period + SLAVE_WATCHDOG_TICKS, ticks_since)
+        late = ticks_since > period + SLAVE_WATCHDOG_TICKS
+        if late or self._slave_watchdog.active:
+            self._slave_watchdog.update(tick, late, ticks_since)
 
     def tracking(self, tick: int, held: bool, error: float) -> None:
-        self._tracking.update(tick, held, error)
+        if held or self._tracking.active:
+            self._tracking.update(tick, held, error)
         if error > self.max_tracking_error:
             self.max_tracking_error = error
 
