@@ -31,6 +31,8 @@ class Pipeline:
         config = session.config
         self.slave, self.robot = session.slave, session.robot
         self.supervisor, self.schedule = session.supervisor, session.schedule
+        # no fault windows: every tick's injection would write the sensors' own defaults again
+        self.faulted = bool(config.faults)
         self.operator = session.operator_from(hand_start)
         self.substeps = config.physics_substeps
         self.watch = Stopwatch()
@@ -58,6 +60,8 @@ class Pipeline:
 
     def inject(self, k: int) -> None:
         """The fault schedule's state at this tick, applied to the sensors."""
+        if not self.faulted:
+            return
         schedule = self.schedule
         schedule.at(k)
         self.slave.tip_sensor.dead = schedule.tip_sensor_dead
