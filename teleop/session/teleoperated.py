@@ -81,6 +81,10 @@ class TeleopPipeline(RobotPipeline):
         self.scene = MasterScene(session.trace, session.scene.every, self.fixtures)
         self.fixture_count = len(self.fixtures) if config.teleop.fixtures is not None else 0
         self.channels = self._fixture_channels(session) if self.fixture_count else {}
+        # their rows written as the frame's (teleop/trace_rows.py): remaining cycles, enabled
+        rings = list(self.channels.values())
+        self.write_fixture_rows = [row_writer(ring)[0] for ring in rings]
+        self.fixture_row_bytes = rings[0].strides[0] if rings else 0
 
     def _fixture_channels(self, session: Session) -> dict:
         """Each fixture's remaining cycles and whether it is enabled, a column per fixture."""
@@ -211,8 +215,7 @@ class TeleopPipeline(RobotPipeline):
         if not k % self.scene_every:
             self.scene.record(k, row, mapping)
         if self.fixture_count:
-            fixtures, ch = self.fixtures, self.channels
-            ch["fixtures/remaining_cycles"][row] = [
-                np.nan if f.remaining_cycles is None else f.remaining_cycles for f in fixtures
-            ]
-            ch["fixtures/enabled"][row] = [fixtures.is_enabled(name) for name in fixtures.names]
+            fixtures, at = self.fixtures, row * self.fixture_row_bytes
+            remaining, enabled = self.write_fixture_rows
+            remaining(at, *[math.nan if f.remaining_cycles is None else f.remaining_cycles for f in fixtures])
+            enabled(at, *[fixtures.is_enabled(name) for name in fixtures.names])
