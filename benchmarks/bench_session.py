@@ -10,23 +10,48 @@ trace's cost off the loop. One JSON line.
   the writer's pipe.
 - `trace_writer_cpu_us_per_tick`: session -> the writer process's CPU time per tick of the best
   run (docs/traces.md): the encoding of the chunks, on the other core, and its start-up (about
-  0.8 s of imports)."""
+  0.8 s of imports).
+- `floor_us`: session -> the tick's PyBullet steps alone (`physics_substeps` calls of
+  stepSimulation in the session's own world, best of three blocks), the floor no Python can cut;
+  `floor_factor`: the real-time factor a tick of only that would give."""
 
 from __future__ import annotations
 
 import json
 import tempfile
+import time
 from pathlib import Path
 
+from teleop.admission import admit
 from teleop.session import load_session, run_session
+from teleop.session.build import build_session
 from teleop.session.config import TICK_S
 
 SESSIONS = Path(__file__).resolve().parents[1] / "configs" / "sessions"
 RUNS = 3
+FLOOR_TICKS = 2000
+
+
+def floor_us(config, trace_path: Path) -> float:
+    """us per tick of the session's physics steps alone, in its built world (the servos hold)."""
+    session = build_session(
+        config, trace_path, seed=config.seed, ticks=FLOOR_TICKS, admission=admit(config), watched=config.limit
+    )
+    world, substeps, blocks = session.world, config.physics_substeps, []
+    try:
+        for _ in range(3):
+            start = time.perf_counter()
+            for _ in range(FLOOR_TICKS * substeps):
+                world.step()
+            blocks.append((time.perf_counter() - start) / FLOOR_TICKS * 1e6)
+    finally:
+        session.trace.close(0)
+        world.close()
+    return min(blocks)
 
 
 def main() -> None:
-    factors, runs, split, writer = {}, {}, {}, {}
+    factors, runs, split, writer, floor = {}, {}, {}, {}, {}
     with tempfile.TemporaryDirectory() as folder:
         for path in sorted(SESSIONS.glob("*.yaml")):
             config = load_session(path)
@@ -37,6 +62,7 @@ def main() -> None:
             split[config.name] = best["split_us"]
             ticks = best["simulated_s"] / TICK_S
             writer[config.name] = round(best["trace_writer"]["cpu_s"] / ticks * 1e6, 2)
+            floor[config.name] = round(floor_us(config, Path(folder) / "floor.rrd"), 1)
     print(
         json.dumps(
             {
@@ -44,6 +70,8 @@ def main() -> None:
                 "runs": runs,
                 "split_us": split,
                 "trace_writer_cpu_us_per_tick": writer,
+                "floor_us": floor,
+                "floor_factor": {name: round(TICK_S * 1e6 / us, 1) for name, us in floor.items()},
             }
         )
     )
