@@ -25,7 +25,7 @@ import pyarrow as pa
 from rerun.chunk import RrdReader
 
 from teleop.trace_file import STREAM_HEADER, complete_prefix
-from teleop.trace_process import WriterFailedError, WriterProcess
+from teleop.trace_process import WriterFailedError, start_writer
 from teleop.trace_writer import CLOSED_ENTITY, SESSION_ENTITY, Column
 
 # A run of at most this many chunks ends its file with a footer (rerun's manifest of every
@@ -100,8 +100,8 @@ class TraceRecorder:
         self.writer_peak_rss_mb = 0.0  # and its peak resident memory (MB)
         self._open()
         self.footer = -(-max(capacity, 1) // self.chunk_ticks) <= FOOTER_MAX_WRITES
-        # the writer starts the file while the run is built
-        self.writer = WriterProcess(self.path, session, dt, footer=self.footer)
+        # the writer starts the file while the run is built (in this process in a study's trial)
+        self.writer = start_writer(self.path, session, dt, footer=self.footer)
         self._laid_out = False
 
     def _open(self) -> None:

@@ -1,5 +1,8 @@
 """The recorder's handle on its writer process (teleop/trace_writer.py): it starts it, sends it
-the rings' layout and then each chunk, and waits for it at the end.
+the rings' layout and then each chunk, and waits for it at the end. In a study's trial the
+writer runs in the trial's own process instead (`writer_in_process`, `InProcessWriter`): the
+same messages, written by the same `Writer` within the recorder's call, so that a trial costs
+its worker's core only and starts no process (docs/studies.md, "Throughput").
 
 The loop's part of a chunk is one write of its rings' bytes to the pipe; the pipe is the only
 buffer between the two, so memory stays at a chunk or two whatever the duration, and a writer
@@ -10,18 +13,20 @@ raises it after the run (never inside the loop)."""
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import json
 import os
 import select
 import subprocess
 import sys
 import tempfile
-from collections.abc import Sequence
+import time
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from teleop.trace_writer import ARROW, CHUNK, CHUNK_HEAD, HEADER, LAYOUT, OPEN, Column
+from teleop.trace_writer import ARROW, CHUNK, CHUNK_HEAD, HEADER, LAYOUT, OPEN, Column, Writer
 
 STARTUP_S = 60.0  # s: the longest the writer may take to start (imports, the file opened)
 PIPE_BYTES = 1 << 20  # a chunk of every shipped session fits: the write does not wait
@@ -31,46 +36,9 @@ class WriterFailedError(OSError):
     """The writer process failed; its message is the writer's."""
 
 
-class WriterProcess:
-    """A running writer; after `close`, `cpu_s`: the CPU time it used (s), the trace's cost off
-    the loop, and `peak_rss_mb`: its peak resident memory (MB of 2^20 bytes)."""
-
-    def __init__(self, path: Path, session: str | None, dt: float, footer: bool = True) -> None:
-        # the writer imports this tree's code, whatever the interpreter's path says
-        root = str(Path(__file__).resolve().parents[1])
-        search = os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))
-        environment = {**os.environ, "PYTHONPATH": search}
-        self.errors = tempfile.TemporaryFile()  # noqa: SIM115 (closed in close())
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "teleop.trace_writer"],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,  # "ready", then its figures at the end
-            stderr=self.errors,
-            env=environment,
-        )
-        self.pipe = self.process.stdin.fileno()
-        _widen(self.pipe)
-        self.failure: str | None = None
-        self.cpu_s = 0.0
-        self.ready = False
-        self.peak_rss_mb = 0.0
-        opening = {"path": str(path), "session": session, "dt": dt, "footer": footer}
-        self._send(OPEN, [json.dumps(opening).encode()])
-
-    def wait_until_ready(self, timeout_s: float = STARTUP_S) -> None:
-        """Wait (at set-up) until the writer has started the file and can take chunks as fast as
-        they come: started later, its 0.6 s or so of imports would let ten chunks of the peel
-        fill the pipe, and the loop would wait on it. A writer that does not start in time is
-        a failure (raised at close)."""
-        if self.failure is not None or self.ready:
-            return
-        readable, _, _ = select.select([self.process.stdout], [], [], timeout_s)
-        line = self.process.stdout.readline() if readable else b""
-        if line.strip() == b"ready":
-            self.ready = True
-            return
-        self.failure = f"the writer process did not start within {timeout_s:g} s"
-        self.process.kill()
+class Messages:
+    """The messages to a writer (teleop/trace_writer.py), each one `_send(kind, parts)`: a
+    writer process's pipe and an in-process `Writer` take the same bytes."""
 
     def layout(
         self,
@@ -109,6 +77,47 @@ class WriterProcess:
         """An arrow IPC stream of rerun-tagged record batches, written as they are."""
         self._send(ARROW, [payload])
 
+
+class WriterProcess(Messages):
+    """A running writer; after `close`, `cpu_s`: the CPU time it used (s), the trace's cost off
+    the loop, and `peak_rss_mb`: its peak resident memory (MB of 2^20 bytes)."""
+
+    def __init__(self, path: Path, session: str | None, dt: float, footer: bool = True) -> None:
+        # the writer imports this tree's code, whatever the interpreter's path says
+        root = str(Path(__file__).resolve().parents[1])
+        search = os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))
+        environment = {**os.environ, "PYTHONPATH": search}
+        self.errors = tempfile.TemporaryFile()  # noqa: SIM115 (closed in close())
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "teleop.trace_writer"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,  # "ready", then its figures at the end
+            stderr=self.errors,
+            env=environment,
+        )
+        self.pipe = self.process.stdin.fileno()
+        _widen(self.pipe)
+        self.failure: str | None = None
+        self.cpu_s = 0.0
+        self.ready = False
+        self.peak_rss_mb = 0.0
+        self._send(OPEN, [_opening(path, session, dt, footer)])
+
+    def wait_until_ready(self, timeout_s: float = STARTUP_S) -> None:
+        """Wait (at set-up) until the writer has started the file and can take chunks as fast as
+        they come: started later, its 0.6 s or so of imports would let ten chunks of the peel
+        fill the pipe, and the loop would wait on it. A writer that does not start in time is
+        a failure (raised at close)."""
+        if self.failure is not None or self.ready:
+            return
+        readable, _, _ = select.select([self.process.stdout], [], [], timeout_s)
+        line = self.process.stdout.readline() if readable else b""
+        if line.strip() == b"ready":
+            self.ready = True
+            return
+        self.failure = f"the writer process did not start within {timeout_s:g} s"
+        self.process.kill()
+
     def _send(self, kind: int, parts: list) -> None:
         if self.failure is not None:
             return
@@ -138,6 +147,82 @@ class WriterProcess:
         if self.process.returncode != 0 or self.failure is not None:
             detail = message.splitlines()[-1] if message else f"exit code {self.process.returncode}"
             raise WriterFailedError(f"{self.failure or 'the writer process failed'}: {detail}")
+
+
+class InProcessWriter(Messages):
+    """The writer in this process: each message is written by a `Writer` within the call that
+    sends it (the chunk is on disk when `chunk` returns), so a trace costs this process's core
+    and no process start-up. A writer's failure is kept, nothing more is written, and `close`
+    raises it (never the loop's calls). `cpu_s`: the CPU time (s) of those calls, on the loop's
+    thread; `peak_rss_mb` is 0.0: the writer's memory is this process's."""
+
+    def __init__(self, path: Path, session: str | None, dt: float, footer: bool = True) -> None:
+        self.failure: str | None = None
+        self.cpu_s = 0.0
+        self.peak_rss_mb = 0.0
+        self.writer: Writer | None = None
+        self._send(OPEN, [_opening(path, session, dt, footer)])
+
+    def wait_until_ready(self, timeout_s: float = STARTUP_S) -> None:
+        """Nothing to wait for: the file was started by the constructor."""
+
+    def _send(self, kind: int, parts: list) -> None:
+        if self.failure is not None:
+            return
+        start = time.thread_time()
+        try:
+            payload = b"".join(parts)
+            if kind == OPEN:
+                self.writer = Writer(json.loads(payload))
+            elif kind == CHUNK:
+                self.writer.chunk(payload)
+            elif kind == LAYOUT:
+                self.writer.layout(payload)
+            else:
+                self.writer.arrow(payload)
+        except Exception as exc:  # the writer's failure (a full disk): raised at close, after the run
+            self.failure = f"the trace writer failed ({type(exc).__name__}: {exc})"
+        self.cpu_s += time.thread_time() - start
+
+    def close(self) -> None:
+        """Close the file (its footer, `session/closed`); raise WriterFailedError."""
+        start = time.thread_time()
+        try:
+            if self.writer is not None:
+                self.writer.close()
+        except Exception as exc:
+            self.failure = self.failure or f"the trace writer failed ({type(exc).__name__}: {exc})"
+        self.cpu_s += time.thread_time() - start
+        if self.failure is not None:
+            raise WriterFailedError(self.failure)
+
+
+# True within `writer_in_process`: `start_writer` gives an InProcessWriter.
+_IN_PROCESS: contextvars.ContextVar[bool] = contextvars.ContextVar("trace_writer_in_process", default=False)
+
+
+@contextlib.contextmanager
+def writer_in_process() -> Iterator[None]:
+    """Within it, the traces started (`start_writer`) are written in this process: a study's
+    trial, whose worker's core is its budget (a writer process of its own would compete with
+    the other workers for the cores and pay its start-up every trial)."""
+    token = _IN_PROCESS.set(True)
+    try:
+        yield
+    finally:
+        _IN_PROCESS.reset(token)
+
+
+def start_writer(path: Path, session: str | None, dt: float, footer: bool = True) -> Messages:
+    """The writer of a trace at `path`: a process of its own (WriterProcess), or within
+    `writer_in_process` this process's (InProcessWriter)."""
+    kind = InProcessWriter if _IN_PROCESS.get() else WriterProcess
+    return kind(path, session, dt, footer=footer)
+
+
+def _opening(path: Path, session: str | None, dt: float, footer: bool) -> bytes:
+    """The OPEN message's payload."""
+    return json.dumps({"path": str(path), "session": session, "dt": dt, "footer": footer}).encode()
 
 
 def _widen(pipe: int) -> None:

@@ -73,19 +73,18 @@ class LocalExecutor(Executor):
             running: dict[Future, tuple] = {}
             try:
                 while queue or running:
-                    while queue and len(running) < self.workers and not _broken(running):
-                        try:
-                            running[pool.submit(fn, *queue[0])] = queue[0]
-                        except BrokenProcessPool:  # broken before its futures say so
-                            if not running:  # no trial of ours broke it: the executor's failure
-                                raise
-                            break
-                        queue.popleft()
+                    self._fill(pool, fn, queue, running)
                     wait(running, return_when=FIRST_COMPLETED)
                     if _broken(running):
                         wait(running)  # a broken pool fails every future it holds at once
-                    for future in [f for f in running if f.done() and not _died(f)]:
+                    finished = [f for f in running if f.done() and not _died(f)]
+                    for future in finished:
                         del running[future]
+                    # the next items start before the results are handed on: a worker does not
+                    # wait while the consumer writes a row (its fsync), and the pool is not
+                    # idle while the consumer runs
+                    self._fill(pool, fn, queue, running)
+                    for future in finished:
                         yield future.result()
                     if running and all(f.done() for f in running):
                         return list(running.values())
@@ -93,6 +92,20 @@ class LocalExecutor(Executor):
                 for future in running:
                     future.cancel()
         return []
+
+    def _fill(
+        self, pool: ProcessPoolExecutor, fn: Callable[..., Any], queue: deque, running: dict[Future, tuple]
+    ) -> None:
+        """Submit `queue`'s next items (taken from it) until each worker has one in flight; none
+        once the pool is broken."""
+        while queue and len(running) < self.workers and not _broken(running):
+            try:
+                running[pool.submit(fn, *queue[0])] = queue[0]
+            except BrokenProcessPool:  # broken before its futures say so
+                if not running:  # no trial of ours broke it: the executor's failure
+                    raise
+                return
+            queue.popleft()
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:

@@ -10,7 +10,6 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from teleop.study.metrics import METRICS
-from teleop.study.plots import write_plots
 from teleop.study.results import atomic_write_text
 from teleop.study.stats import Comparison, MetricSummary
 from teleop.study.units import Shown, mean_sd, number, shown_in_rows, shown_in_summaries
@@ -157,6 +156,10 @@ def write_report(
     out: Path, study, rows: Sequence[Mapping], summaries: Summaries, comparisons: Sequence[Comparison]
 ) -> list[Path]:
     """out/report.md and the PNGs (teleop/study/plots.py); the files written, report.md first."""
+    # matplotlib (about 0.6 s of imports) only here: a script that imports run_study has its
+    # pool's workers import it too (spawn imports the script), and they never plot
+    from teleop.study.plots import write_plots
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     images = write_plots(out, study, rows)

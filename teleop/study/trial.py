@@ -111,6 +111,7 @@ def run_trial(trial: Trial, trace_path: str | None, metrics: Sequence[str]) -> d
     from teleop.session.config import load_session_document  # the session stack: in the worker
     from teleop.session.runner import run_session
     from teleop.trace import read_events, read_trace
+    from teleop.trace_process import writer_in_process
 
     start = time.perf_counter()
     row = _row(trial, trace_path)
@@ -120,7 +121,8 @@ def run_trial(trial: Trial, trace_path: str | None, metrics: Sequence[str]) -> d
     try:
         config = load_session_document(trial.document, trial.base)
         path.parent.mkdir(parents=True, exist_ok=True)
-        summary = run_session(config, path, seed=trial.seed, limit=trial.limit)
+        with writer_in_process():  # the worker's core is the trial's budget: no writer process
+            summary = run_session(config, path, seed=trial.seed, limit=trial.limit)
         record = TrialRecord(
             channels=read_trace(path), summary=summary, events=tuple(read_events(path)), config=config
         )
