@@ -5,6 +5,8 @@ local Ray instance or a cluster (docs/studies.md, "Executors")."""
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import ctypes
 import multiprocessing
 import os
@@ -111,8 +113,28 @@ class LocalExecutor(Executor):
 def _pool(workers: int) -> ProcessPoolExecutor:
     context = multiprocessing.get_context("spawn")
     return ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),)
+        max_workers=workers, mp_context=context, initializer=start_worker, initargs=(os.getpid(),)
     )
+
+
+def start_worker(parent: int) -> None:
+    """A pool worker's initializer: it dies with its parent (`die_with_parent`), and it ends
+    without the interpreter's teardown (`_end_at_once`)."""
+    die_with_parent(parent)
+    atexit.register(_end_at_once)
+
+
+def _end_at_once() -> None:
+    """A worker's exit handler: flush its output and end the process, skipping the handlers
+    registered before it (multiprocessing's, rerun's: a worker has no child process, and every
+    trial's trace was closed by its trial) and the interpreter's teardown. A worker ends only
+    when the pool shuts down, every result sent; that teardown (freeing every object of the
+    session stack) cost about 0.4 CPU-s a worker, waited for in the pool's shutdown (4.3 s of
+    wall time on the loaded machine, against 0.1 s now)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):  # a stream already closed: nothing to flush
+            stream.flush()
+    os._exit(0)
 
 
 _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
