@@ -94,3 +94,43 @@ class MasterLoop:
             self.passivity.rendered(self.safety.share)
         self.device.servo_cf(self.command_after_safety)
         return self.command_after_safety
+
+    def step_reference(
+        self,
+        tick: int,
+        feedback_force: np.ndarray,
+        updater_alive: bool,
+        command_fresh: bool = True,
+        brake: bool = False,
+    ) -> np.ndarray:
+        """`step`'s readable reference: main's numpy form (3c2cd62), every fixture's expiry
+        updated each cycle and the safety layer's `apply_reference`. Only the body is
+        duplicated (the state is this loop's); two loops over equal devices fed the same cycles
+        command the same wrenches, bit for bit (tests/test_master_kernels.py)."""
+        position, rotation = self.device.measured_cp()
+        velocity, angular_velocity = self.device.measured_cv()
+        if updater_alive:
+            for fixture in self._kept:
+                fixture.rearm()
+        for fixture, expired in self._timed:
+            expired.update(tick, fixture.remaining_cycles == 0)
+        self.fixture_wrench = self.fixtures.evaluate(position, rotation, velocity, angular_velocity)
+        present = self.device.buttons().operator_present
+        feedback = feedback_force if present else np.zeros(3)
+        finite = bool(np.isfinite(feedback).all())
+        if self.passivity is not None:
+            self.passivity.observe(*position.tolist())
+            channel = feedback.tolist() if finite else (0.0, 0.0, 0.0)
+            damped = np.array(self.passivity.control(*channel, *velocity.tolist()))
+            feedback = damped if finite else feedback
+        self.feedback_force = feedback
+        command = np.zeros(6)
+        if present:
+            command = self.fixture_wrench.copy()
+            command[:3] += feedback
+        self.command_before_safety = command
+        self.command_after_safety = self.safety.apply_reference(tick, command, command_fresh, velocity, brake)
+        if self.passivity is not None:
+            self.passivity.rendered(self.safety.share)
+        self.device.servo_cf(self.command_after_safety)
+        return self.command_after_safety

@@ -148,6 +148,47 @@ class SafetyLayer:
         self.share = self._rendered_share(asked, wrench, rendering)
         return np.array(wrench)
 
+    def apply_reference(
+        self, tick: int, command: np.ndarray, fresh: bool, velocity: np.ndarray, brake: bool = False
+    ) -> np.ndarray:
+        """`apply`'s readable reference: main's numpy form (3c2cd62), every episode updated each
+        cycle. It shares the state handling (`_start_up`, `_rendered_share`, which take an
+        array as well as a list), so only this body is duplicated; a fresh layer fed the same
+        cycles gives `apply`'s wrenches, shares, events and counts, bit for bit (tests)."""
+        params = self.params
+        wrench = np.asarray(command, dtype=float).copy()
+        finite = bool(np.isfinite(wrench).all())
+        self._non_finite.update(tick, not finite)
+        if not finite:
+            wrench[:] = 0.0
+        self._start_up(tick, wrench)
+        norm = float(np.linalg.norm(wrench[:3]))
+        saturated = norm > self.spec.max_force
+        if saturated:
+            wrench[:3] *= self.spec.max_force / norm
+        self._saturation.update(tick, saturated, norm)
+        self._stale = 0 if fresh else self._stale + 1
+        starved = self._stale > params.watchdog_cycles
+        if starved:
+            wrench[:] = 0.0
+        self._watchdog.update(tick, starved, float(self._stale))
+        speed = float(np.linalg.norm(velocity))
+        braking = speed > params.brake_velocity
+        if braking or brake:
+            damping = -params.brake_damping_share * self.spec.max_damping
+            wrench[:3], wrench[3:] = damping * np.asarray(velocity, dtype=float), 0.0
+        self._brake.update(tick, braking, speed)
+        previous = np.array(self._previous[:3])
+        change = wrench[:3] - previous
+        step = float(np.linalg.norm(change))
+        limited = step > params.max_force_step
+        if limited:
+            wrench[:3] = previous + change * (params.max_force_step / step)
+        self._impulse.update(tick, limited, step)
+        self._previous = wrench.tolist()
+        self.share = self._rendered_share(command, wrench, finite and not (starved or braking or brake))
+        return wrench
+
     def _limit_impulse(self, tick: int, wrench: list[float]) -> None:
         """The force-impulse limit (in place): the force moves at most max_force_step from the
         last cycle's."""

@@ -124,6 +124,17 @@ class TeleopMapping:
                     self._rotation_seen = rotation
         return self.desired_position, self.desired_rotation
 
+    def desired_reference(
+        self, master_position: np.ndarray, master_rotation: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`desired`'s readable reference: main's numpy form (3c2cd62), the product taken every
+        cycle; a mapping fed the same calls gives `desired`'s poses bit for bit (tests)."""
+        if self.state is MappingState.ENGAGED:
+            self.desired_position = self._slave_start + self.scale * (master_position - self._master_start)
+            if not self.lock_rotation:
+                self.desired_rotation = master_rotation @ self._offset
+        return self.desired_position, self.desired_rotation
+
     def slave_in_master(self, slave_position: tuple[float, float, float]) -> tuple[float, float, float]:
         """The slave tip's position (world, m) mapped back into the master frame (m): the master
         position that would ask for it, p_m0 + (p_s - p_s0) / s, with the start poses of the last

@@ -45,3 +45,50 @@ def test_locks() -> None:
     position, rotation = mapping.desired(np.array([0.01, 0, 0]), pin.exp3(np.array([0.3, 0, 0])))
     np.testing.assert_allclose(position, [0.005, 0, 0])
     np.testing.assert_array_equal(rotation, np.eye(3))
+
+
+def _rotation_step(rng: np.random.Generator, rotation: np.ndarray) -> None:
+    """The master's rotation, changed in place (the device's buffer): a small turn in 30 % of
+    cycles, back to the identity or to its sign-flipped zeros (-0.0: other bits, the same
+    value) in some, NaN in a few; otherwise the handle is still (the cached product)."""
+    draw = rng.random()
+    if draw < 0.3:
+        rotation[:] = pin.exp3(rng.normal(size=3) * 0.01) @ rotation
+    elif draw < 0.31:
+        rotation[:] = np.eye(3)
+    elif draw < 0.32:
+        rotation[rotation == 0.0] *= -1.0
+    elif draw < 0.322:
+        rotation[rng.integers(3), rng.integers(3)] = np.nan
+
+
+def test_desired_is_the_array_reference_bit_for_bit() -> None:
+    """`desired` (floats, the rotation's product cached on its bits) against
+    `desired_reference` (main's numpy form) over random engages, clutches and rotation locks,
+    with a master rotation mutated in place: every pose, bit for bit."""
+    rng = np.random.default_rng(3)
+    fast, reference = TeleopMapping(0.2), TeleopMapping(0.2)
+    rotation, position, recomputed = np.eye(3), np.zeros(3), 0
+    for _ in range(6000):
+        draw = rng.random()
+        if draw < 0.01:
+            start = (
+                position.copy(),
+                rotation.copy(),
+                rng.normal(size=3) * 0.01,
+                pin.exp3(rng.normal(size=3)),
+            )
+            fast.engage(*start)
+            reference.engage(*start)
+        elif draw < 0.015:
+            fast.disengage()
+            reference.disengage()
+        elif draw < 0.02:
+            fast.lock_rotation = reference.lock_rotation = not fast.lock_rotation
+        _rotation_step(rng, rotation)
+        position = position + rng.normal(size=3) * 1e-4
+        before = fast.desired_rotation
+        got, expected = fast.desired(position, rotation), reference.desired_reference(position, rotation)
+        recomputed += fast.desired_rotation is not before
+        assert got[0].tobytes() == expected[0].tobytes() and got[1].tobytes() == expected[1].tobytes()
+    assert 500 < recomputed < 3000  # both the cached product and new ones were compared
