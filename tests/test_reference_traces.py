@@ -9,7 +9,11 @@ session has no tissue, so its all-NaN `tissue/state` is gone and nothing replace
 reference file's `absent`). The freehand session's were taken when the mode was added (issue 14),
 from its first run, `task/path_distance` among them; the channels it has no data for are its
 `absent`. `operator/segment` (the script's segment, issue 15) was added from its first run, every
-other channel's digest checked unchanged by that run."""
+other channel's digest checked unchanged by that run. The forbidden-region (the only MeshBoundary
+fixture) and surface-following (master loop, safety layer, mapping) sessions were added after the
+performance branches (issues 14, 17), from their first 2 s (`durations_s`: the run is cheaper,
+and the sinus's wall constraint is active from tick 1489), every channel but the excluded one;
+their digests were the same on main (3c2cd62) and on the optimised code."""
 
 from __future__ import annotations
 
@@ -36,7 +40,7 @@ def _digest(ticks: np.ndarray, values: np.ndarray) -> str:
 def test_trace_is_bit_identical_to_the_reference(session: str, tmp_path: Path) -> None:
     config = load_session(ROOT / "configs" / "sessions" / f"{session}.yaml")
     trace = tmp_path / f"{session}.rrd"
-    run_session(config, trace, duration=REFERENCE["duration_s"])
+    run_session(config, trace, duration=REFERENCE["durations_s"].get(session, REFERENCE["duration_s"]))
     channels = read_trace(trace)
     expected = REFERENCE["sessions"][session]
     found = {name: _digest(*channels[name]) for name in expected if name in channels}
