@@ -8,6 +8,7 @@ normal (b - a) x (c - a) faces: outward for a solid, into the cavity for the sin
 
 from __future__ import annotations
 
+import math
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -266,11 +267,14 @@ class MeshQuery:
         result = self._result
         last = self._last_nearest
         if last is not None:
-            lx, ly, lz = last
-            bound = ((px - lx) ** 2 + (py - ly) ** 2 + (pz - lz) ** 2) ** 0.5 * (1.0 + 1e-9) + 1e-12
-            result.min_distance = bound
-            self._distance(self._mesh_pose, self._query_pose, self._request, result)
-            if result.min_distance >= bound:
+            dx, dy, dz = px - last[0], py - last[1], pz - last[2]  # x * x: inf, not OverflowError
+            bound = (dx * dx + dy * dy + dz * dz) ** 0.5 * (1.0 + 1e-9) + 1e-12
+            if bound < math.inf:
+                result.min_distance = bound
+                self._distance(self._mesh_pose, self._query_pose, self._request, result)
+                if result.min_distance >= bound:
+                    last = None
+            else:  # nan or inf (a non-finite point, now or last time): no bound, search unseeded
                 last = None
         if last is None:
             result.clear()

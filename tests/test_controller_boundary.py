@@ -101,3 +101,81 @@ def test_the_walk_exercises_every_path() -> None:
         np.testing.assert_array_equal(triangles, expected[0])
         np.testing.assert_array_equal(distances, expected[1])
     assert min(skipped, full, several, shaft_rows) > 20, (skipped, full, several, shaft_rows)
+
+
+def tilted_grid(n: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A flat n x n grid (20 mm) tilted out of the axes: vertices, triangles and the normal.
+    Coplanar one-rings tie their clearances up to rounding, so any other rounding of them than
+    the reference's (matmul against einsum) orders and prunes them differently."""
+    xs, ys = np.meshgrid(np.linspace(-0.01, 0.01, n), np.linspace(-0.01, 0.01, n))
+    flat = np.stack([xs.ravel(), ys.ravel(), np.zeros(n * n)], axis=1)
+    c, s = np.cos(0.37), np.sin(0.37)
+    rotation = np.array([[1, 0, 0], [0, c, -s], [0, s, c]]) @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    vertices = flat @ rotation.T + np.array([0.001, 0.002, 0.05])
+    cells = [
+        (i * n + j, i * n + j + 1, (i + 1) * n + j, (i + 1) * n + j + 1)
+        for i in range(n - 1)
+        for j in range(n - 1)
+    ]
+    triangles = np.array([t for a, b, c_, d in cells for t in ((a, b, d), (a, d, c_))])
+    return vertices, triangles, rotation[:, 2]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_incremental_rows_on_a_flat_mesh_are_the_reference_rows(seed: int) -> None:
+    """On a tilted flat grid, along slow walks 1 mm over it: features, labels and rows bit for
+    bit the reference's."""
+    vertices, triangles, normal = tilted_grid()
+    rng = np.random.default_rng(seed)
+    for _ in range(10):
+        boundary = MeshBoundary("walls", vertices, triangles, 0.0, max_rows=8)
+        coefficients, bound = np.zeros((8, 6)), np.zeros(8)
+        tip = vertices[rng.integers(len(vertices))] * 0.7 + 0.3 * vertices.mean(axis=0) + normal * 0.001
+        for _ in range(40):
+            tip = tip + rng.normal(size=3) * 2e-5
+            state = SimpleNamespace(tip_position=tip, tool_axis=normal)
+            count = boundary.write(state, coefficients, bound)
+            features = boundary.features(state)
+            expected = boundary.reference_features(state)
+            for found, reference in zip(features, expected, strict=True):
+                np.testing.assert_array_equal(found, reference)
+            triangles_, rows, bounds = reference_rows(boundary, tip, normal)
+            assert boundary.labels() == tuple(f"walls[triangle {t}]" for t in triangles_.tolist())
+            assert count == len(triangles_) > 0
+            np.testing.assert_array_equal(coefficients[:count], rows)
+            np.testing.assert_array_equal(bound[:count], bounds)
+
+
+def test_a_diverged_tip_gives_the_reference_features_then_and_after() -> None:
+    """A huge finite, infinite or nan tip (a diverged simulation): the reference's features
+    (none), no exception (no OverflowError from floats, no poisoned warm start), and the
+    reference's features again once the tip is back."""
+    boundary = MeshBoundary("walls", CAVITY.vertices, CAVITY.triangles, 0.03)
+    near_wall = [(tip, axis) for tip, axis in walk(3, 40)]
+    far = [
+        np.array([1e160, 0.0, 0.0]),
+        np.array([1e160, 0.0, 0.0]),
+        np.array([np.inf, 0, 0]),
+        np.full(3, np.nan),
+    ]
+    tips = [*near_wall[:20], *((tip, near_wall[0][1]) for tip in far), *near_wall[20:]]
+    for tip, axis in tips:
+        state = SimpleNamespace(tip_position=tip, tool_axis=axis)
+        features = boundary.features(state)
+        for found, reference in zip(features, boundary.reference_features(state), strict=True):
+            np.testing.assert_array_equal(found, reference)
+    assert len(features[0]) > 0  # back near the wall, rows again
+
+
+def test_ring_clearances_round_as_merge_rounds_them() -> None:
+    """`_near`'s einsum("ij,j->i", normals, point) is merge's einsum("ij,ij->i") over the point
+    repeated, bit for bit (matmul is not: an ulp apart in most rings)."""
+    rng = np.random.default_rng(0)
+    for _ in range(5000):
+        normals = rng.normal(size=(int(rng.integers(1, 40)), 3))
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        point = rng.normal(size=3) * rng.choice([1e-3, 0.03, 1.0])
+        repeated = np.repeat(point[None], len(normals), axis=0)
+        np.testing.assert_array_equal(
+            np.einsum("ij,j->i", normals, point), np.einsum("ij,ij->i", normals, repeated)
+        )

@@ -78,6 +78,7 @@ class MeshBoundary(Constraint):
         self.max_rows = max_rows
         self.mesh = TriangleMesh(vertices, triangles)
         self.threshold, self.margin = threshold, margin
+        self._checked_below = threshold + _ROUNDING  # `_hot_queries`' test, conservative
         self.soft = soft
         self.samples = np.arange(0.0, shaft_length + 1e-12, sample_spacing)
         self._sample_column = self.samples[:, None]
@@ -153,7 +154,7 @@ class MeshBoundary(Constraint):
             if not suppressed[i]:
                 kept.append(i)
                 suppressed |= duplicate[i]
-        kept = np.array(kept[: self.max_rows])
+        kept = np.array(kept[: self.max_rows], dtype=int)  # int when empty too (a nan clearance)
         return candidates[kept], self.samples[sample[kept]], at[kept]
 
     def features(self, state: CycleState) -> Features:
@@ -181,8 +182,9 @@ class MeshBoundary(Constraint):
             return math.inf
         x, y, z, a, b, c = pose
         lx, ly, lz, la, lb, lc = last
-        moved = ((x - lx) ** 2 + (y - ly) ** 2 + (z - lz) ** 2) ** 0.5
-        return moved + self._reach * ((a - la) ** 2 + (b - lb) ** 2 + (c - lc) ** 2) ** 0.5
+        # x * x, not x ** 2: a diverged (huge) tip gives inf or nan, a full check, no OverflowError
+        x, y, z, a, b, c = x - lx, y - ly, z - lz, a - la, b - lb, c - lc
+        return (x * x + y * y + z * z) ** 0.5 + self._reach * (a * a + b * b + c * c) ** 0.5
 
     def _all_queries(self, points: np.ndarray) -> list[tuple]:
         """Every sample's bound checked (numpy), the points that need it queried: (k, point,
@@ -191,7 +193,8 @@ class MeshBoundary(Constraint):
         # beyond the threshold if distance - moved >= threshold: no query needed there.
         moved = points - self._last_points
         bounds = self._last_distances - np.sqrt(np.einsum("ij,ij->i", moved, moved))
-        queried = np.flatnonzero(bounds < self.threshold).tolist()
+        # (not >=: a nan bound, after a non-finite tip, is no bound: that point is queried)
+        queried = np.flatnonzero(~(bounds >= self.threshold)).tolist()
         found = [(k, points[k], self._near(k, points[k])) for k in queried]
         # The points not queried are farther than their bound, itself >= threshold.
         self._clearance = float(self._last_distances[queried].min() if queried else bounds.min())
@@ -216,8 +219,11 @@ class MeshBoundary(Constraint):
             d = self._sample_list[k]
             px, py, pz = tx - d * ax, ty - d * ay, tz - d * az  # the bits of sample_points' row
             lx, ly, lz = self._last_points[k].tolist()
-            distance = self._last_distance_list[k]
-            if distance - ((px - lx) ** 2 + (py - ly) ** 2 + (pz - lz) ** 2) ** 0.5 < self.threshold:
+            dx, dy, dz = px - lx, py - ly, pz - lz
+            # `_all_queries`' test, but its sum is einsum's and may round 1 ulp apart: when in
+            # doubt by _ROUNDING (far above that), the point is checked (a query changes nothing);
+            # a nan bound too
+            if not self._last_distance_list[k] - (dx * dx + dy * dy + dz * dz) ** 0.5 >= self._checked_below:
                 point = np.array((px, py, pz))
                 found.append((k, point, self._near(k, point)))
                 clearance = min(clearance, self._last_distance_list[k])  # the new distance
@@ -239,9 +245,13 @@ class MeshBoundary(Constraint):
         if distance >= self.threshold:
             return None
         ring, ring_normals, ring_offsets, similar = self._ring(triangle)
-        clearance = (ring_normals @ point - ring_offsets).tolist()
+        # Each as its reference rounds it (matmul and einsum differ by an ulp, which decides ties
+        # on a flat mesh): the ring's planes within reach as `reference_features` selects them,
+        # the clearances `_single` orders and prunes by as `merge` computes them.
         threshold = self.threshold
-        near = [i for i, c in enumerate(clearance) if abs(c) < threshold]
+        near = [i for i, c in enumerate((ring_normals @ point - ring_offsets).tolist()) if abs(c) < threshold]
+        # ("ij,j->i" runs merge's "ij,ij->i" kernel on the point repeated, bit for bit: tested)
+        clearance = (np.einsum("ij,j->i", ring_normals, point) - ring_offsets).tolist()
         return ring, near, clearance, similar
 
     def _single(self, k: int, point: np.ndarray, near: tuple) -> Features:
