@@ -209,6 +209,35 @@ def test_slave_collision_rows_in_floats_are_the_array_rows(offset, points, shaft
     )
     np.testing.assert_allclose(found, expected, rtol=0, atol=1e-15)
     np.testing.assert_allclose(found_bound, expected_bound, rtol=0, atol=1e-15)
+    # The same operations in the same order on the tip (the shaft's cross product and the
+    # motion's dot product are summed in another order by numpy): bit for bit there.
+    if not shaft_point:
+        np.testing.assert_array_equal(found, expected)
+        if not moving:
+            np.testing.assert_array_equal(found_bound, expected_bound)
+
+
+@pytest.mark.parametrize("shaft_point", [0.0, 0.01])
+@pytest.mark.parametrize("moving", [False, True])
+def test_slave_collision_on_an_other_point_is_the_array_rows(shaft_point, moving) -> None:
+    """At distance 0 (the tool point on an other-slave point) `write` gives what
+    `reference_write` gives (numpy's 0/0: a NaN row, the bound as it falls), not an exception;
+    the other rows unchanged. Written through a strided view too (not into a copy)."""
+    state = CycleState(MODEL, TIP)
+    state.update(ARM_HOME)
+    point = state.tip_position - shaft_point * state.tool_axis
+    others = np.array([point, point + [0.003, 0.0, 0.0]])
+    motions = np.full((2, 3), 1e-5) if moving else np.zeros((2, 3))
+    collision = SlaveCollision("other", others, motions, 0.005, shaft_point=shaft_point)
+    expected, expected_bound = np.zeros((2, 6)), np.zeros(2)
+    with np.errstate(invalid="ignore"):  # numpy's 0/0, as the loop runs it
+        collision.reference_write(state, expected, expected_bound)
+    assert np.isnan(expected[0, :3]).all() and not np.isnan(expected[1]).any()
+    wide, bound = np.zeros((2, 12)), np.zeros(2)
+    found = wide[:, ::2]  # not contiguous
+    assert collision.write(state, found, bound) == 2
+    np.testing.assert_array_equal(wide[:, ::2], expected)
+    np.testing.assert_array_equal(bound, expected_bound)
 
 
 @settings(max_examples=40, deadline=None)
@@ -229,6 +258,24 @@ def test_curve_nearest_segment_among_candidates_is_the_global_one(seed, step) ->
         if tick % 50 == 0:
             tip = curve[rng.integers(len(curve))].copy()  # on a vertex: two segments as near
         assert wire.nearest_segment(tip) == wire.nearest_segment_reference(tip)
-    nan_tip = np.full(3, np.nan)
-    assert wire.nearest_segment(nan_tip) == wire.nearest_segment_reference(nan_tip)
-    assert wire.nearest_segment(tip) == wire.nearest_segment_reference(tip)
+    for far in (np.full(3, np.nan), np.array([1e160, 0.0, 0.0]), np.array([-1e200, 1e200, 0.0])):
+        assert wire.nearest_segment(far) == wire.nearest_segment_reference(far)  # no OverflowError
+        assert wire.nearest_segment(tip) == wire.nearest_segment_reference(tip)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(-0.5, 0.5), min_size=7, max_size=7), st.integers(0, 2**31 - 1))
+def test_pose_tracking_term_is_its_reference(offset, seed) -> None:
+    """`PoseTracking.term` (Jlog6 folded with diag(R^T, R^T) J, returned as (-A, -b)) is
+    `reference_term` (-Jlog6 J_body, b) negated, to rounding, for random targets."""
+    rng = np.random.default_rng(seed)
+    state = CycleState(MODEL, TIP)
+    state.update(ARM_HOME + np.array(offset))
+    target = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.2)
+    objective = PoseTracking(target, 1.0, 0.5, gain=0.7)
+    for targets in (Targets(), Targets(pose=pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3)))):
+        term, reference_term = objective.term(state, targets), objective.reference_term(state, targets)
+        scale = np.abs(reference_term.matrix).max()
+        np.testing.assert_allclose(term.matrix, -reference_term.matrix, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_array_equal(term.target, -reference_term.target)
+        np.testing.assert_array_equal(term.weights, reference_term.weights)

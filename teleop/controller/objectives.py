@@ -215,6 +215,15 @@ class PoseTracking(Objective):
         matrix = pin.Jlog6(target.actInv(tip)).dot(to_body).dot(state.jacobian)
         return Term(matrix, self.gain * error, self._costs)
 
+    def reference_term(self, state: CycleState, targets: Targets) -> Term:
+        """`term` as first written (the readable form it keeps, to rounding: tested): the pose
+        error's rate -Jlog6 J_body dq against gain times the error."""
+        target = self.target if targets.pose is None else targets.pose
+        tip = state.data.oMf[state.tip_frame]
+        error = pin.log6(tip.actInv(target)).vector
+        matrix = -pin.Jlog6(target.actInv(tip)) @ state.body_jacobian
+        return Term(matrix, -self.gain * error, self._costs)
+
 
 @dataclass(frozen=True)
 class PostureTarget(Objective):

@@ -220,7 +220,8 @@ class MoveAlongCurve(Constraint):
         """`nearest_segment_reference`, among the candidates while the tip is near the anchor."""
         x, y, z = tip.tolist()
         ax, ay, az = self._anchor
-        if (x - ax) ** 2 + (y - ay) ** 2 + (z - az) ** 2 <= self.SEARCH_RADIUS**2:  # False for nan
+        dx, dy, dz = x - ax, y - ay, z - az  # x * x, not x ** 2: inf (not OverflowError) for a huge tip
+        if dx * dx + dy * dy + dz * dz <= self.SEARCH_RADIUS**2:  # False for nan and inf: search all
             return self._candidate_index[int(np.argmin(_squared_distances(tip, *self._candidates)))]
         squared = _squared_distances(tip, *self._all)
         nearest = int(np.argmin(squared))

@@ -60,7 +60,7 @@ class RemoteCenterOfMotion(Constraint):
         scale = 1.0 / (1.0 + a * a) ** 0.5
         ux, uy, uz, vx, vy, vz = ux * scale, uy * scale, uz * scale, vx * scale, vy * scale, vz * scale
         avx, avy, avz, aux, auy, auz = a * vx, a * vy, a * vz, a * ux, a * uy, a * uz
-        coefficients.reshape(-1)[:] = [
+        coefficients.flat = [  # through the array itself: a reshape of a strided view is a copy
             *(-ux, -uy, -uz, avx, avy, avz),
             *(-vx, -vy, -vz, -aux, -auy, -auz),
             *(ux, uy, uz, -avx, -avy, -avz),
@@ -117,7 +117,10 @@ class SlaveCollision(Constraint):
         for (ox, oy, oz), (mx, my, mz) in self._others:
             ux, uy, uz = px - ox, py - oy, pz - oz
             distance = math.sqrt(ux * ux + uy * uy + uz * uz)
-            ux, uy, uz = ux / distance, uy / distance, uz / distance
+            if distance:  # nan included
+                ux, uy, uz = ux / distance, uy / distance, uz / distance
+            else:  # on the other slave's point: numpy's 0/0, a NaN row (not an exception)
+                ux = uy = uz = math.nan
             b = safe - distance
             if moving:
                 b += mx * ux + my * uy + mz * uz
@@ -129,7 +132,7 @@ class SlaveCollision(Constraint):
             else:
                 rows += (ux, uy, uz, 0.0, 0.0, 0.0)
             bounds.append(b)
-        coefficients.reshape(-1)[:] = rows
+        coefficients.flat = rows  # through the array itself: a reshape of a strided view is a copy
         bound[:] = bounds
         return len(bounds)
 
