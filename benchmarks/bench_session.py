@@ -12,7 +12,8 @@ trace's cost off the loop. One JSON line.
   run (docs/traces.md): the encoding of the chunks, on the other core, and its start-up (about
   0.8 s of imports).
 - `floor_us`: session -> the tick's PyBullet steps alone (`physics_substeps` calls of
-  stepSimulation in the session's own world, best of three blocks), the floor no Python can cut;
+  stepSimulation in the session's own world at its start pose, best of three blocks), the floor no
+  Python can cut (in contact, as the sinus's shaft in its cavity, PyBullet's own step costs more);
   `floor_factor`: the real-time factor a tick of only that would give."""
 
 from __future__ import annotations
