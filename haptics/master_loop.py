@@ -103,7 +103,7 @@ class MasterLoop:
         command_fresh: bool = True,
         brake: bool = False,
     ) -> np.ndarray:
-        """`step`'s readable reference: main's numpy form (3c2cd62), every fixture's expiry
+        """`step`'s readable reference: the numpy form it replaced, every fixture's expiry
         updated each cycle and the safety layer's `apply_reference`. Only the body is
         duplicated (the state is this loop's); two loops over equal devices fed the same cycles
         command the same wrenches, bit for bit (tests/test_master_kernels.py)."""

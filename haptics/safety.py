@@ -151,7 +151,7 @@ class SafetyLayer:
     def apply_reference(
         self, tick: int, command: np.ndarray, fresh: bool, velocity: np.ndarray, brake: bool = False
     ) -> np.ndarray:
-        """`apply`'s readable reference: main's numpy form (3c2cd62), every episode updated each
+        """`apply`'s readable reference: the numpy form it replaced, every episode updated each
         cycle. It shares the state handling (`_start_up`, `_rendered_share`, which take an
         array as well as a list), so only this body is duplicated; a fresh layer fed the same
         cycles gives `apply`'s wrenches, shares, events and counts, bit for bit (tests)."""

@@ -127,7 +127,7 @@ class TeleopMapping:
     def desired_reference(
         self, master_position: np.ndarray, master_rotation: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """`desired`'s readable reference: main's numpy form (3c2cd62), the product taken every
+        """`desired`'s readable reference: the numpy form it replaced, the product taken every
         cycle; a mapping fed the same calls gives `desired`'s poses bit for bit (tests)."""
         if self.state is MappingState.ENGAGED:
             self.desired_position = self._slave_start + self.scale * (master_position - self._master_start)

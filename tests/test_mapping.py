@@ -64,7 +64,7 @@ def _rotation_step(rng: np.random.Generator, rotation: np.ndarray) -> None:
 
 def test_desired_is_the_array_reference_bit_for_bit() -> None:
     """`desired` (floats, the rotation's product cached on its bits) against
-    `desired_reference` (main's numpy form) over random engages, clutches and rotation locks,
+    `desired_reference` (the numpy form it replaced) over random engages, clutches and rotation locks,
     with a master rotation mutated in place: every pose, bit for bit."""
     rng = np.random.default_rng(3)
     fast, reference = TeleopMapping(0.2), TeleopMapping(0.2)

@@ -119,7 +119,7 @@ def _events(layer: SafetyLayer) -> list[tuple[int, str, str, str]]:
 
 
 def test_safety_apply_is_the_array_reference_bit_for_bit() -> None:
-    """`apply` (floats, idle episodes skipped) against `apply_reference` (main's numpy form)
+    """`apply` (floats, idle episodes skipped) against `apply_reference` (the numpy form it replaced)
     on adversarial cycles: the wrenches, rendered shares, events and counts, bit for bit."""
     rng = np.random.default_rng(5)
     kinds: set[str] = set()
