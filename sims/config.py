@@ -22,7 +22,8 @@ sim:
     stiffness: 316.227766      # Hunt-Crossley k (N/m^n), exponent n, damping alpha (s/m)
   phantom: {kind: sinus, seed: 0, position: [0, 0, 0], collide: true}   # sinus | skull; optional
 ```
-A membrane: `{kind: membrane, front: [x, y, z], path: {line: [dx, dy, dz]} | {circle: [cx, cy, cz]},
+A membrane: `{kind: membrane, front: [x, y, z], path: {line: [dx, dy, dz]} | {circle: [cx, cy, cz]}
+| {steer: [dx, dy, 0]} (a front that steers, sims/membrane_steer.py),
 grasp: [x, y, z] (default: the tip at start), toe_tension, toe_stretch, toe_curvature,
 adhesion_hard, adhesion_soft, soft_direction, tensile_strength, peel_viscosity, width,
 substrate: {stiffness, exponent, damping, normal}}` (the substrate: a Hunt-Crossley half-space
@@ -50,6 +51,7 @@ from sims.adhesion_field import MAX_PATCHES, AdhesionField, AdhesionFieldParams,
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact, Substrate, SubstrateParams
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
+from sims.membrane_steer import SteeringMembrane, SteerPath
 from sims.phantoms import (
     SINUS_COLLISION_SUBDIVISIONS,
     PortParams,
@@ -139,7 +141,7 @@ class MembraneSpec:
     """A peelable membrane: its front's path and the grasp point (m, world; None: the tip at
     start), and the substrate it lies on (None: none, the tip passes through at no force)."""
 
-    path: FrontPath
+    path: FrontPath | SteerPath
     grasp: np.ndarray | None
     params: MembraneParams
     adhesion_field: AdhesionFieldParams | None = None
@@ -153,6 +155,8 @@ class MembraneSpec:
     def build(self, robot: SlaveRobot) -> PeelableMembrane:
         grasp = self.grasp if self.grasp is not None else robot.tip_point()
         field = None if self.adhesion_field is None else AdhesionField(self.adhesion_field)
+        if isinstance(self.path, SteerPath):  # a front that steers (sims/membrane_steer.py)
+            return SteeringMembrane(self.params, self.path, grasp, field)
         return PeelableMembrane(self.params, self.path, grasp, field)
 
     def layers(self) -> tuple[object, ...]:
@@ -213,8 +217,10 @@ _MEMBRANE = tuple(f.name for f in dataclasses.fields(MembraneParams))
 
 def _membrane(reader: Reader, table: dict, key: str) -> MembraneSpec:
     front = reader.vector(table["front"], f"{key}.front", unit="m")
-    shape, value = reader.one_of(table["path"], f"{key}.path", ("line", "circle"))
+    shape, value = reader.one_of(table["path"], f"{key}.path", ("line", "circle", "steer"))
     where = f"{key}.path.{shape}"
+    if shape == "steer":
+        return _steering(reader, table, key, front, value)
     # A line's direction: non-zero and of finite length, or normalising it yields NaN or zeros.
     target = reader.direction(value, where) if shape == "line" else reader.vector(value, where, unit="m")
     if shape == "circle":  # the radius is |front - center| by np.linalg.norm: its square must be finite
@@ -226,6 +232,25 @@ def _membrane(reader: Reader, table: dict, key: str) -> MembraneSpec:
         path = FrontPath(front, direction=target) if shape == "line" else FrontPath(front, center=target)
     except SimError as exc:
         raise reader.fail(f"{key}.path.{shape}", value, str(exc).split(": ", 1)[-1]) from exc
+    return _membrane_rest(reader, table, key, front, path)
+
+
+def _steering(reader: Reader, table: dict, key: str, front: np.ndarray, value: object) -> MembraneSpec:
+    """`path: {steer: [dx, dy, 0]}`: a front that steers from that heading, in the horizontal
+    plane through the front (sims/membrane_steer.py)."""
+    where = f"{key}.path.steer"
+    heading = reader.direction(value, where)
+    if abs(float(heading[2])) > 1e-9 * float(np.linalg.norm(heading)):
+        raise reader.fail(
+            where, value, "a heading in the horizontal plane [dx, dy, 0]: the front steers in it"
+        )
+    return _membrane_rest(reader, table, key, front, SteerPath(front, heading))
+
+
+def _membrane_rest(
+    reader: Reader, table: dict, key: str, front: np.ndarray, path: FrontPath | SteerPath
+) -> MembraneSpec:
+    """A membrane's keys after its path: grasp, the law, the adhesion field, the substrate."""
     grasp = reader.vector(table["grasp"], f"{key}.grasp", unit="m") if "grasp" in table else None
     params = reader.params(MembraneParams, {k: table[k] for k in _MEMBRANE if k in table}, key)
     field = (
@@ -249,7 +274,7 @@ _SUBSTRATE = tuple(f.name for f in dataclasses.fields(SubstrateParams))
 _UP = [0.0, 0.0, 1.0]
 
 
-def _substrate(reader: Reader, value: object, key: str, path: FrontPath) -> SubstrateSpec:
+def _substrate(reader: Reader, value: object, key: str, path: FrontPath | SteerPath) -> SubstrateSpec:
     """`{stiffness, exponent, damping, normal}`: the half-space through the front, its outward
     normal perpendicular to a line path (the path lies in its plane) or, for a circle, vertical
     (`FrontPath` turns a circle in the horizontal plane through the front)."""
@@ -257,16 +282,17 @@ def _substrate(reader: Reader, value: object, key: str, path: FrontPath) -> Subs
     given = table.get("normal", _UP)
     normal = reader.direction(given, f"{key}.normal")
     normal = normal / np.linalg.norm(normal)
-    if path.center is None and abs(float(normal @ path.direction)) > 1e-9:
+    turning = path.center is not None or isinstance(path, SteerPath)  # in the horizontal plane
+    if not turning and abs(float(normal @ path.direction)) > 1e-9:
         along = [round(float(v), 6) for v in path.direction]
         raise reader.fail(
             f"{key}.normal", given, f"a normal perpendicular to the path's line {along} (the path lies on it)"
         )
-    if path.center is not None and abs(abs(float(normal[2])) - 1.0) > 1e-9:
+    if turning and abs(abs(float(normal[2])) - 1.0) > 1e-9:
         raise reader.fail(
             f"{key}.normal",
             given,
-            "[0, 0, 1] or [0, 0, -1]: a circle path turns in the horizontal plane"
+            "[0, 0, 1] or [0, 0, -1]: a circle or steering path turns in the horizontal plane"
             " through the front, the substrate's",
         )
     params = reader.params(SubstrateParams, {k: table[k] for k in _SUBSTRATE if k in table}, key)
@@ -276,7 +302,8 @@ def _substrate(reader: Reader, value: object, key: str, path: FrontPath) -> Subs
 def _substrate_schema() -> js.Schema:
     schema = js.params(SubstrateParams, note="The Hunt-Crossley half-space under the membrane (null: none).")
     schema["properties"]["normal"] = js.direction(
-        "Outward, through the front: perpendicular to a line path, vertical for a circle. Default [0, 0, 1]."
+        "Outward, through the front: perpendicular to a line path, vertical for a circle or a steering front."
+        " Default [0, 0, 1]."
     )
     return schema
 
@@ -318,7 +345,11 @@ def _fields(cls: type) -> dict[str, js.Schema]:
     return js.params(cls)["properties"]
 
 
-_PATH = {"line": js.direction("The front peels along it."), "circle": js.vector(unit="m; the center")}
+_PATH = {
+    "line": js.direction("The front peels along it."),
+    "circle": js.vector(unit="m; the center"),
+    "steer": js.direction("The initial heading [dx, dy, 0]: the front steers from it (docs/tissue.md)."),
+}
 _NAME = js.string("Optional: the entry's channels go under tissue/<name>/ (lower case, digits, _).")
 TISSUES = Kinds("tissue", ("kind",), ("name",), {"name": _NAME})
 TISSUES.add(
@@ -347,7 +378,9 @@ TISSUES.add(
     ("front", "path"),
     fields={
         "front": js.vector(unit="m"),
-        "path": js.one_key(_PATH, "The front's path: along a line, or about a center (off the front)."),
+        "path": js.one_key(
+            _PATH, "The front's path: along a line, about a center (off the front), or steering."
+        ),
         "grasp": js.vector(unit="m", note="Default: the tip at start."),
         "adhesion_field": _adhesion_field_schema(),
         "substrate": _substrate_schema(),

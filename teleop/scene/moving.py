@@ -33,6 +33,8 @@ import numpy as np
 SCENE_EVERY = 10  # ticks between the scene's rows: 100 Hz at the 1 kHz tick
 TRAIL_LENGTH = 50  # scene rows in the tip's trail: 0.5 s at 100 Hz
 PEELED_POINTS = 16  # points of the peeled track (a fixed count: a circle's arc needs several)
+STEER_FRONT = slice(5, 8)  # a steering front's position in its `tissue/peel` (sims/membrane_steer.py)
+STEER_TRACK_STEP = 5e-5  # m of a steering front's travel between its track's points
 FORCE_SCALE = 1.0  # m per N of the force arrow: 1 mm per mN
 KINDS = ("pose", "placement", "trail", "arrow", "flap", "peeled", "joints")
 TORN = (220, 40, 40)
@@ -65,6 +67,8 @@ class Moving:
 
 def front_params(path) -> dict:
     """A membrane's front path (`sims.membrane.FrontPath`) as JSON parameters."""
+    if getattr(path, "steers", False):  # sims.membrane_steer.SteerPath: the front is recorded
+        return {"start": path.start.tolist(), "direction": path.direction.tolist(), "steer": True}
     if path.center is None:
         return {"start": path.start.tolist(), "direction": path.direction.tolist()}
     return {"start": path.start.tolist(), "center": path.center.tolist()}
@@ -88,6 +92,7 @@ class Columns:
         }
         self.trails = {m.entity: deque(maxlen=int(m.params.get("length", TRAIL_LENGTH))) for m in entities}
         self.paths = {m.entity: _front_path(m.params) for m in entities if m.kind in ("flap", "peeled")}
+        self.tracks: dict[str, list[np.ndarray]] = {}  # steering fronts' peeled tracks
 
     def of(self, moving: Moving, samples: list[np.ndarray]) -> tuple[str, object, int]:
         """(entity, archetype columns, rows a tick) of `moving` at its ticks this chunk
@@ -125,14 +130,32 @@ class Columns:
         return self.rr.Arrows3D.columns(origins=origin, vectors=vector * scale, labels=labels)
 
     def _flap(self, moving: Moving, tip: np.ndarray, peel: np.ndarray):
-        fronts = self.paths[moving.entity](np.nan_to_num(peel[:, 0]))
+        if moving.params.get("steer"):  # a steering front's position: `tissue/peel` columns 5-7
+            fronts = peel[:, STEER_FRONT]
+        else:
+            fronts = self.paths[moving.entity](np.nan_to_num(peel[:, 0]))
         colors = np.where(peel[:, 3:4] > 0, TORN, FLAP).astype(np.uint8)
         return self.rr.LineStrips3D.columns(strips=np.stack((fronts, tip), axis=1), colors=colors)
 
     def _peeled(self, moving: Moving, peel: np.ndarray):
+        if moving.params.get("steer"):
+            return self._steered(moving, peel[:, STEER_FRONT])
         path, count = self.paths[moving.entity], int(moving.params.get("count", PEELED_POINTS))
         along = np.outer(np.nan_to_num(peel[:, 0]), np.linspace(0.0, 1.0, count))
         return self.rr.LineStrips3D.columns(strips=path(along.reshape(-1)).reshape(-1, count, 3))
+
+    def _steered(self, moving: Moving, fronts: np.ndarray):
+        """A steering front's peeled track: its recorded positions, one kept every
+        STEER_TRACK_STEP of travel (the track spans chunks: `self.tracks`)."""
+        track = self.tracks.setdefault(moving.entity, [])
+        strips = []
+        for front in fronts:
+            if np.isfinite(front).all() and (
+                not track or np.linalg.norm(front - track[-1]) >= STEER_TRACK_STEP
+            ):
+                track.append(front.copy())
+            strips.append(np.array(track + [front]) if np.isfinite(front).all() else np.array(track))
+        return self.rr.LineStrips3D.columns(strips=strips)
 
 
 def _front_path(params: dict):

@@ -18,6 +18,7 @@ import numpy as np
 from scipy import signal
 
 from teleop.controller.constraints.anatomy import DEFAULT_MARGIN as DEFAULT_MARGIN_M
+from teleop.study import metrics_peel
 from teleop.study.record import TrialRecord
 
 TUBE_RADIUS_M = 1e-3  # m: time_outside_tube_s counts the traced ticks farther from the path
@@ -332,6 +333,53 @@ _DEFINITIONS = (
         "1",
         _summary_metric("safety_events"),
         "the summary's `safety_events`: the supervisor's event onsets",
+    ),
+    # --- issue 16 part 3, guided peeling (teleop/study/metrics_peel.py; docs/study_strip_peel.md,
+    # docs/study_circular_peel.md): a steering front's membrane (sims/membrane_steer.py)
+    (
+        "front_lateral_deviation_m",
+        "m",
+        metrics_peel.front_lateral_deviation,
+        "the front's signed offset at the end from the centreline (the line through its start"
+        " along its initial heading), + toward the soft direction's side; NaN without a steering front",
+        "front's offset from the centreline, + toward the soft side",
+    ),
+    (
+        "tip_lateral_deviation_m",
+        "m",
+        metrics_peel.tip_lateral_deviation,
+        "the tip's signed offset at the end from the front's centreline, + toward the soft side;"
+        " NaN without a steering front",
+        "tip's offset from the centreline, + toward the soft side",
+    ),
+    (
+        "time_to_peel_s",
+        "s",
+        metrics_peel.time_to_peel,
+        "from the front's first advance to its peeled length reaching PEEL_LENGTH_M (3 mm); NaN"
+        " when it does not, or without a steering front",
+    ),
+    (
+        "outline_radius_sd_m",
+        "m",
+        metrics_peel.outline_radius_sd,
+        "sample SD of the peeled edge's distance from the intended centre (the least-squares"
+        " circle of the first trace_path), the edge sampled every 0.05 mm of peeled length",
+        "radius SD of the peeled edge about the intended centre",
+    ),
+    (
+        "outline_radius_sd_fit_m",
+        "m",
+        metrics_peel.outline_radius_sd_fit,
+        "sample SD of the peeled edge's distance from its own least-squares circle's centre",
+        "radius SD about the edge's own fitted circle",
+    ),
+    (
+        "outline_radius_error_m",
+        "m",
+        metrics_peel.outline_radius_error,
+        "the peeled edge's mean distance from the intended centre less the intended radius",
+        "mean radius less the intended (< 0: inside)",
     ),
 )
 METRICS: dict[str, Metric] = {
