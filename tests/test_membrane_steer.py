@@ -155,3 +155,21 @@ def test_a_steering_membrane_records_its_front() -> None:
     membrane = _membrane(ISOTROPIC)
     assert len(membrane.state()) == len(membrane.labels) == 9
     assert membrane.state()[5:] == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_the_scene_draws_a_steering_front_where_it_was_recorded() -> None:
+    from teleop.scene.moving import STEER_TRACK_STEP, Columns, Moving, front_params
+
+    params = front_params(SteerPath(np.zeros(3), np.array([1.0, 0.0, 0.0])))
+    assert params["steer"] is True
+    flap = Moving("world/tissue/membrane/flap", "flap", ("tip/position", "tissue/peel"), 10, params)
+    peeled = Moving("world/tissue/membrane/peeled", "peeled", ("tissue/peel",), 10, params)
+    columns = Columns([flap, peeled], None)
+    peel = np.zeros((4, 9))
+    peel[:, 5] = [0.0, 1e-5, 2e-4, 3e-4]  # the front's x: the second is within a track step
+    peel[:, 6] = [0.0, 0.0, 1e-4, 2e-4]
+    assert columns._flap(flap, np.ones((4, 3)), peel) is not None
+    columns._peeled(peeled, peel)
+    track = np.array(columns.tracks[peeled.entity])
+    assert track[:, 0].tolist() == [0.0, 2e-4, 3e-4]  # kept at least STEER_TRACK_STEP apart
+    assert np.all(np.linalg.norm(np.diff(track, axis=0), axis=1) >= STEER_TRACK_STEP)

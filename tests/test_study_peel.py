@@ -64,7 +64,7 @@ def test_a_small_circular_study_measures_and_draws_the_outline(tmp_path: Path) -
     study = {
         "study": {
             "name": "circular_small",
-            "base": str(ROOT / "configs/sessions/circular_peel.yaml"),
+            "base": str(ROOT / "configs/sessions/guided_circular_peel.yaml"),
             "trials": 1,
         },
         "factors": {"sensitivity": {"1": {"set": {"scaling.local_minimization.sensitivity": 1.0}}}},

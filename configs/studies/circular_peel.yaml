@@ -1,5 +1,5 @@
 # The egg-membrane capsulorhexis (seed slide 97; docs/study_circular_peel.md): the
-# circular_peel session, the operator drawing the grasped flap along a half circle of 2.5 mm
+# guided_circular_peel session, the operator drawing the grasped flap along a half circle of 2.5 mm
 # radius, with the tip forces lateral to the intended motion magnified (local force
 # minimization) at sensitivity 0 (plain uForce scaling), 0.5 and 1 (slides 93, 97). The front
 # steers toward the flap's pull (docs/tissue.md, "The steering front"); the metric is how far
@@ -9,7 +9,7 @@
 # pattern seen in capsulorhexis"): no seed table. 6 seeds per level.
 study:
   name: circular_peel
-  base: ../sessions/circular_peel.yaml
+  base: ../sessions/guided_circular_peel.yaml
   trials: 6
 factors:
   sensitivity:

@@ -1,4 +1,4 @@
-# Guided strip peel (seed slide 96; docs/study_strip_peel.md): the strip_peel session, its soft
+# Guided strip peel (seed slide 96; docs/study_strip_peel.md): the guided_strip_peel session, its soft
 # (least-resistance) direction 30 degrees off the centreline, pulled back along the centreline
 # at about 45 degrees, with local force minimization at sensitivity 0 (plain uForce scaling),
 # 0.5 and 1 (slides 93, 96). The front steers toward where its driving force is largest
@@ -9,7 +9,7 @@
 # drift; the adhesion field has its own seed in the session).
 study:
   name: strip_peel
-  base: ../sessions/strip_peel.yaml
+  base: ../sessions/guided_strip_peel.yaml
   trials: 8
 factors:
   sensitivity:

@@ -9,7 +9,7 @@
 # strip_peel runs it at sensitivity 0, 0.5 and 1. SI units. G_c w 1 mN along the soft axis,
 # 4 mN across it; the 7 mN tip-force limit holds (tensile strength 9 mN).
 session:
-  name: strip_peel
+  name: guided_strip_peel
   mode: cooperative
   duration: 17.0
   seed: 1

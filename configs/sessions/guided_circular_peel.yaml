@@ -11,7 +11,7 @@
 # measures how far the peeled edge departs from a circle. SI units. Isotropic G_c w, a
 # lognormal field of mean 4 mN and CV 0.2; the 7 mN tip-force limit holds (tensile strength 9 mN).
 session:
-  name: circular_peel
+  name: guided_circular_peel
   mode: cooperative
   duration: 30.0
   seed: 1
