@@ -18,6 +18,12 @@ s (docs/operator.md, "Closed loop"). While the ceiling binds, and while the hand
 handle, clutching or pushing, c does not integrate (no wind-up). The speed-accuracy rule slows
 a path's progress by 1 / (1 + |e| / accuracy) (Fitts-like; `speed_accuracy: false` switches it off).
 
+A force protocol's level (`force` segments, sims/force_protocol.py) is the hand holding a
+force: the wrench is force_gain x the level's tip force F, and nothing else (no spring, no
+tremor, no drift), with force_gain the cooperative session's uForce gamma, so that the
+admittance's rest is the tip force F (docs/study_tissue_characterization.md: the protocol stands
+for the experiment's controlled constant force, which no hand holds to a tenth of a mN).
+
 The pipelines call `step(handle_position, handle_velocity, tip_position)` every tick (floats or
 arrays); without `tip_position` the hand looks at the handle itself.
 """
@@ -55,9 +61,17 @@ def _floats(value: np.ndarray | Vec3) -> Vec3:
 
 class ScriptedOperator:
     def __init__(
-        self, script: list[Segment], start: np.ndarray, params: HandParams, seed: int, dt: float = 0.001
+        self,
+        script: list[Segment],
+        start: np.ndarray,
+        params: HandParams,
+        seed: int,
+        dt: float = 0.001,
+        force_gain: float = 0.0,
     ) -> None:
-        self.params, self.dt = params, dt
+        """`force_gain`: the handle force per unit tip force a force protocol's level holds (the
+        cooperative session's gamma; 0: none)."""
+        self.params, self.dt, self.force_gain = params, dt, force_gain
         self.plan = Plan(script, start, params, dt)
         rng = np.random.default_rng([_NOISE_STREAM, seed])
         tremor = Tremor(params.tremor_amplitude, dt, np.random.default_rng(rng.integers(2**63)))
@@ -133,6 +147,10 @@ class ScriptedOperator:
         if not self.holding:
             self.ceiling_bound = False
             return _NO_WRENCH
+        if kind == "force":
+            gain = self.force_gain
+            gx, gy, gz = plan.segment.force.tolist()
+            return self._ceiling(gain * gx, gain * gy, gain * gz)
         k, b = self.params.stiffness, self.params.damping
         (px, py, pz), (vx, vy, vz) = handle, _floats(handle_velocity)
         fx = k * (rx + cx + nx - px) + b * (ux + wx + sx - vx)
@@ -160,7 +178,8 @@ class ScriptedOperator:
         kind = self.plan.kind
         # No wind-up: the hand is held (its ceiling), off, clutching, or pushing on purpose (the
         # push moves the tool off the plan; correcting it would erode the scripted force).
-        if self.ceiling_bound or kind in ("release", "clutch", "push") or params.correction_gain == 0.0:
+        no_correction = ("release", "clutch", "push", "force")  # a force level holds no place
+        if self.ceiling_bound or kind in no_correction or params.correction_gain == 0.0:
             self.correction_rate = (0.0, 0.0, 0.0)
             return
         gain, rate = params.correction_gain, params.correction_gain * error

@@ -7,7 +7,11 @@ path's length at the path speed times the speed-accuracy factor the operator giv
 (docs/operator.md, "Speed-accuracy"); r = the polyline's point at s. A peel's segment ends
 when the *seen* tip has moved its distance along its direction, not when the plan does: the
 plan then holds at its end while the correction pulls on. Timed segments (hold, push,
-release, clutch) keep r and end after their duration.
+release, clutch) keep r and end after their duration. A `force` level (a force protocol's:
+sims/force_protocol.py) sets r to the seen tip, since the hand holds a force, not a place, so
+the segment after the protocol starts where the tool is; it ends after its dwell, or, with the
+protocol's remaining levels, once the seen tip moved its `distance` (the protocol's travel)
+from where the protocol's first level began.
 """
 
 from __future__ import annotations
@@ -46,6 +50,8 @@ class Plan:
         self._time: float | None = None  # s along the segment's trajectory (None: not planned)
         self._arc_state = (0.0, 0.0, 0.0)  # the arc's last sample: s, its rate and acceleration
         self.index, self._ticks, self._start = 0, 0, 0
+        self._force_from: Vec3 | None = None  # the seen tip where the force protocol began
+        self._skip_levels = False  # the protocol ended early: its remaining levels are skipped
         self.kind = segments[0].kind  # the current segment's
         self.finished = False
         # `operator/segment`: the current segment's index as a float (the number of segments once
@@ -61,6 +67,8 @@ class Plan:
         self._start, self._time = self._ticks, None
         segment, params = self.segments[self.index], self.params
         self.kind = segment.kind
+        if segment.kind != "force":
+            self._force_from = None
         if segment.kind == "move":
             inp = self._move_in
             # from where the plan is (a path or a peel may have ended it elsewhere, or moving)
@@ -103,8 +111,13 @@ class Plan:
         """One tick of the plan: `slow` (0-1] the speed-accuracy factor for a path, `seen` the tip
         as the operator sees it now (m)."""
         if not self.finished and self._step(slow, seen):
-            if self.index + 1 < len(self.segments):
-                self.index += 1
+            following = self.index + 1
+            if self._skip_levels:
+                self._skip_levels = False
+                while following < len(self.segments) and self.segments[following].kind == "force":
+                    following += 1
+            if following < len(self.segments):
+                self.index = following
                 self.segment_value = float(self.index)
                 self._begin()
             else:
@@ -120,8 +133,22 @@ class Plan:
             return self._step_move()
         if kind == "path":
             return self._step_path(self.segments[self.index], slow, seen)
+        if kind == "force":
+            return self._step_force(self.segments[self.index], seen)
         self.velocity = (0.0, 0.0, 0.0)
         return (self._ticks - self._start) * self.dt >= self.segments[self.index].duration
+
+    def _step_force(self, segment: Segment, seen: Vec3) -> bool:
+        """A force level: r at the seen tip; True after the dwell, or once the seen tip moved
+        farther than the protocol's travel from where it began (its other levels skipped)."""
+        if self._force_from is None:
+            self._force_from = seen
+        self.position, self.velocity = seen, (0.0, 0.0, 0.0)
+        (x0, y0, z0), (x, y, z) = self._force_from, seen
+        if math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2) > segment.distance:
+            self._skip_levels = True
+            return True
+        return (self._ticks - self._start) * self.dt >= segment.duration
 
     def _plan(self, ruckig: Ruckig, inp: InputParameter, path: Trajectory) -> None:
         """The trajectory from `inp` into `path`, its time back at 0."""

@@ -11,7 +11,9 @@ Written segments (docs/operator.md, "Script"):
       m outward from the phantom's centre, from its point nearest the hand forward, `length` m
       of it (null: to its end);
   {peel: [dx, dy, dz], distance: m, speed}
-      a pull along a direction at a path speed until the *seen* tip has moved `distance` along it.
+      a pull along a direction at a path speed until the *seen* tip has moved `distance` along it;
+  {force_steps: [dx, dy, dz], start: N, step: N, stop: N, dwell: s, travel: m}
+      the force-controlled protocol (sims/force_protocol.py): a `force` segment per level.
 Speeds are m/s; null: the hand's max_velocity (times its speed_factor, at most max_velocity).
 """
 
@@ -24,6 +26,8 @@ import numpy as np
 from core import schema as js
 from core.config import Kinds, Reader
 from sims.errors import SimError
+from sims.force_protocol import FIELDS as FORCE_FIELDS
+from sims.force_protocol import read_force_steps
 from sims.hand import PUSH_N, REACH_M, SEGMENT_S, SPEED_M_S
 
 MOVES = ("move_by", "move_to", "follow", "peel", "trace_path", "approach")
@@ -35,7 +39,9 @@ class Segment:
     """One placed step the operator runs: `move` (to `target`, m, ruckig at up to `speed` m/s per
     axis), `path` (along the polyline `points`, m, at up to `speed` m/s along it; a peel's
     `direction` and seen `distance`, m, end it), `hold`, `push` (`force` N added), `release`,
-    `clutch`, each for `duration` s."""
+    `clutch`, each for `duration` s; `force` (one level of a force protocol: the tip force
+    `force` N along the unit `direction`, for `duration` s, or until the seen tip moved `distance`
+    m from where the protocol began)."""
 
     kind: str
     target: np.ndarray | None = None
@@ -53,7 +59,8 @@ class ScriptStep:
     (s), `force` (N, push), `speed` (m/s; None: the hand's), `vector` (m: move_by's displacement,
     move_to's and approach's target, peel's direction), `points` (m, follow's and trace_path's
     path), `distance` (m, peel's), `wire` (trace_path: the phantom's wire), `offset` (m, off it),
-    `length` (m, how much of the wire; None: to its end)."""
+    `length` (m, how much of the wire; None: to its end); a force protocol's `levels` (N), its
+    direction in `vector`, its dwell in `duration` and its `travel` (m)."""
 
     kind: str
     duration: float = 0.0
@@ -65,6 +72,15 @@ class ScriptStep:
     wire: bool = False
     offset: float = 0.0
     length: float | None = None
+    levels: tuple[float, ...] = ()
+    travel: float = 0.0
+
+    @property
+    def segment_count(self) -> int:
+        """The segments `Script.place` makes of it: a follow's points, a protocol's levels, else 1."""
+        if self.kind == "follow":
+            return len(self.points)
+        return len(self.levels) if self.kind == "force_steps" else 1
 
     @property
     def moves(self) -> bool:
@@ -112,10 +128,9 @@ class Script:
     @property
     def segment_kinds(self) -> tuple[str, ...]:
         """The written kind of each segment `place` makes, in order (a `follow` makes one segment
-        of kind `follow` per point, every other step one segment of its own kind): what
-        `operator/segment` indexes."""
-        counts = ((step.kind, len(step.points) if step.kind == "follow" else 1) for step in self.steps)
-        return tuple(kind for kind, count in counts for _ in range(count))
+        of kind `follow` per point, a `force_steps` one of its kind per level, every other step one
+        segment of its own kind): what `operator/segment` indexes."""
+        return tuple(step.kind for step in self.steps for _ in range(step.segment_count))
 
     def place(self, start: np.ndarray, geometry: dict[str, np.ndarray] | None = None) -> list[Segment]:
         """The segments the operator runs, relative moves resolved from `start` (m, world or the
@@ -125,6 +140,17 @@ class Script:
             if step.kind in ("hold", "release", "clutch", "push"):
                 force = step.force if step.force is not None else np.zeros(3)
                 segments.append(Segment(step.kind, duration=step.duration, force=force))
+            elif step.kind == "force_steps":
+                segments.extend(
+                    Segment(
+                        "force",
+                        duration=step.duration,
+                        force=level * step.vector,
+                        direction=step.vector,
+                        distance=step.travel,
+                    )
+                    for level in step.levels
+                )
             elif step.kind in PATHS:
                 points = self._path(index, step, position, geometry)
                 segments.append(
@@ -214,6 +240,11 @@ def _peel(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
     return ScriptStep(kind, speed=_speed(reader, entry, key), vector=direction, distance=distance)
 
 
+def _force_steps(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    direction, levels, dwell, travel = read_force_steps(reader, entry, key)
+    return ScriptStep(kind, duration=dwell, vector=direction, levels=levels, travel=travel)
+
+
 def _trace_path(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
     value, speed = entry["trace_path"], _speed(reader, entry, key)
     offset = reader.number(entry.get("offset", 0.0), f"{key}.offset", minimum=-0.1, maximum=0.1, unit="m")
@@ -285,6 +316,7 @@ SEGMENTS.add(
     },
     also={"required": ["peel", "distance"]},  # `_peel` requires it
 )
+SEGMENTS.add("force_steps", _force_steps, fields=FORCE_FIELDS, also={"required": ["start", "step", "stop"]})
 SEGMENTS.add(
     "push",
     _push,

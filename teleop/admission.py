@@ -34,6 +34,7 @@ from scaling.limiting import LIMIT_MARGIN, guard_for
 from scaling.local_minimization import effective_lateral_gain
 from scaling.stability import FilterGains, Impedance, TipPath, admitted, gain_margin, largest_gain
 from sims.script import PATHS
+from teleop.admission_force import check_force_protocols
 
 if TYPE_CHECKING:  # the session's config module imports admission when it loads a session
     from sims.operator import ScriptStep
@@ -57,6 +58,9 @@ class Admission:
 
 def admit(config: SessionConfig) -> Admission:
     """Check `config`; raise SessionConfigError naming the key and the reason, or admit it."""
+    check_force_protocols(
+        config
+    )  # a force protocol's levels, every mode (docs/study_tissue_characterization.md)
     if config.freehand is not None:
         return _admit_freehand(config)
     _check_filters_see_the_noise(config)

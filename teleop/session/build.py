@@ -145,7 +145,10 @@ class Session:
         phantom as registered when the session registers (what the operator knows of it)."""
         config = self.config
         seen = self.phantom if self.registered is None else self.registered.geometry
-        return ScriptedOperator(config.script.place(start, seen), start, config.hand, self.seed, TICK_S)
+        # A force protocol's level holds gamma x its tip force at the handle (sims/operator.py).
+        gain = config.scaling.admittance.gamma if config.mode == "cooperative" else 0.0
+        segments = config.script.place(start, seen)
+        return ScriptedOperator(segments, start, config.hand, self.seed, TICK_S, force_gain=gain)
 
     def _build(self, config: SessionConfig, sim, seed: int, admission: Admission) -> None:
         # What holds the tool: the file's robot, or the hand (freehand: no robot).

@@ -23,7 +23,7 @@ from teleop.study.metrics import METRICS
 from teleop.study.overrides import OverrideError, apply_set, apply_unset, segments, session_key_path
 from teleop.study.trial import ROW_COLUMNS, canonical_json
 
-PLOT_KINDS = ("rate", "line")
+PLOT_KINDS = ("rate", "line", "tissue_curve")  # tissue_curve: issue 16, part 2
 _TOP = ("study", "metrics", "conditions", "factors", "comparisons", "plots", "seed_table")
 # Names become folders (DIR/traces/<condition>/) and columns: no '/', no spaces.
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")

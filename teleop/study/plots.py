@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from teleop.study.metrics import METRICS
+from teleop.study.plots_tissue import tissue_curve_plot
 from teleop.study.stats import summary_over, unit_of
 from teleop.study.units import shown_in_rows
 
@@ -248,7 +249,7 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
     return _save(figure, path)
 
 
-PLOTS = {"rate": rate_plot, "line": line_plot}
+PLOTS = {"rate": rate_plot, "line": line_plot, "tissue_curve": tissue_curve_plot}  # issue 16, part 2
 
 
 def write_plots(out: Path, study, rows: Sequence[Mapping]) -> list[Path]:
