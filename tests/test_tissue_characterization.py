@@ -1,7 +1,7 @@
 """The force-controlled protocol and the tissue characterization (issue 16, part 2; seed slide
 95; docs/study_tissue_characterization.md): the protocol's levels and segments, the refusals at
 load, the region rule on synthetic curves with known breakpoints, and one small study (levels
-1-8 mN, 2 s dwells) whose trace shows the force held within the sensor's noise, the observed
+1-8 mN, 4 s dwells) whose trace shows the force held within the sensor's noise, the observed
 strain equal to the tension law's, and the regions where the law puts them."""
 
 from __future__ import annotations
@@ -22,13 +22,13 @@ from sims.script import read_script
 from teleop.session.config import load_session_document
 from teleop.study.config import load_study
 from teleop.study.runner import run_study
-from teleop.study.tissue_curve import CREEP_RATE, LINEAR_TOLERANCE, Dwell, regions
+from teleop.study.tissue_curve import LINEAR_TOLERANCE, SETTLED_DRIFT, Dwell, regions
 from teleop.trace import read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "configs" / "sessions" / "tissue_characterization.yaml"
 PULL = np.array([-1.0, 0.0, 1.0]) / math.sqrt(2.0)
-DWELL_S = 2.0  # the small study's dwell: its second half (1 s) is measured
+DWELL_S = 4.0  # the small study's dwell: its second half (2 s) is measured
 L0 = 0.002  # m: the shipped session's flap (front 2 mm from the grasp)
 
 
@@ -135,7 +135,7 @@ def _synthetic(toe: int, linear: int, failure: int, stiffness: float, softening:
             k = stiffness * 0.5 ** (i - toe - linear + 1)
         strain += 0.001 / k
         settled = i < toe + linear or softening
-        dwells.append(Dwell(force, force, strain, 0.0 if settled else 10 * CREEP_RATE, settled))
+        dwells.append(Dwell(force, force, strain, 0.0 if settled else 10 * SETTLED_DRIFT, settled))
     return dwells
 
 
@@ -178,11 +178,11 @@ def test_a_curve_linear_from_the_origin_has_no_toe_and_one_without_a_line_no_reg
 
 @pytest.fixture(scope="module")
 def small_study(tmp_path_factory) -> tuple[dict, Path]:
-    """The shipped session's protocol at 1-8 mN, 2 s dwells, one trial: its row and kept trace."""
+    """The shipped session's protocol at 1-8 mN, 4 s dwells, one trial: its row and kept trace."""
     folder = tmp_path_factory.mktemp("tissue")
     path = folder / "small.yaml"
     path.write_text(
-        f"study: {{name: small, base: {BASE}, duration: 16.0, trials: 1}}\n"
+        f"study: {{name: small, base: {BASE}, duration: {8 * DWELL_S}, trials: 1}}\n"
         "factors:\n  level:\n"
         f"    nominal: {{set: {{operator.script.0.stop: 0.008, operator.script.0.dwell: {DWELL_S}}}}}\n"
         "metrics: [toe_linear_force_n, toe_linear_strain, linear_failure_force_n, linear_stiffness_n, tears]\n"
@@ -195,16 +195,21 @@ def small_study(tmp_path_factory) -> tuple[dict, Path]:
 
 
 def test_the_protocol_holds_its_force_within_the_sensor_noise(small_study) -> None:
-    """Over each settled dwell's measured part (after its 1 s settling time), the exact tip force
-    along the pull stays within the tip sensor's SD along it at every tick, its SD is below the
-    sensor's smallest (0.25 mN, transverse) and its mean within 0.1 mN of the level."""
+    """Over each dwell's measured part (after its 2 s settling time), the exact tip force along
+    the pull stays within the tip sensor's SD along it at every tick, its SD is below the
+    sensor's smallest (0.25 mN, transverse) and its mean within 0.1 mN of the level. The first
+    level, from the slack flap, is the slowest: the toe's stiffness is near 0 at no strain, so
+    the loop's time constant 1 / (alpha gamma k) is 0.5 s at 0.5 mN (it is within 0.1 mN after
+    about 2 s; the later levels after 0.25 s: docs/study_tissue_characterization.md)."""
     row, _ = small_study
     channels = read_trace(row["trace"])
     ticks, segment = channels["operator/segment"]
     exact = np.asarray(channels["tip/force_exact"][1]).reshape(len(ticks), 3) @ PULL
     sigma = math.sqrt(0.5 * 0.00025**2 + 0.5 * 0.002**2)  # transverse x, axial z (the vertical shaft)
     for level in range(1, 7):  # 1-6 mN: below the front's peel threshold (6.9 mN)
-        held = exact[np.flatnonzero(np.asarray(segment).ravel() == level - 1)][int(DWELL_S / 2e-3) :]
+        dwell = exact[np.flatnonzero(np.asarray(segment).ravel() == level - 1)]
+        assert len(dwell) == round(DWELL_S / 1e-3)
+        held = dwell[len(dwell) // 2 :]
         assert np.max(np.abs(held - 0.001 * level)) < sigma
         assert held.std() < 0.00025
         assert abs(held.mean() - 0.001 * level) < 0.0001

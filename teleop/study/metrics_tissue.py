@@ -13,7 +13,7 @@ import numpy as np
 
 from sims.config import MembraneSpec
 from teleop.study.record import TrialRecord
-from teleop.study.tissue_curve import CREEP_RATE, SETTLE_FRACTION, Dwell, Regions, regions
+from teleop.study.tissue_curve import SETTLE_FRACTION, SETTLED_DRIFT, Dwell, Regions, regions
 
 
 def _protocol(config) -> tuple[int, object] | None:
@@ -48,7 +48,7 @@ def _dwell(
     part = slice(int(len(ticks) * SETTLE_FRACTION), None)
     time, eps = ticks[part] * tick_s, strain[part]
     creep = float(np.polyfit(time, eps, 1)[0]) if len(time) > 1 else math.nan
-    settled = full and not torn and abs(creep) <= CREEP_RATE
+    settled = bool(full and not torn and abs(creep) * (time[-1] - time[0]) <= SETTLED_DRIFT)
     return Dwell(level, float(force[part].mean()), float(eps.mean()), creep, settled)
 
 

@@ -11,9 +11,10 @@ measured part (its second half: the first SETTLE_FRACTION is its settling time),
   moves, with d along the flap, this is the flap's strain l / L - 1 (sims/membrane.py); once it
   peels it grows with the peeled length, as the tool's position shows it (slide 95: "a corrected
   position allows us to observe tissue strain").
-Its creep is the least-squares slope of eps against time over the measured part (1/s). A dwell
-is *settled* when it held its whole dwell (the protocol did not end in it), the flap did not
-tear by its end (`tissue/peel` tears), and |creep| <= CREEP_RATE.
+Its creep is the least-squares slope of eps against time over the measured part (1/s), its
+drift the creep times the measured part's duration (the strain it gained there). A dwell is
+*settled* when it held its whole dwell (the protocol did not end in it), the flap did not tear
+by its end (`tissue/peel` tears), and |drift| <= SETTLED_DRIFT.
 
 **The rule** (`regions`). The points are the origin (0, 0), the unloaded flap, then the settled
 dwells up to the first unsettled one. Between consecutive points j - 1 and j the incremental
@@ -39,9 +40,10 @@ from dataclasses import dataclass
 import numpy as np
 
 SETTLE_FRACTION = 0.5  # of a dwell: its settling time (the loop settles in about 1 s of 10)
-# 1/s: a settled dwell's strain drifts by at most 7e-4 / s (the sensor's noise through the
-# admittance); the front peeling just above its threshold creeps at 1e-2 / s
-CREEP_RATE = 2e-3
+# strain over the measured part: a settled 10 s dwell's drifts by at most 0.0035 (the sensor's
+# noise through the admittance; 0.006 over a 4 s dwell's 2 s), the front peeling just above its
+# threshold by 0.05 (1e-2 / s over 5 s)
+SETTLED_DRIFT = 0.01
 LINEAR_TOLERANCE = 0.15  # the linear region's increments within 15 % of its median stiffness
 MIN_LINEAR = 2  # increments (3 points) make a linear region
 
