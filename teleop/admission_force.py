@@ -12,7 +12,7 @@ could not hold its levels.
 - **The limit.** The top level at most the force the tip-force limit holds the estimate to,
   f_max - g (g the guard of scaling/limiting.py): above it the limit would stop the protocol
   short of its level, silently. A characterization past the tissue's strength sets its limit
-  above the top level (configs/sessions/tissue_characterization.yaml) or none.
+  above the top level (configs/sessions/tissue_force_protocol.yaml) or none.
 """
 
 from __future__ import annotations

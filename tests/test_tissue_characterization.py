@@ -26,7 +26,7 @@ from teleop.study.tissue_curve import LINEAR_TOLERANCE, SETTLED_DRIFT, Dwell, re
 from teleop.trace import read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
-BASE = ROOT / "configs" / "sessions" / "tissue_characterization.yaml"
+BASE = ROOT / "configs" / "sessions" / "tissue_force_protocol.yaml"
 PULL = np.array([-1.0, 0.0, 1.0]) / math.sqrt(2.0)
 DWELL_S = 4.0  # the small study's dwell: its second half (2 s) is measured
 L0 = 0.002  # m: the shipped session's flap (front 2 mm from the grasp)

@@ -1,6 +1,6 @@
 # Tissue force characterization (seed slide 95, Uneri et al., BioRob 2010): a constant tip force
 # on the grasped membrane flap, stepped from 1 to 10 mN by 1 mN every 10 s (the force_steps
-# protocol of configs/sessions/tissue_characterization.yaml), the tool's position giving the
+# protocol of configs/sessions/tissue_force_protocol.yaml), the tool's position giving the
 # strain. Repeated over the membrane's variability (docs/tissue.md): its stiffness (the tension
 # law's stretch scale: E x 0.7, 1 and 1.4 at an unchanged toe force, 2 mN) and its adhesion
 # (uniform, or the lognormal field of CV 0.3 and 1 mm correlation length, its seed 1). One
@@ -10,7 +10,7 @@
 # (docs/study_tissue_characterization.md). The seed gives no figures, only the curve's shape.
 study:
   name: tissue_characterization
-  base: ../sessions/tissue_characterization.yaml
+  base: ../sessions/tissue_force_protocol.yaml
   trials: 1
 factors:
   stiffness:

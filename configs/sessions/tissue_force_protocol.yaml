@@ -12,7 +12,7 @@
 # below 10 mN is refused at load. After the protocol, or once it ended early (the tip moved
 # 5 mm: the flap gave way), the hand lets go.
 session:
-  name: tissue_characterization
+  name: tissue_force_protocol
   mode: cooperative
   duration: 100.0
   seed: 1
