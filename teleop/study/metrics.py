@@ -19,6 +19,7 @@ from scipy import signal
 
 from teleop.controller.constraints.anatomy import DEFAULT_MARGIN as DEFAULT_MARGIN_M
 from teleop.study import metrics_peel
+from teleop.study.metrics_tissue import DEFINITIONS as TISSUE_DEFINITIONS
 from teleop.study.record import TrialRecord
 
 TUBE_RADIUS_M = 1e-3  # m: time_outside_tube_s counts the traced ticks farther from the path
@@ -381,6 +382,8 @@ _DEFINITIONS = (
         "the peeled edge's mean distance from the intended centre less the intended radius",
         "mean radius less the intended (< 0: inside)",
     ),
+    # issue 16, part 2: tissue force characterization (teleop/study/metrics_tissue.py)
+    *TISSUE_DEFINITIONS,
 )
 METRICS: dict[str, Metric] = {
     name: Metric(name, unit, doc, compute, *label) for name, unit, compute, doc, *label in _DEFINITIONS

@@ -18,6 +18,7 @@ import numpy as np
 
 from teleop.study.metrics import METRICS
 from teleop.study.plots_peel import outline_plot
+from teleop.study.plots_tissue import tissue_curve_plot
 from teleop.study.stats import summary_over, unit_of
 from teleop.study.units import shown_in_rows
 
@@ -249,7 +250,12 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
     return _save(figure, path)
 
 
-PLOTS = {"rate": rate_plot, "line": line_plot, "outline": outline_plot}  # outline: issue 16 part 3
+PLOTS = {
+    "rate": rate_plot,
+    "line": line_plot,
+    "outline": outline_plot,  # issue 16 part 3
+    "tissue_curve": tissue_curve_plot,  # issue 16 part 2
+}
 
 
 def write_plots(out: Path, study, rows: Sequence[Mapping]) -> list[Path]:
