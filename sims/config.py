@@ -50,6 +50,8 @@ from sims.adhesion_field import MAX_PATCHES, AdhesionField, AdhesionFieldParams,
 from sims.contact import HuntCrossleyParams, SlabContact, SphereContact, Substrate, SubstrateParams
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
+from sims.needle_pad_spec import FIELDS as NEEDLE_PAD_FIELDS
+from sims.needle_pad_spec import NeedlePadSpec, read_needle_pad
 from sims.phantoms import (
     SINUS_COLLISION_SUBDIVISIONS,
     PortParams,
@@ -175,7 +177,7 @@ def build_tissues(specs: tuple[TissueSpec, ...], robot: SlaveRobot) -> tuple[Tis
     return tuple(tissues)
 
 
-TissueSpec = SlabSpec | SphereSpec | MembraneSpec
+TissueSpec = SlabSpec | SphereSpec | MembraneSpec | NeedlePadSpec
 
 
 @dataclass(frozen=True)
@@ -354,6 +356,9 @@ TISSUES.add(
         **_fields(MembraneParams),  # not described: tensile_strength above both adhesions
     },
 )
+
+# The suturing pad (issue 16, part 1: docs/study_suturing.md).
+TISSUES.add("needle_pad", read_needle_pad, ("point", "normal", "entry", "exit"), fields=NEEDLE_PAD_FIELDS)
 
 
 def _phantom(reader: Reader, table: dict, key: str) -> PhantomSpec:

@@ -297,9 +297,15 @@ class ControllerConfig:
         return {c.kind for c in self.constraints if isinstance(c, PhantomConstraint)}
 
     def build(
-        self, model: pin.Model, tip_frame: int, dt: float, phantom: dict[str, np.ndarray] | None = None
+        self,
+        model: pin.Model,
+        tip_frame: int,
+        dt: float,
+        phantom: dict[str, np.ndarray] | None = None,
+        extra: tuple = (),
     ) -> ConstrainedController:
-        """The controller, owning the declared objectives and constraints; `dt` (s) its period."""
+        """The controller, owning the declared objectives and constraints; `dt` (s) its period;
+        `extra`: constraints built elsewhere (a task's phases), after the declared ones."""
         spec = self.objectives
         objectives: list = []
         if "tip_tracking" in spec:
@@ -320,6 +326,7 @@ class ControllerConfig:
                     raise ValueError(f"constraint {constraint.name!r} needs a phantom in the sim section")
                 constraint = constraint.resolve(phantom)
             constraints.append(constraint)
+        constraints.extend(extra)
         return ConstrainedController(
             model,
             tip_frame,

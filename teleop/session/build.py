@@ -168,11 +168,16 @@ class Session:
         """The robot's controller, its model and the speed bound the scaler holds the tool to."""
         kinematics = self.robot.kinematics()
         known = self.phantom if self.registered is None else self.registered.geometry
+        # A task sequence: its phases' constraints, every one built now (teleop/task/).
+        self.task = self.task_constraints = None
+        if config.task is not None:
+            self.task, self.task_constraints = config.task.build()
         self.controller = config.controller.build(
             kinematics.model,
             kinematics.tip_frame,
             self.control_dt,
             known if config.controller.needs_phantom() else None,
+            extra=() if self.task_constraints is None else (self.task_constraints,),
         )
         self.speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
         self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model

@@ -34,6 +34,8 @@ from teleop.controller import config as controller_config
 from teleop.controller.config import ControllerConfig, parse_controller
 from teleop.fault_schedule import FaultWindow, parse_faults
 from teleop.mapping import MappingParams
+from teleop.task import config as task_config
+from teleop.task.config import TaskConfig, parse_task
 
 # The names the session's errors have had: all the project's one config error.
 SessionConfigError = ConfigError
@@ -59,6 +61,7 @@ _SECTIONS = (
     "mapping",
     "fixtures",
     "freehand",
+    "task",
     "faults",
 )
 MODES = ("cooperative", "teleop", "freehand")
@@ -69,11 +72,12 @@ _MODE_SECTIONS = {
         **{s: "it is teleoperation's" for s in _TELEOP_ONLY},
         "freehand": "it is freehand mode's",
     },
-    "teleop": {"freehand": "it is freehand mode's"},
+    "teleop": {"freehand": "it is freehand mode's", "task": "a task sequence is cooperative mode's"},
     "freehand": {
         "scaling": "no robot scales the hand's force",
         "controller": "no robot, no controller",
         **{s: "it is teleoperation's" for s in _TELEOP_ONLY},
+        "task": "a task sequence of fixtures needs a robot",
     },
 }
 # sim keys a freehand session has no robot for (sim.robot keeps `tool`, the instrument)
@@ -133,6 +137,13 @@ class SessionConfig:
     physics_substeps: int = 1  # physics steps per tick
     faults: tuple[FaultWindow, ...] = ()  # injected on a schedule
     rates: Rates = DEFAULT_RATES
+    task: TaskConfig | None = None  # a task sequence of fixtures (cooperative: teleop/task/)
+
+    @property
+    def pipeline(self) -> str:
+        """The pipeline that runs the session (teleop.session.runner.PIPELINES): the mode's, or
+        the task's in cooperative mode with a task sequence."""
+        return "cooperative_task" if self.task is not None else self.mode
 
     @property
     def limit(self):
@@ -414,6 +425,7 @@ def _parse_session(document: object, file: str) -> SessionConfig:
         faults=parse_faults(reader, document.get("faults"), mode, duration),
         rates=rates,
         trace_chunk_ticks=_trace_chunk(reader, head),
+        task=parse_task(reader, document.get("task"), sim.tissues, len(script.segment_kinds)),
     )
 
 
@@ -599,6 +611,7 @@ def schema() -> js.Schema:
         **_teleop_schemas(),
         "freehand": _freehand_schema(),
         "faults": fault_schedule.schema(),
+        "task": task_config.schema(),
     }
     body = js.mapping({name: sections[name] for name in _SECTIONS}, ("operator",))
     return {**body, **_mode_rules()}

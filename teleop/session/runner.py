@@ -18,6 +18,7 @@ from teleop.session.interrupt import Interrupt, NoInterrupt, SessionInterruptedE
 from teleop.session.pipeline import Pipeline
 from teleop.session.stopwatch import TRACE
 from teleop.session.summary import summary
+from teleop.session.task import TaskPipeline
 from teleop.session.teleoperated import TeleopPipeline
 
 # A session mode is a pipeline file: a new mode (freehand, two arms) adds an entry, not a branch.
@@ -25,6 +26,7 @@ PIPELINES: dict[str, type[Pipeline]] = {
     "cooperative": CooperativePipeline,
     "teleop": TeleopPipeline,
     "freehand": FreehandPipeline,
+    "cooperative_task": TaskPipeline,  # cooperative, with a task sequence of fixtures
 }
 
 
@@ -112,7 +114,7 @@ def _loop(session: Session, pipeline: Pipeline, stop, progress, realtime: bool, 
 def _start(session: Session) -> Pipeline:
     """The mode's pipeline, chosen once, with its own parts (a set-up failure is an event)."""
     try:
-        return PIPELINES[session.config.mode](session)
+        return PIPELINES[session.config.pipeline](session)
     except BaseException as exc:
         session.trace.event(0, f"set-up failed: {type(exc).__name__}: {exc}", "ERROR")
         raise

@@ -1,0 +1,113 @@
+"""The `needle_pad` tissue entry (docs/study_suturing.md): a Hunt-Crossley slab with marked entry
+and exit points, and the needle held at the tool tip that pierces it (core/needle.py).
+
+    tissue:
+      kind: needle_pad
+      point: [x, y, z]          # m, on the surface
+      normal: [0, 0, 1]         # outward
+      entry: [x, y, z]          # m, on the surface: where the needle should go in
+      exit: [x, y, z]           # m, on the surface: where it should come out
+      needle: {radius: 0.008, arc_deg: 135.0, axis: [0, -1, 0]}   # m, degrees (a 3/8 circle), tip frame
+      stiffness: ..., exponent: ..., damping: ...   # the pad's Hunt-Crossley law
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from core import schema as js
+from core.config import Reader
+from core.needle import Needle
+from sims.contact import HuntCrossleyParams
+from sims.needle_pad import NeedlePad
+
+ON_SURFACE_M = 1e-6  # m: the marked points may lie this far off the surface (rounding of a file)
+_CONTACT = ("stiffness", "exponent", "damping")
+
+
+@dataclass(frozen=True)
+class NeedlePadSpec:
+    """The pad's surface (point, outward unit normal; m, world), its marked points and law, and
+    the needle of the tool that sutures it."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    entry: np.ndarray
+    exit: np.ndarray
+    needle: Needle
+    params: HuntCrossleyParams
+    name: str | None = None
+
+    records = ("needle_pad",)
+
+    def build(self, robot) -> NeedlePad:
+        return NeedlePad(self.point, self.normal, self.params, self.needle, self.entry, self.exit, robot)
+
+    def layers(self) -> tuple[HuntCrossleyParams, ...]:
+        return (self.params,)
+
+
+def _needle(reader: Reader, value: object, key: str) -> Needle:
+    table = reader.mapping(value, key, (), ("radius", "arc_deg", "axis", "mount_deg"), none_is_empty=True)
+    radius = reader.number(table.get("radius", 0.008), f"{key}.radius", positive=True, maximum=0.05, unit="m")
+    arc = reader.number(
+        table.get("arc_deg", 135.0), f"{key}.arc_deg", positive=True, maximum=359.0, unit="deg"
+    )
+    axis = reader.direction(table.get("axis", [0.0, -1.0, 0.0]), f"{key}.axis")
+    if abs(axis[2]) > 1e-9:
+        raise reader.fail(f"{key}.axis", table["axis"], "a direction across the tool axis (tip frame z = 0)")
+    mount = reader.number(
+        table.get("mount_deg", 0.0), f"{key}.mount_deg", minimum=-180.0, maximum=180.0, unit="deg"
+    )
+    return Needle(
+        radius, math.radians(arc), tuple((axis / np.linalg.norm(axis)).tolist()), math.radians(mount)
+    )
+
+
+def read_needle_pad(reader: Reader, table: dict, key: str) -> NeedlePadSpec:
+    """The entry; the marked points must lie on the surface and within the needle's reach (their
+    distance below its diameter)."""
+    normal = reader.direction(table["normal"], f"{key}.normal")
+    point = reader.vector(table["point"], f"{key}.point", unit="m")
+    needle = _needle(reader, table.get("needle"), f"{key}.needle")
+    marked = {}
+    for name in ("entry", "exit"):
+        marked[name] = reader.vector(table[name], f"{key}.{name}", unit="m")
+        off = float(normal @ (marked[name] - point))
+        if abs(off) > ON_SURFACE_M:
+            raise reader.fail(
+                f"{key}.{name}", table[name], f"a point on the pad's surface (it is {off:.3g} m off)"
+            )
+    chord = float(np.linalg.norm(marked["exit"] - marked["entry"]))
+    if not 0.0 < chord < 2.0 * needle.radius:
+        what = f"a point 0 < d < 2 r = {2 * needle.radius:g} m from the entry (the needle's reach)"
+        what += f"; d = {chord:.4g} m"
+        raise reader.fail(f"{key}.exit", table["exit"], what)
+    params = reader.params(HuntCrossleyParams, {k: table[k] for k in _CONTACT if k in table}, key)
+    return NeedlePadSpec(point, normal, marked["entry"], marked["exit"], needle, params)
+
+
+FIELDS: dict[str, js.Schema] = {
+    "point": js.vector(unit="m", note="A point on the surface."),
+    "normal": js.direction("Outward."),
+    "entry": js.vector(unit="m", note="On the surface: where the needle should enter."),
+    "exit": js.vector(unit="m", note="On the surface: where it should leave (closer than 2 r to the entry)."),
+    "needle": js.mapping(
+        {
+            "radius": js.number(positive=True, maximum=0.05, unit="m", note="Default 0.008."),
+            "arc_deg": js.number(positive=True, maximum=359.0, unit="deg", note="Default 135 (3/8 circle)."),
+            "axis": js.direction("The needle plane's normal in the tip frame (z = 0). Default [0, -1, 0]."),
+            "mount_deg": js.number(
+                minimum=-180.0,
+                maximum=180.0,
+                unit="deg",
+                note="The needle turned about its axis at the butt. Default 0.",
+            ),
+        },
+        null=True,
+    ),
+    **js.params(HuntCrossleyParams)["properties"],
+}
