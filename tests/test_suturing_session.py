@@ -1,4 +1,4 @@
-"""The suturing session (configs/sessions/suturing.yaml): the task's phase in the trace every
+"""The suturing session (configs/sessions/suturing_fixtures.yaml): the task's phase in the trace every
 tick and each change an event; the needle pad's and the task's configuration errors."""
 
 from __future__ import annotations
@@ -16,13 +16,13 @@ from teleop.session.runner import run_session
 from teleop.trace import read_events, read_trace
 
 SESSIONS = Path(__file__).resolve().parents[1] / "configs" / "sessions"
-FIXTURES, MANUAL = SESSIONS / "suturing.yaml", SESSIONS / "suturing_manual.yaml"
+FIXTURES, MANUAL = SESSIONS / "suturing_fixtures.yaml", SESSIONS / "suturing_manual.yaml"
 
 
 def test_phase_channel_and_events(tmp_path) -> None:
     """1.5 s: the approach ends (the point reaches the entry) and the yaw begins; the channel
     reads 0 before the event's tick and 1 from it on."""
-    trace = tmp_path / "suturing.rrd"
+    trace = tmp_path / "suturing_fixtures.rrd"
     summary = run_session(load_session(FIXTURES), trace, duration=1.5)
     assert summary["controller_failures"] == 0
     events = [(tick, text) for tick, text in read_events(trace) if text.startswith("task:")]

@@ -8,10 +8,10 @@
 session:
   name: suturing_manual
   mode: cooperative
-  duration: 8.0
+  duration: 7.0
   seed: 5
 sim:
-  robot: {kind: arm, q: [0, 0.6, 0, -1.4, 0, 1.14159, 0]}
+  robot: {kind: arm, q: [0, 0.6, 0, -1.4, 0, 1.14159, 0]}   # A6 = pi - 2: the tool axis vertical (home tilts it 2.4 deg)
   tip_sensor: {noise: 0.00025, range: 0.1}
   tissue:
     kind: needle_pad
@@ -19,7 +19,7 @@ sim:
     normal: [0, 0, 1]
     entry: [0.600869, 0.005657, 0.288525]       # under the point: the approach is along the normal
     exit: [0.602939, -0.002071, 0.288525]    # 8 mm from the entry, 15 degrees off the needle's plane
-    needle: {radius: 0.008, arc_deg: 135.0, axis: [1, 0, 0]}
+    needle: {radius: 0.008, arc_deg: 135.0, axis: [1, 0, 0]}   # the bite turns the wrist across the arm (docs/study_suturing.md)
 scaling:
   mode: cooperative
   admittance: {alpha: 0.004, gamma: 5.0}

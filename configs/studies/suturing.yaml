@@ -8,7 +8,7 @@
 # the needle point crosses the pad's surface.
 study:
   name: suturing
-  base: ../sessions/suturing.yaml
+  base: ../sessions/suturing_fixtures.yaml
   subjects: 4
   trials: 5
 conditions:

@@ -6,12 +6,12 @@
 # and the normal, puncture and bite by rotation about the needle's axis (the point on the ideal
 # circle), ended by the operator's button. The pad resists the needle point (Hunt-Crossley).
 session:
-  name: suturing
+  name: suturing_fixtures
   mode: cooperative
-  duration: 10.0
+  duration: 11.0
   seed: 5
 sim:
-  robot: {kind: arm, q: [0, 0.6, 0, -1.4, 0, 1.14159, 0]}
+  robot: {kind: arm, q: [0, 0.6, 0, -1.4, 0, 1.14159, 0]}   # A6 = pi - 2: the tool axis vertical (home tilts it 2.4 deg)
   tip_sensor: {noise: 0.00025, range: 0.1}
   tissue:
     kind: needle_pad
@@ -19,7 +19,7 @@ sim:
     normal: [0, 0, 1]
     entry: [0.600869, 0.005657, 0.288525]       # under the point: the approach is along the normal
     exit: [0.602939, -0.002071, 0.288525]    # 8 mm from the entry, 15 degrees off the needle's plane
-    needle: {radius: 0.008, arc_deg: 135.0, axis: [1, 0, 0]}
+    needle: {radius: 0.008, arc_deg: 135.0, axis: [1, 0, 0]}   # the bite turns the wrist across the arm (docs/study_suturing.md)
 scaling:
   mode: cooperative
   admittance: {alpha: 0.004, gamma: 5.0}   # the pad force x 5 against the hand
@@ -27,6 +27,7 @@ scaling:
 controller:
   # A light hold on the orientation: the fixtures turn the push into rotation about a 5-16 mm lever.
   objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.001}, joint_motion: {weight: 0.01}}
+# The button: at the last hold (segment 16; a follow counts a segment per point).
 task: {kind: suture, button_segment: 16, puncture_force: 0.005, band: 1.0e-4, reach: 5.0e-5}
 operator:
   hand: {stiffness: 600.0, damping: 5.0, max_velocity: 0.01}
