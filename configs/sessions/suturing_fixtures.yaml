@@ -33,7 +33,7 @@ operator:
   hand: {stiffness: 600.0, damping: 5.0, max_velocity: 0.01}
   script:
     - {hold: 0.2}
-    - {move_by: [0.0, 0.0, -0.0022], speed: 0.005}          # approach: the point down to the entry
+    - {move_by: [0.0, 0.0, -0.003], speed: 0.005}           # approach: the point down to the entry, pressed on
     - {hold: 0.3}
     - {move_by: [0.002635, 0.000347, 0.000000], speed: 0.005}        # yaw about the normal: 15 degrees
     - {hold: 0.3}

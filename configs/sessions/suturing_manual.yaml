@@ -8,7 +8,7 @@
 session:
   name: suturing_manual
   mode: cooperative
-  duration: 7.0
+  duration: 8.0
   seed: 5
 sim:
   robot: {kind: arm, q: [0, 0.6, 0, -1.4, 0, 1.14159, 0]}   # A6 = pi - 2: the tool axis vertical (home tilts it 2.4 deg)
