@@ -52,6 +52,8 @@ from sims.contact import HuntCrossleyParams, SlabContact, SphereContact, Substra
 from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
 from sims.membrane_steer import SteeringMembrane, SteerPath
+from sims.needle_pad_spec import FIELDS as NEEDLE_PAD_FIELDS
+from sims.needle_pad_spec import NeedlePadSpec, read_needle_pad
 from sims.phantoms import (
     SINUS_COLLISION_SUBDIVISIONS,
     PortParams,
@@ -179,7 +181,7 @@ def build_tissues(specs: tuple[TissueSpec, ...], robot: SlaveRobot) -> tuple[Tis
     return tuple(tissues)
 
 
-TissueSpec = SlabSpec | SphereSpec | MembraneSpec
+TissueSpec = SlabSpec | SphereSpec | MembraneSpec | NeedlePadSpec
 
 
 @dataclass(frozen=True)
@@ -387,6 +389,9 @@ TISSUES.add(
         **_fields(MembraneParams),  # not described: tensile_strength above both adhesions
     },
 )
+
+# The suturing pad (issue 16, part 1: docs/study_suturing.md).
+TISSUES.add("needle_pad", read_needle_pad, ("point", "normal", "entry", "exit"), fields=NEEDLE_PAD_FIELDS)
 
 
 def _phantom(reader: Reader, table: dict, key: str) -> PhantomSpec:

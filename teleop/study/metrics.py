@@ -18,7 +18,7 @@ import numpy as np
 from scipy import signal
 
 from teleop.controller.constraints.anatomy import DEFAULT_MARGIN as DEFAULT_MARGIN_M
-from teleop.study import metrics_peel
+from teleop.study import metrics_peel, metrics_suturing
 from teleop.study.metrics_tissue import DEFINITIONS as TISSUE_DEFINITIONS
 from teleop.study.record import TrialRecord
 
@@ -384,6 +384,8 @@ _DEFINITIONS = (
     ),
     # issue 16, part 2: tissue force characterization (teleop/study/metrics_tissue.py)
     *TISSUE_DEFINITIONS,
+    # Issue 16, part 1: suturing (teleop/study/metrics_suturing.py)
+    *metrics_suturing.DEFINITIONS,
 )
 METRICS: dict[str, Metric] = {
     name: Metric(name, unit, doc, compute, *label) for name, unit, compute, doc, *label in _DEFINITIONS
