@@ -52,6 +52,7 @@ from sims.errors import SimConfigError, SimError
 from sims.membrane import FrontPath, MembraneParams, PeelableMembrane
 from sims.phantoms import (
     SINUS_COLLISION_SUBDIVISIONS,
+    SINUS_FIDUCIALS,
     PortParams,
     load_into,
     open_port,
@@ -474,7 +475,8 @@ class SimConfig:
         offset = np.asarray(self.phantom.position, dtype=float)
         if self.phantom.kind == "sinus":
             mesh = sinus_cavity(self.phantom.seed)
-            return {"vertices": mesh.vertices + offset, "triangles": mesh.triangles}
+            fiducials = SINUS_FIDUCIALS + offset
+            return {"vertices": mesh.vertices + offset, "triangles": mesh.triangles, "fiducials": fiducials}
         skull = skull_phantom(self.phantom.seed)
         return {
             "vertices": skull.mesh.vertices + offset,
@@ -591,14 +593,15 @@ def _tissue(reader: Reader, entry: object, key: str) -> TissueSpec:
 
 
 def _registration(reader: Reader, top: dict, key: str) -> RegistrationParams | None:
-    """`registration: {fiducial_error, seed}`: only for a phantom with fiducials (the skull)."""
+    """`registration: {fiducial_error, seed}`: only for a phantom with fiducials (the skull, the
+    sinus)."""
     if top.get("registration") is None:  # absent or null: no registration, as a null phantom
         return None
     params = reader.params(RegistrationParams, top["registration"], f"{key}.registration")
     phantom = top.get("phantom")
-    if not (isinstance(phantom, dict) and phantom.get("kind") == "skull"):
+    if not (isinstance(phantom, dict) and phantom.get("kind") in ("skull", "sinus")):
         raise reader.fail(
-            f"{key}.registration", top["registration"], "a skull phantom (the one with fiducials)"
+            f"{key}.registration", top["registration"], "a skull or sinus phantom (the ones with fiducials)"
         )
     return params
 

@@ -144,6 +144,18 @@ def open_port(mesh: TriangleMesh, point: np.ndarray, axis: np.ndarray, radius: f
 SINUS_COLLISION_SUBDIVISIONS = 5
 
 
+# The sinus's fiducials (m, the cavity's frame): six bone screws around it, 28 mm from its centre
+# (its half-extents: about 15, 10 and 21 mm), as a navigated sinus case places them on the skull
+# around the nose; the skull phantom's pattern (four around, two over the top).
+SINUS_FIDUCIALS = (
+    0.028
+    * np.array(
+        [[1, 0, 0.3], [-1, 0, 0.3], [0, 1, 0.3], [0, -1, 0.3], [0.3, 0.3, 1], [-0.3, -0.3, 1]], dtype=float
+    )
+    / np.linalg.norm([1, 0, 0.3])
+)
+
+
 def sinus_cavity(seed: int = 0, size: float = 0.03, subdivisions: int = 7) -> TriangleMesh:
     """A closed, lumpy cavity about `size` m across; the triangles face INTO the cavity (the free
     space where the tool works), so their normals point away from the tissue walls. At the

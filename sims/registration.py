@@ -5,7 +5,8 @@ fiducials is "touched" with a localization error of `fiducial_error` SD per axis
 point-based rigid registration (core/registration.py: Arun/Horn, closed form) maps the model
 onto the touches; the registered model, the true geometry moved by that transform, is what the
 controller's constraints use. The physics keeps the true phantom. Figures: the FRE and the TRE at
-the wire (its RMS and largest over the wire's vertices), in m.
+the wire (its RMS and largest over the wire's vertices), or without a wire (the sinus) over the
+mesh's vertices, in m.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ class RegistrationParams:
 @dataclass(frozen=True)
 class RegisteredPhantom:
     """The registration's transform (model -> believed world), its FRE (m), its TRE at the wire
-    (RMS and largest, m; None without a wire) and the geometry the controller uses."""
+    (RMS and largest, m; over the mesh's vertices without a wire) and the geometry the
+    controller uses."""
 
     transform: RigidTransform
     fre: float
@@ -64,8 +66,12 @@ def register_phantom(geometry: dict[str, np.ndarray], params: RegistrationParams
         if key in geometry:
             registered[key] = transform.apply(geometry[key])
     tre_rms = tre_max = None
-    if "wire" in geometry:
-        errors = np.linalg.norm(registered["wire"] - geometry["wire"], axis=1)
+    # at the wire (the skull's task); without one, over the mesh's vertices (the sinus's walls:
+    # a rigid motion's error is convex in the point, so its largest over the vertices bounds it
+    # over the whole surface)
+    targets = "wire" if "wire" in geometry else "vertices" if "vertices" in geometry else None
+    if targets is not None:
+        errors = np.linalg.norm(registered[targets] - geometry[targets], axis=1)
         tre_rms, tre_max = float(np.sqrt(np.mean(errors**2))), float(errors.max())
     fre = fiducial_registration_error(transform, fiducials, touched)
     return RegisteredPhantom(transform, fre, tre_rms, tre_max, registered)

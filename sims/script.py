@@ -3,6 +3,7 @@ registry (errors name the key), and placed at the hand's start into the segments
 
 Written segments (docs/operator.md, "Script"):
   {hold: s} | {release: s} | {clutch: s} | {push: [fx, fy, fz], duration: s}
+  {push: [dx, dy, dz], force: N, duration: s}   (a direction and the push's size)
   {move_by: [dx, dy, dz], speed} | {move_to: [x, y, z], speed} | {follow: [[x, y, z], ...], speed}
       planned moves (ruckig, per-axis speed), the seen error corrected on top;
   {trace_path: [[x, y, z], ...] | wire, offset: m, length: m, speed} | {approach: [x, y, z], speed}
@@ -181,10 +182,16 @@ def _timed(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
 
 
 def _push(reader: Reader, entry: dict, key: str, kind: str) -> ScriptStep:
+    """`push: [fx, fy, fz]` (N), or with `force` (N) a direction scaled to that force (so that
+    a study can vary the direction and the force as two factors)."""
     duration = _duration(reader, entry.get("duration", 1.0), f"{key}.duration")
-    return ScriptStep(
-        "push", duration=duration, force=_bounded(reader, entry["push"], f"{key}.push", PUSH_N, "N")
-    )
+    if entry.get("force") is None:
+        force = _bounded(reader, entry["push"], f"{key}.push", PUSH_N, "N")
+    else:
+        direction = reader.direction(entry["push"], f"{key}.push")
+        size = reader.number(entry["force"], f"{key}.force", minimum=0.0, maximum=PUSH_N, unit="N")
+        force = direction * (size / float(np.linalg.norm(direction)))
+    return ScriptStep("push", duration=duration, force=force)
 
 
 def _speed(reader: Reader, entry: dict, key: str) -> float | None:
@@ -289,7 +296,11 @@ SEGMENTS.add(
     "push",
     _push,
     fields={
-        "push": _within(PUSH_N, "N", "A force added while holding."),
+        "push": _within(PUSH_N, "N", "A force added while holding (with `force`: its direction)."),
+        "force": {
+            **js.number(minimum=0.0, maximum=PUSH_N, unit="N", note="The push's size; null: `push` is it."),
+            "type": ["number", "null"],
+        },
         "duration": {**_DURATION, "default": 1.0},
     },
 )

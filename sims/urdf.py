@@ -45,6 +45,11 @@ class ToolParams:
         )
         check_bounds(self, "tool", names, error=SimError)
 
+    @property
+    def bead_radius(self) -> float:
+        """The tip bead's radius (m): the shaft's (the bead is as wide as the shaft)."""
+        return self.shaft_diameter / 2
+
 
 DEFAULT_TOOL = ToolParams()
 
@@ -174,7 +179,7 @@ def _tool(parent: str, mount_xyz: tuple, mount_rpy: tuple, tool: ToolParams) -> 
 def _instrument(tool: ToolParams) -> str:
     """handle -> shaft -> tip sensor (fixed) -> tool_tip, along +z from the handle's end."""
     handle_r, shaft_r = tool.handle_diameter / 2, tool.shaft_diameter / 2
-    tip_r = shaft_r
+    tip_r = tool.bead_radius
     tip_inertia = (2 / 5 * tool.tip_mass * tip_r**2,) * 3
     return (
         _link(

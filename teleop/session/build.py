@@ -17,6 +17,7 @@ from teleop.controller.config import PhantomConstraint
 from teleop.fault_schedule import FaultSchedule
 from teleop.plot_channels import PATH_OUTPUTS, PlotDerivation, plot_channels
 from teleop.scene.session import SessionScene
+from teleop.session.anatomy import anatomy_clearance
 from teleop.session.channels import FRAME, FREEHAND_FRAME, frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.derived import ChunkDerivation
@@ -90,7 +91,10 @@ class Session:
         # Without a controller, none of its channels (nor the scaler's twist and factors).
         base = FRAME if self.controller is not None else FREEHAND_FRAME
         colliding = self.slave.phantom_body is not None
-        self.frame = self.trace.frame(frame_layout(self.tissues, bool(self.boundaries), colliding, base))
+        anatomy = self.anatomy is not None
+        self.frame = self.trace.frame(
+            frame_layout(self.tissues, bool(self.boundaries), colliding, base, anatomy=anatomy)
+        )
         self.channels = {"scaling/force_limit": self.trace.channel("scaling/force_limit", 1)}
         # The limit the run is held to (the supervisor's): the file's also in a run without
         # limiting, so that such a run's time above it is measured against the same threshold.
@@ -155,6 +159,7 @@ class Session:
         self.control_dt = TICK_S * config.control_every
         self.phantom = sim.phantom_geometry()  # once, the true one: the physics' and the scene's
         self.registered = sim.known_phantom(self.phantom)  # what the controller knows, if registered
+        self.anatomy = anatomy_clearance(sim, self.phantom)  # the tool against the true cavity, or None
         self.tissues = self.slave.tissues  # their forces add on the tip; each records its own channel
         self.physics_steps = 0  # counted when the run ends
         self.controller = self.model = self.speed = None  # no robot: nothing commands the tool

@@ -42,15 +42,19 @@ def frame_layout(
     boundaries: bool,
     phantom_contact: bool = False,
     base: tuple[tuple[str, int], ...] = FRAME,
+    anatomy: bool = False,
 ) -> tuple[tuple[str, int], ...]:
     """`base` (FRAME, or FREEHAND_FRAME), then each tissue's own record in the session's order
     (its channel and width; no tissue, no record), then the clearance to the anatomy when the
     controller has boundaries that measure it, then the phantom's contact forces when it
-    collides."""
+    collides, then (with boundaries) their rows and build time per cycle, then the tool's
+    clearance to the true anatomy (`anatomy`: a sinus phantom, teleop/session/anatomy.py)."""
     records = tuple((tissue.channel, len(tissue.labels)) for tissue in tissues)
     clearance = (("controller/clearance", 1),) if boundaries else ()
     contact = (("phantom/contact", 2),) if phantom_contact else ()
-    return (*base, *records, *clearance, *contact)
+    rows = (("controller/boundary_rows", 1), ("controller/boundary_us", 1)) if boundaries else ()
+    true = (("anatomy/clearance", 1),) if anatomy else ()
+    return (*base, *records, *clearance, *contact, *rows, *true)
 
 
 def series_names(tissues: Sequence[Tissue]) -> dict[str, list[str]]:
@@ -85,6 +89,9 @@ SERIES_NAMES = {
     "master/passivity_energy": ["E [J]"],
     "master/passivity_damping": ["alpha [N s/m]"],
     "controller/clearance": ["shaft to anatomy [m]"],
+    "controller/boundary_rows": ["anatomy boundary rows written in the last cycle"],
+    "controller/boundary_us": ["their build time in the last cycle [us]"],
+    "anatomy/clearance": ["tool (shaft, tip bead) to the true anatomy [m]; < 0 past the wall"],
     "phantom/contact": ["on the tip bead [N] (tip sensor)", "on shaft and handle [N] (handle sensor only)"],
     "task/path_distance": ["tip to path [m]"],
     "operator/segment": ["script segment (index; the number of segments once the script is over)"],

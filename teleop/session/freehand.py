@@ -93,4 +93,5 @@ class FreehandPipeline(Pipeline):
             operator.plan.segment_value,
             *self.tissue_state,
             *self.contact_row,
+            *self.anatomy_row(tip_xyz, tip_quaternion),
         )

@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from scaling import CooperativeScaler, TeleopScaler
 from teleop.controller import ControlSolution, SolveStatus, Targets
+from teleop.session.anatomy import tool_axis
 from teleop.session.build import Session
 from teleop.session.channels import STATUS_CODE
 from teleop.session.stopwatch import Stopwatch
@@ -49,6 +50,13 @@ class Pipeline:
         self.scene_every = session.scene.every  # the scene's rows: on the ticks it divides
         self.ceiling_seen = 0  # the hand's force-ceiling episodes already in the trace's events
         self.saturations_seen = 0  # the tip sensor's clipped readings already in the trace
+        self.anatomy = session.anatomy  # `anatomy/clearance`'s gauge (None: no channel)
+
+    def anatomy_row(self, tip_xyz, tip_quaternion) -> tuple[float, ...]:
+        """`anatomy/clearance` of this tick's tip pose (empty without the channel)."""
+        if self.anatomy is None:
+            return ()
+        return (self.anatomy.clearance(tip_xyz, tool_axis(tip_quaternion)),)
 
     def tick(self, k: int) -> None:
         raise NotImplementedError
@@ -164,6 +172,7 @@ class RobotPipeline(Pipeline):
         self.twist_values: tuple[float, ...] = (0.0,) * 6
         self.boundaries = session.boundaries
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
+        self.boundary_row: tuple[float, ...] = (0.0, 0.0) if self.boundaries else ()  # rows, us
         self._target = Targets(tip=self.target_tip)  # the tip target updated in place
 
     def control(self, k: int) -> None:
@@ -179,6 +188,10 @@ class RobotPipeline(Pipeline):
         self.solution = solution
         if self.boundaries:
             self.clearance_row = (min(boundary.clearance for boundary in self.boundaries),)
+            self.boundary_row = (
+                float(sum(boundary.rows_written for boundary in self.boundaries)),
+                sum(boundary.write_us for boundary in self.boundaries),
+            )
         if solution.status is SolveStatus.OPTIMAL:
             self.status_code = 0.0
         else:
@@ -239,6 +252,8 @@ class RobotPipeline(Pipeline):
             *self.tissue_state,
             *self.clearance_row,
             *self.contact_row,
+            *self.boundary_row,
+            *self.anatomy_row(tip_xyz, tip_quaternion),
         )
         if not k % self.scene_every:
             self.session.scene.record(k, row, self.q)

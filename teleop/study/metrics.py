@@ -18,6 +18,7 @@ import numpy as np
 from scipy import signal
 
 from teleop.controller.constraints.anatomy import DEFAULT_MARGIN as DEFAULT_MARGIN_M
+from teleop.study.metrics_sinus import DEFINITIONS as SINUS_DEFINITIONS
 from teleop.study.record import TrialRecord
 
 TUBE_RADIUS_M = 1e-3  # m: time_outside_tube_s counts the traced ticks farther from the path
@@ -333,6 +334,8 @@ _DEFINITIONS = (
         _summary_metric("safety_events"),
         "the summary's `safety_events`: the supervisor's event onsets",
     ),
+    # issue 16, part 4: the sinus boundary study (teleop/study/metrics_sinus.py)
+    *SINUS_DEFINITIONS,
 )
 METRICS: dict[str, Metric] = {
     name: Metric(name, unit, doc, compute, *label) for name, unit, compute, doc, *label in _DEFINITIONS

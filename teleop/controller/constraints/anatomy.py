@@ -36,6 +36,7 @@ sample's nearest.
 from __future__ import annotations
 
 import math
+from time import perf_counter
 
 import numpy as np
 
@@ -106,6 +107,8 @@ class MeshBoundary(Constraint):
         # triangles -> their rows' coefficients, norms, normals and offsets, for rows all on the
         # tip (d = 0: the coefficients [n, 0] / |[n, 0]| do not depend on the tool axis)
         self._tip_rows: dict[tuple[int, ...], tuple[np.ndarray, ...]] = {}
+        self.rows_written = 0  # the last cycle's rows
+        self.write_us = 0.0  # us: the last cycle's wall time building them (`write`)
 
     def sample_points(self, state: CycleState) -> np.ndarray:
         """The shaft's sample points (S, 3), tip first, `samples` m behind the tip."""
@@ -299,6 +302,15 @@ class MeshBoundary(Constraint):
         return self._labels
 
     def write(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        """`build`, timed: the cycle's `rows_written` and `write_us` (its wall time, us:
+        `controller/boundary_us`); returns the row count."""
+        start = perf_counter()
+        k = self.build(state, coefficients, bound)
+        self.write_us = (perf_counter() - start) * 1e6
+        self.rows_written = k
+        return k
+
+    def build(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
         """n^T (P_k + dP_k - c) >= margin per feature, normalized; returns the row count."""
         triangles, distances, points = self.features(state)
         k = len(triangles)
