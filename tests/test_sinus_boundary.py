@@ -26,7 +26,7 @@ LATERAL_S = 0.8  # along +x the tool slides along the wall and crosses the true 
 
 def _nearest_wall(tmp_path) -> np.ndarray:
     """The unit direction from the tool's start tip to the nearest point of the true cavity."""
-    config = load_session(session_variant(tmp_path, "sinus_boundary", {}, "start"))
+    config = load_session(session_variant(tmp_path, "sinus_boundary_push", {}, "start"))
     side = config.sim.build()
     try:
         tip = np.array(side.robot.tip_xyz())
@@ -44,7 +44,7 @@ def _run(
     changes = {"operator.script": [{"hold": 0.1}, push]}
     if not boundary:
         changes["controller.constraints"] = []
-    config = load_session(session_variant(tmp_path, "sinus_boundary", changes, stem))
+    config = load_session(session_variant(tmp_path, "sinus_boundary_push", changes, stem))
     trace = tmp_path / f"{stem}.rrd"
     summary = run_session(config, trace, duration=duration)
     return summary, read_trace(trace)
@@ -82,7 +82,7 @@ def test_without_the_boundary_the_same_push_goes_through_the_wall(pushes) -> Non
 
 def test_the_study_metrics_read_the_trace(pushes, tmp_path) -> None:
     summary, channels = pushes["nearest"]
-    config = load_session(session_variant(tmp_path, "sinus_boundary", {}, "metrics"))
+    config = load_session(session_variant(tmp_path, "sinus_boundary_push", {}, "metrics"))
     record = TrialRecord(channels, summary, (), config)
     names = [
         "true_clearance_min_m",

@@ -13,7 +13,7 @@
 # an "about", no mean and SD, so they are beside our table in docs/study_sinus_boundary.md.
 study:
   name: sinus_boundary
-  base: ../sessions/sinus_boundary.yaml
+  base: ../sessions/sinus_boundary_push.yaml
   seeds: [1, 2]
 factors:
   boundary:

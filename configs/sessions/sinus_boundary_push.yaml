@@ -9,7 +9,7 @@
 # keeps the tool out, so that how far the tool goes past the wall measures the boundary, not the
 # physics engine's contact stiffness (with them, the unguided tool stopped within 4 um).
 session:
-  name: sinus_boundary
+  name: sinus_boundary_push
   mode: cooperative
   duration: 1.2
   seed: 1
