@@ -82,8 +82,7 @@ def test_run_and_check_take_a_shipped_name(capsys: pytest.CaptureFixture[str]) -
     assert "membrane_pel: no such file and no shipped config of that name" in error
     assert (
         "freehand_path_tracing, membrane_peel, sinus_boundary_push, sinus_forbidden_region, skull_path_tracing,"
-        " surface_following, floor"
-        in error
+        " surface_following, floor" in error
     )
     assert main(["check", "membrane_pel"]) == 1
 

@@ -100,3 +100,17 @@ def test_the_study_metrics_read_the_trace(pushes, tmp_path) -> None:
     assert metrics["boundary_time_mean_s"] == pytest.approx(
         channels["controller/boundary_us"][1].mean() * 1e-6
     )
+
+
+def test_a_push_with_a_force_is_its_direction_scaled_to_it(tmp_path) -> None:
+    """`{push: [dx, dy, dz], force: N}`: the direction (any length) scaled to N newtons; a force
+    out of range is refused at its key."""
+    from core.config import ConfigError
+
+    script = [{"hold": 0.1}, {"push": [3.0, 0.0, -4.0], "force": 2.0, "duration": 0.5}]
+    config = load_session(session_variant(tmp_path, "sinus_boundary_push", {"operator.script": script}))
+    np.testing.assert_allclose(config.script.steps[1].force, [1.2, 0.0, -1.6], rtol=0, atol=1e-15)
+    script[1]["force"] = -1.0
+    with pytest.raises(ConfigError) as refused:
+        load_session(session_variant(tmp_path, "sinus_boundary_push", {"operator.script": script}, "bad"))
+    assert refused.value.key.endswith("force")
