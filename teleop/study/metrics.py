@@ -19,6 +19,7 @@ from scipy import signal
 
 from teleop.controller.constraints.anatomy import DEFAULT_MARGIN as DEFAULT_MARGIN_M
 from teleop.study import metrics_peel, metrics_suturing
+from teleop.study.metrics_sinus import DEFINITIONS as SINUS_DEFINITIONS
 from teleop.study.metrics_tissue import DEFINITIONS as TISSUE_DEFINITIONS
 from teleop.study.record import TrialRecord
 
@@ -386,6 +387,8 @@ _DEFINITIONS = (
     *TISSUE_DEFINITIONS,
     # Issue 16, part 1: suturing (teleop/study/metrics_suturing.py)
     *metrics_suturing.DEFINITIONS,
+    # issue 16, part 4: the sinus boundary study (teleop/study/metrics_sinus.py)
+    *SINUS_DEFINITIONS,
 )
 METRICS: dict[str, Metric] = {
     name: Metric(name, unit, doc, compute, *label) for name, unit, compute, doc, *label in _DEFINITIONS
