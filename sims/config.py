@@ -491,8 +491,11 @@ class SimConfig:
     def known_phantom(self, geometry: dict[str, np.ndarray] | None) -> RegisteredPhantom | None:
         """The phantom as the controller knows it: `geometry` (the true one) registered through
         its fiducials (sims/registration.py), or None without a registration."""
-        if self.registration is None or geometry is None:
+        if self.registration is None:
             return None
+        if geometry is None:  # a needle pad's fiducials (the suture: sims/needle_pad_spec.py)
+            pads = [t for t in self.tissues if isinstance(t, NeedlePadSpec) and t.fiducials is not None]
+            return pads[0].registered(self.registration) if pads else None
         return register_phantom(geometry, self.registration)
 
     def phantom_mesh(self):
@@ -596,14 +599,19 @@ def _tissue(reader: Reader, entry: object, key: str) -> TissueSpec:
 
 
 def _registration(reader: Reader, top: dict, key: str) -> RegistrationParams | None:
-    """`registration: {fiducial_error, seed}`: only for a phantom with fiducials (the skull)."""
+    """`registration: {fiducial_error, seed}`: only for a phantom with fiducials (the skull) or a
+    needle_pad tissue with fiducials (the suture)."""
     if top.get("registration") is None:  # absent or null: no registration, as a null phantom
         return None
     params = reader.params(RegistrationParams, top["registration"], f"{key}.registration")
     phantom = top.get("phantom")
-    if not (isinstance(phantom, dict) and phantom.get("kind") == "skull"):
+    tissues = top.get("tissues") or [top.get("tissue")]
+    pad = any(isinstance(t, dict) and t.get("kind") == "needle_pad" and t.get("fiducials") for t in tissues)
+    if not (isinstance(phantom, dict) and phantom.get("kind") == "skull") and not pad:
         raise reader.fail(
-            f"{key}.registration", top["registration"], "a skull phantom (the one with fiducials)"
+            f"{key}.registration",
+            top["registration"],
+            "a skull phantom or a needle_pad with fiducials (the ones with fiducials)",
         )
     return params
 
@@ -729,7 +737,8 @@ def schema() -> js.Schema:
             "phantom": js.nullable(PHANTOMS.schema()),
             "registration": js.params(
                 RegistrationParams,
-                note="The controller knows the skull phantom through a registration (null: none).",
+                note="The controller knows the skull phantom, or a needle pad with fiducials, through a"
+                " registration (null: none).",
             ),
         },
         null=True,

@@ -9,20 +9,27 @@ and exit points, and the needle held at the tool tip that pierces it (core/needl
       exit: [x, y, z]           # m, on the surface: where it should come out
       needle: {radius: 0.008, arc_deg: 135.0, axis: [0, -1, 0]}   # m, degrees (a 3/8 circle), tip frame
       stiffness: ..., exponent: ..., damping: ...   # the pad's Hunt-Crossley law
+      fiducials: [[x, y, z], ...]   # m, optional: marks a `sim.registration` touches (>= 3, not collinear)
+
+With `sim.registration` (docs/registration.md), the fiducials are touched with noise and
+registered (sims/registration.py); the fixtures aim at the marked points and the normal moved by
+that transform (`registered`), the physics and the metrics keep the true ones.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from core import schema as js
 from core.config import Reader
 from core.needle import Needle
+from core.registration import RigidTransform
 from sims.contact import HuntCrossleyParams
 from sims.needle_pad import NeedlePad
+from sims.registration import RegisteredPhantom, RegistrationParams, register_phantom
 
 ON_SURFACE_M = 1e-6  # m: the marked points may lie this far off the surface (rounding of a file)
 _CONTACT = ("stiffness", "exponent", "damping")
@@ -40,8 +47,29 @@ class NeedlePadSpec:
     needle: Needle
     params: HuntCrossleyParams
     name: str | None = None
+    fiducials: np.ndarray | None = None  # (N, 3) m: the marks a registration touches
 
     records = ("needle_pad",)
+
+    def registered(self, params: RegistrationParams) -> RegisteredPhantom:
+        """The pad as a registration knows it: its fiducials touched with noise and registered
+        (sims/registration.py); its TRE (RMS and largest, m) at the marked points."""
+        if self.fiducials is None:
+            raise ValueError("needle_pad: a registration needs the pad's fiducials")
+        known = register_phantom({"fiducials": self.fiducials}, params)
+        moved = self.moved(known.transform)
+        errors = np.linalg.norm([moved.entry - self.entry, moved.exit - self.exit], axis=1)
+        geometry = {**known.geometry, "marks": np.stack([moved.entry, moved.exit])}
+        tre_rms, tre_max = float(np.sqrt(np.mean(errors**2))), float(errors.max())
+        return RegisteredPhantom(known.transform, known.fre, tre_rms, tre_max, geometry)
+
+    def moved(self, transform: RigidTransform) -> NeedlePadSpec:
+        """The pad moved by a rigid transform: its surface point, marked points and fiducials
+        transformed, its normal rotated (what the fixtures aim at when the pad is registered)."""
+        point, entry, exit_point = transform.apply(np.stack([self.point, self.entry, self.exit]))
+        fiducials = None if self.fiducials is None else transform.apply(self.fiducials)
+        normal = transform.rotation @ self.normal
+        return replace(self, point=point, normal=normal, entry=entry, exit=exit_point, fiducials=fiducials)
 
     def build(self, robot) -> NeedlePad:
         return NeedlePad(self.point, self.normal, self.params, self.needle, self.entry, self.exit, robot)
@@ -87,7 +115,13 @@ def read_needle_pad(reader: Reader, table: dict, key: str) -> NeedlePadSpec:
         what += f"; d = {chord:.4g} m"
         raise reader.fail(f"{key}.exit", table["exit"], what)
     params = reader.params(HuntCrossleyParams, {k: table[k] for k in _CONTACT if k in table}, key)
-    return NeedlePadSpec(point, normal, marked["entry"], marked["exit"], needle, params)
+    fiducials = None
+    if table.get("fiducials") is not None:
+        fiducials = reader.points(table["fiducials"], f"{key}.fiducials")
+        centred = fiducials - fiducials.mean(axis=0)
+        if len(fiducials) < 3 or np.linalg.matrix_rank(centred, tol=1e-9) < 2:
+            raise reader.fail(f"{key}.fiducials", table["fiducials"], "3 or more points, not collinear")
+    return NeedlePadSpec(point, normal, marked["entry"], marked["exit"], needle, params, fiducials=fiducials)
 
 
 FIELDS: dict[str, js.Schema] = {
@@ -109,5 +143,6 @@ FIELDS: dict[str, js.Schema] = {
         },
         null=True,
     ),
+    "fiducials": js.nullable(js.points(min_items=3, note="Marks a sim.registration touches (m).")),
     **js.params(HuntCrossleyParams)["properties"],
 }

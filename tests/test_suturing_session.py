@@ -62,6 +62,69 @@ def test_task_needs_a_pad_and_a_button_in_the_script() -> None:
     _refused(late, r"task.button_segment.*a segment of the script")
     no_pad = copy.deepcopy(document)
     no_pad["sim"]["tissue"] = {"kind": "slab", "point": [0.6, 0.0, 0.28], "normal": [0, 0, 1]}
+    no_pad["sim"]["registration"] = None  # a slab has no fiducials: that refusal comes first
     _refused(no_pad, r"task.kind.*exactly one needle_pad tissue")
     manual = load_session(MANUAL)
     assert manual.task is None and manual.pipeline == "cooperative"
+
+
+def _targets(task, constraints) -> dict[str, np.ndarray]:
+    """What the fixtures aim at: the approach line's point and direction, the yaw's stay point,
+    and the point the approach's condition waits for."""
+    line, yaw_stay = constraints.phases[0][0].constraint, constraints.phases[1][0].constraint
+    return {
+        "line_point": line.point,
+        "line_direction": line.direction,
+        "stay": yaw_stay.point,
+        "reached": task.phases[0].until.point,
+    }
+
+
+def test_fixtures_aim_at_the_registered_points_and_the_metrics_at_the_true_ones() -> None:
+    """With `sim.registration`, the fixtures' entry and normal are the registered transform of
+    the true ones: the pad's 4 fiducials touched with the seeded noise (N(0, sigma) per axis
+    from `default_rng(seed)`, as sims/registration.py) and registered by hand (Arun/Horn: the
+    SVD of the centred sets); without one, the true points. The pad the metrics read is the
+    true one either way."""
+    document = _document(FIXTURES)
+    registered = load_session_document(document, str(FIXTURES))
+    sigma, seed = document["sim"]["registration"]["fiducial_error"], document["sim"]["registration"]["seed"]
+    pad = registered.sim.tissues[0]
+    fiducials = np.asarray(document["sim"]["tissue"]["fiducials"])
+    touched = fiducials + np.random.default_rng(seed).normal(0.0, sigma, fiducials.shape)
+    a, b = fiducials - fiducials.mean(axis=0), touched - touched.mean(axis=0)
+    u, _, vt = np.linalg.svd(b.T @ a)
+    rotation = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+    translation = touched.mean(axis=0) - rotation @ fiducials.mean(axis=0)
+    entry = rotation @ np.asarray(document["sim"]["tissue"]["entry"]) + translation
+    normal = rotation @ np.asarray(document["sim"]["tissue"]["normal"], dtype=float)
+    known = registered.sim.known_phantom(None)
+    targets = _targets(*registered.task.build(known))
+    assert np.linalg.norm(entry - pad.entry) > 1e-5  # the error is there to see
+    for key in ("line_point", "stay", "reached"):
+        np.testing.assert_allclose(targets[key], entry, atol=1e-12)
+    np.testing.assert_allclose(targets["line_direction"], normal, atol=1e-12)
+    np.testing.assert_allclose(pad.entry, document["sim"]["tissue"]["entry"], atol=0.0)
+    exit_point = rotation @ np.asarray(document["sim"]["tissue"]["exit"]) + translation
+    errors = [np.linalg.norm(entry - pad.entry), np.linalg.norm(exit_point - pad.exit)]
+    assert known.tre_max == pytest.approx(max(errors), rel=1e-9)  # the TRE at the marked points
+    document["sim"]["registration"] = None
+    true = load_session_document(document, str(FIXTURES))
+    assert true.sim.known_phantom(None) is None
+    targets = _targets(*true.task.build(None))
+    for key in ("line_point", "stay", "reached"):
+        np.testing.assert_array_equal(targets[key], pad.entry)
+    np.testing.assert_array_equal(targets["line_direction"], [0.0, 0.0, 1.0])
+
+
+def test_registration_needs_the_pads_fiducials() -> None:
+    document = _document(FIXTURES)
+    del document["sim"]["tissue"]["fiducials"]
+    _refused(document, r"sim.registration.*a needle_pad with fiducials")
+    collinear = _document(FIXTURES)
+    collinear["sim"]["tissue"]["fiducials"] = [
+        [0.59, 0.0, 0.288525],
+        [0.6, 0.0, 0.288525],
+        [0.61, 0.0, 0.288525],
+    ]
+    _refused(collinear, r"sim.tissue.fiducials.*not collinear")

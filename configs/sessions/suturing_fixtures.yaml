@@ -20,6 +20,11 @@ sim:
     entry: [0.600869, 0.005657, 0.288525]       # under the point: the approach is along the normal
     exit: [0.602939, -0.002071, 0.288525]    # 8 mm from the entry, 15 degrees off the needle's plane
     needle: {radius: 0.008, arc_deg: 135.0, axis: [1, 0, 0]}   # the bite turns the wrist across the arm (docs/study_suturing.md)
+    # four marks on the pad, the corners of a 30 mm square about the middle of entry and exit
+    fiducials: [[0.586904, -0.013207, 0.288525], [0.616904, -0.013207, 0.288525], [0.616904, 0.016793, 0.288525], [0.586904, 0.016793, 0.288525]]
+  # The fixtures know the marked points through the pad's registration (docs/registration.md's
+  # 0.3 mm per axis, as the skull's sessions; docs/study_suturing.md); the metrics use the true ones.
+  registration: {fiducial_error: 0.0003, seed: 7}   # the seed of path_tracing.yaml's registration
 scaling:
   mode: cooperative
   admittance: {alpha: 0.004, gamma: 5.0}   # the pad force x 5 against the hand

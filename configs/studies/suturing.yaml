@@ -2,7 +2,8 @@
 # 4 subjects (operator.subject: their tremor, drift, visual delay and speed drawn from
 # docs/operator.md's distributions) x 5 trials, as the seed's "4 users 5 trials each", the same
 # subjects and seeds in both conditions (paired). `fixtures`: the task sequence of virtual
-# fixtures guides the needle through approach, alignment, puncture and bite; `manual`: the same
+# fixtures guides the needle through approach, alignment, puncture and bite, aimed at the pad as
+# its registration knows it (0.3 mm per fiducial axis); `manual`: the same
 # arm, needle and pad without the fixtures (freehand mode refuses tissues: the gap is in
 # docs/study_suturing.md). Metrics: the distance from the marked entry and exit points to where
 # the needle point crosses the pad's surface.

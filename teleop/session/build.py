@@ -168,10 +168,11 @@ class Session:
         """The robot's controller, its model and the speed bound the scaler holds the tool to."""
         kinematics = self.robot.kinematics()
         known = self.phantom if self.registered is None else self.registered.geometry
-        # A task sequence: its phases' constraints, every one built now (teleop/task/).
+        # A task sequence: its phases' constraints, every one built now (teleop/task/), aimed
+        # at the registered pad when the session registers.
         self.task = self.task_constraints = None
         if config.task is not None:
-            self.task, self.task_constraints = config.task.build()
+            self.task, self.task_constraints = config.task.build(self.registered)
         self.controller = config.controller.build(
             kinematics.model,
             kinematics.tip_frame,

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from core import schema as js
 from core.config import Reader
 from sims.needle_pad_spec import NeedlePadSpec
+from sims.registration import RegisteredPhantom
 from teleop.controller.constraints.frame import PhaseConstraints
 from teleop.task.sequence import TaskSequence
 from teleop.task.suture import SutureParams, suture_task
@@ -33,8 +34,11 @@ class TaskConfig:
     params: SutureParams
     pad: NeedlePadSpec
 
-    def build(self) -> tuple[TaskSequence, PhaseConstraints]:
-        return suture_task(self.pad, self.params)
+    def build(self, known: RegisteredPhantom | None = None) -> tuple[TaskSequence, PhaseConstraints]:
+        """The phases and their fixtures, aimed at the pad as `known` (the session's registration,
+        docs/registration.md) places it; None: at the true pad."""
+        pad = self.pad if known is None else self.pad.moved(known.transform)
+        return suture_task(pad, self.params)
 
 
 def parse_task(reader: Reader, value: object, tissues: tuple, segments: int) -> TaskConfig | None:

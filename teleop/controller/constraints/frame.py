@@ -33,7 +33,7 @@ class OnToolPoint(Constraint):
             raise ValueError(f"constraint {constraint.name!r}: OnToolPoint needs a fixed-form constraint")
         self.name, self.soft, self.frame = f"{constraint.name}@{frame}", constraint.soft, frame
         self.offset = np.asarray(offset, dtype=float)
-        self._form = form
+        self.constraint, self._form = constraint, form  # the wrapped one: its point, its line
         self._labels = tuple(f"{label}@{frame}" for label in constraint.labels())
         k = len(self._labels)
         self._norms = np.zeros(k)
