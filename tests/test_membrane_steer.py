@@ -13,15 +13,28 @@ from hypothesis import strategies as st
 from sims.config import parse_sim
 from sims.errors import SimConfigError
 from sims.membrane import MembraneParams
-from sims.membrane_steer import SteeringMembrane, SteerPath, steer_heading
+from sims.membrane_steer import (
+    MAX_TURN_FROM_START,
+    SteeringMembrane,
+    SteerPath,
+    driving_force,
+    driving_slopes,
+    steer_heading,
+)
 
 DT = 1e-3
 ISOTROPIC = MembraneParams(adhesion_hard=0.004, adhesion_soft=0.004, tensile_strength=0.05)
 
 
+def _vectors(a: float, beta: float, b: float, sigma: float) -> tuple[tuple, tuple, float]:
+    """(p, s, k) for D = a cos(psi - beta) - b sin^2(psi - sigma): p = a (cos, sin) beta, s unit."""
+    return (a * math.cos(beta), a * math.sin(beta)), (math.cos(sigma), math.sin(sigma)), b
+
+
 def _settle(psi: float, a: float, beta: float, b: float, sigma: float, turn: float = 1e-3) -> float:
+    pull, soft, excess = _vectors(a, beta, b, sigma)
     for _ in range(20_000):
-        psi = steer_heading(psi, a, beta, b, sigma, turn)
+        psi = steer_heading(psi, pull, soft, excess, turn)
     return psi
 
 
@@ -53,10 +66,39 @@ def test_a_pull_across_the_soft_axis_settles_at_the_closed_form(sigma: float, ra
     turn=st.floats(0.0, 0.5),
 )
 def test_a_step_turns_at_most_its_bound_and_never_down_the_slope(psi, a, beta, b, sigma, turn) -> None:
-    new = steer_heading(psi, a, beta, b, sigma, turn)
+    pull, soft, excess = _vectors(a, beta, b, sigma)
+    new = steer_heading(psi, pull, soft, excess, turn)
     assert abs(new - psi) <= turn * (1 + 1e-12)
-    slope = -a * math.sin(psi - beta) - b * math.sin(2.0 * (psi - sigma))
-    assert (new - psi) * slope >= 0.0  # it climbs D (or stays)
+    h = 1e-5  # the slope by a central difference of D, not the formula the code uses
+    slope = (driving_force(psi + h, pull, soft, excess) - driving_force(psi - h, pull, soft, excess)) / (
+        2 * h
+    )
+    assert (new - psi) * slope >= -1e-9 * abs(new - psi) * (a + abs(b))  # it climbs D (or stays)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    psi=st.floats(-4.0, 4.0),
+    a=st.floats(0.0, 1e-2),
+    beta=st.floats(-4.0, 4.0),
+    b=st.floats(-1e-2, 1e-2),
+    sigma=st.floats(-4.0, 4.0),
+)
+def test_the_slopes_are_the_central_differences_of_d(psi, a, beta, b, sigma) -> None:
+    # D is in N (|D| <= 2e-2): h = 1e-4 leaves a truncation of h^2 |D'''| / 6 < 1e-10 N.
+    pull, soft, excess = _vectors(a, beta, b, sigma)
+    slope, curvature = driving_slopes(psi, pull, soft, excess)
+    h = 1e-4
+    up, here, down = (driving_force(psi + x, pull, soft, excess) for x in (h, 0.0, -h))
+    assert slope == pytest.approx((up - down) / (2 * h), abs=1e-9)
+    assert curvature == pytest.approx((up - 2 * here + down) / (h * h), abs=1e-6)
+
+
+def test_a_pull_exactly_from_behind_keeps_the_heading_exactly() -> None:
+    # beta = atan2(0, -x) = pi: sin(0 - pi) rounds to -1.2e-16; the cross product d x p is 0.
+    for excess in (0.0, 0.003):  # isotropic, and a soft axis along d
+        assert steer_heading(0.0, (-0.004, 0.0), (1.0, 0.0), excess, 0.1) == 0.0
+    assert math.sin(0.0 - math.atan2(0.0, -1.0)) != 0.0  # what the angle form would have read
 
 
 def _membrane(
@@ -173,3 +215,40 @@ def test_the_scene_draws_a_steering_front_where_it_was_recorded() -> None:
     track = np.array(columns.tracks[peeled.entity])
     assert track[:, 0].tolist() == [0.0, 2e-4, 3e-4]  # kept at least STEER_TRACK_STEP apart
     assert np.all(np.linalg.norm(np.diff(track, axis=0), axis=1) >= STEER_TRACK_STEP)
+
+
+def test_an_even_pull_from_behind_never_turns_the_front_past_its_bound() -> None:
+    # Even adhesion, heading +x, pulled back over the bare flap at 45 degrees, a little off the
+    # axis so that the front turns: unbounded it turned 0 -> 105 -> 202 degrees (back over its
+    # bare patch). Bounded, it stops at 90 degrees and the cut steps are counted.
+    membrane = _membrane(ISOTROPIC, grasp=(-0.001, 0.0, 0.001))
+    tip, velocity = np.array([-0.001, 1e-5, 0.001]), np.array([-2e-4, 0.0, 2e-4])
+    largest = 0.0
+    for _ in range(12_000):
+        tip = tip + velocity * DT
+        membrane.force_on_tool(tip, np.zeros(3), DT)
+        largest = max(largest, abs(membrane.path.heading))
+    assert membrane.peeled_length > 1e-3 and not membrane.torn
+    assert largest == pytest.approx(MAX_TURN_FROM_START, abs=1e-12)  # it reached the bound, no further
+    assert membrane.steer_limited > 0 and membrane.summary()["steer_limited"] == membrane.steer_limited
+    x = membrane.front[0]
+    assert x >= 0.0  # never back along the initial heading, over the bare patch
+
+
+def test_the_record_peel_angle_and_the_adhesion_are_the_new_headings() -> None:
+    params = MembraneParams(adhesion_hard=0.004, adhesion_soft=0.001, soft_direction=(0.0, 1.0, 0.0))
+    membrane = _membrane(params, grasp=(0.0, 0.0005, 0.001))
+    tip, velocity = np.array([0.0, 0.0005, 0.001]), np.array([0.0, 4e-4, 0.0])
+    for _ in range(6000):
+        tip = tip + velocity * DT
+        membrane.force_on_tool(tip, np.zeros(3), DT)
+        if membrane.path.heading != 0.0:
+            break
+    psi = membrane.path.heading
+    assert psi != 0.0
+    e = (tip - membrane.front) / np.linalg.norm(tip - membrane.front)
+    d = np.array([math.cos(psi), math.sin(psi), 0.0])
+    assert membrane.peel_angle == pytest.approx(math.acos(-e @ d), abs=1e-12)
+    # G_c w along d: soft along y, so sin^2 phi = cos^2 psi, whatever the pull given
+    expected = 0.001 + 0.003 * math.cos(psi) ** 2
+    assert membrane.adhesion(np.array([1.0, 0.0, 0.0])) == pytest.approx(expected, rel=1e-12)
