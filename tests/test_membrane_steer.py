@@ -68,7 +68,7 @@ def test_a_pull_across_the_soft_axis_settles_at_the_closed_form(sigma: float, ra
 def test_a_step_turns_at_most_its_bound_and_never_down_the_slope(psi, a, beta, b, sigma, turn) -> None:
     pull, soft, excess = _vectors(a, beta, b, sigma)
     new = steer_heading(psi, pull, soft, excess, turn)
-    assert abs(new - psi) <= turn * (1 + 1e-12)
+    assert abs(new - psi) <= turn * (1 + 1e-12) + 2 * math.ulp(psi)  # psi + turn rounds
     h = 1e-5  # the slope by a central difference of D, not the formula the code uses
     slope = (driving_force(psi + h, pull, soft, excess) - driving_force(psi - h, pull, soft, excess)) / (
         2 * h
