@@ -259,13 +259,13 @@ def test_the_tables_and_plots_of_a_small_length_share_um(tmp_path: Path) -> None
 def test_an_all_error_study_plots_without_a_legend_and_says_so(tmp_path: Path, monkeypatch) -> None:
     """Every trial failed: no "No artists with labels" warning, each plot says it is empty."""
     texts: dict[str, list[str]] = {}
-    save = plots._save
+    save = plots.save_figure
 
     def keep_texts(figure, path: Path) -> Path:
         texts[path.name] = [text.get_text() for axis in figure.axes for text in axis.texts]
         return save(figure, path)
 
-    monkeypatch.setattr(plots, "_save", keep_texts)
+    monkeypatch.setattr(plots, "save_figure", keep_texts)
     rows = [
         trial(c.name, 1, "error", tears=math.nan, peak_tissue_force_n=math.nan, **c.levels) | {"message": "x"}
         for c in PEEL_STUDY.conditions

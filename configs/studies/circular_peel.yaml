@@ -24,6 +24,7 @@ metrics:
   - peak_tissue_force_n
   - tears
   - safety_events
+  - steer_limited
 plots:
   - {kind: outline, metric: outline_radius_sd_m, x: sensitivity}
   - {kind: line, metric: outline_radius_sd_m, x: sensitivity}

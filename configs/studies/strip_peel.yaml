@@ -24,6 +24,7 @@ metrics:
   - peeled_length_m
   - tears
   - safety_events
+  - steer_limited
 plots:
   - {kind: line, metric: tip_lateral_deviation_m, x: sensitivity}
   - {kind: line, metric: front_lateral_deviation_m, x: sensitivity}

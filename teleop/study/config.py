@@ -21,6 +21,7 @@ from sims.subjects import MAX_SUBJECT
 from teleop.session.config import load_session_document
 from teleop.study.metrics import METRICS
 from teleop.study.overrides import OverrideError, apply_set, apply_unset, segments, session_key_path
+from teleop.study.plots_peel import check_outline_plots  # issue 16 part 3
 from teleop.study.trial import ROW_COLUMNS, canonical_json
 
 PLOT_KINDS = ("rate", "line", "outline")  # outline: the peeled edges (teleop/study/plots_peel.py)
@@ -155,6 +156,7 @@ def load_study(path: str | Path) -> StudyConfig:
     )
     _check_owned(reader, study)
     validate_sessions(study)
+    check_outline_plots(study)  # issue 16 part 3: an outline plot's hue/facet and steering front
     _check_distinct(reader, study)
     return study
 

@@ -340,16 +340,18 @@ _DEFINITIONS = (
         "front_lateral_deviation_m",
         "m",
         metrics_peel.front_lateral_deviation,
-        "the front's signed offset at the end from the centreline (the line through its start"
-        " along its initial heading), + toward the soft direction's side; NaN without a steering front",
+        "the front's signed offset from the centreline (the line through its start along its"
+        " initial heading) when its peeled length reaches PEEL_LENGTH_M (3 mm, interpolated), +"
+        " toward the side of least resistance; NaN when not reached, isotropic, or without a steering front",
         "front's offset from the centreline, + toward the soft side",
     ),
     (
         "tip_lateral_deviation_m",
         "m",
         metrics_peel.tip_lateral_deviation,
-        "the tip's signed offset at the end from the front's centreline, + toward the soft side;"
-        " NaN without a steering front",
+        "the tip's signed offset from the front's centreline at the time the front's peeled length"
+        " reaches PEEL_LENGTH_M (3 mm, interpolated), + toward the side of least resistance; NaN"
+        " when not reached, isotropic, or without a steering front",
         "tip's offset from the centreline, + toward the soft side",
     ),
     (
@@ -380,6 +382,13 @@ _DEFINITIONS = (
         metrics_peel.outline_radius_error,
         "the peeled edge's mean distance from the intended centre less the intended radius",
         "mean radius less the intended (< 0: inside)",
+    ),
+    (
+        "steer_limited",
+        "1",
+        _summary_metric("steer_limited"),
+        "the summary's `steer_limited`: the steps at which the steering front's heading bound (90"
+        " degrees from its initial heading, sims/membrane_steer.py) cut its turn; NaN: no steering front",
     ),
 )
 METRICS: dict[str, Metric] = {

@@ -3,10 +3,10 @@ docs/study_circular_peel.md): where a steering front went (sims/membrane_steer.p
 with it, from the unnamed membrane's record `tissue/peel` (columns 5-7: the front's position, m)
 and `tip/position`.
 
-- The strip: the signed lateral offset (m) of the tip and of the front from the centreline, the
-  line through the front's start along its initial heading, positive toward the soft side (the
-  side of the centreline the membrane's soft direction points to); the time (s) to peel
-  PEEL_LENGTH_M.
+- The strip: the signed lateral offset (m) of the front from the centreline (the line through the
+  front's start along its initial heading) when its peeled length reaches PEEL_LENGTH_M
+  (interpolated), and the tip's at that time, positive toward the soft side (`soft_side`); the
+  time (s) to peel PEEL_LENGTH_M.
 - The circle: the peeled outline's radius SD (m) about the intended centre, the centre of the
   least-squares circle through the operator's traced path (its first `trace_path` segment), and
   about the outline's own least-squares circle (Kasa's fit); the outline is the front's
@@ -29,12 +29,17 @@ OUTLINE_STEP_M = 5e-5  # the outline's sampling along the peeled length (m)
 FRONT_COLUMNS = slice(5, 8)  # `tissue/peel`: front x, y, z (m), after the line front's five
 
 
-def steering_spec(record: TrialRecord):
-    """The session's first unnamed membrane with a steering front, or None."""
-    for spec in record.config.sim.tissues:
+def steering_tissue(sim):
+    """A sim config's first unnamed membrane spec with a steering front, or None."""
+    for spec in sim.tissues:
         if getattr(spec, "name", None) is None and isinstance(getattr(spec, "path", None), SteerPath):
             return spec
     return None
+
+
+def steering_spec(record: TrialRecord):
+    """The trial's first unnamed membrane with a steering front, or None."""
+    return steering_tissue(record.config.sim)
 
 
 def _peel(record: TrialRecord) -> np.ndarray | None:
@@ -46,35 +51,76 @@ def _peel(record: TrialRecord) -> np.ndarray | None:
     return values if values.ndim == 2 and values.shape[1] >= FRONT_COLUMNS.stop else None
 
 
-def soft_side(spec) -> np.ndarray:
-    """The unit in-plane normal to the initial heading h on the soft side: +-(z x h), signed so
-    that the soft direction s has s . side >= 0 (z x h when s is along h)."""
-    h = spec.path.direction
-    side = np.array([-h[1], h[0], 0.0])
-    soft = np.asarray(spec.params.soft_direction, dtype=float)
-    return -side if float(soft @ side) < 0.0 else side
+def soft_side(spec) -> np.ndarray | None:
+    """The unit in-plane normal to the initial heading h on the side of least resistance, or None
+    when there is none. The least-resistance axis is the soft direction s's line (s and -s are
+    one material axis: G_c goes with sin^2 phi), or its in-plane perpendicular z x s when
+    adhesion_hard < adhesion_soft; run forward along h, that axis leans to the side
+    sign((a . h)(a . n)) n, n = z x h. None when the product is 0 (the axis along or across h:
+    no side) or hard == soft (isotropic)."""
+    params = spec.params
+    if params.adhesion_hard == params.adhesion_soft:
+        return None
+    h = np.asarray(spec.path.direction, dtype=float)
+    n = np.array([-h[1], h[0], 0.0])
+    axis = np.asarray(params.soft_direction, dtype=float)
+    if params.adhesion_hard < params.adhesion_soft:
+        axis = np.array([-axis[1], axis[0], 0.0])
+    lean = float(axis @ h) * float(axis @ n)
+    return None if lean == 0.0 else math.copysign(1.0, lean) * n
+
+
+def _at_peel_length(record: TrialRecord) -> tuple[np.ndarray, float] | None:
+    """The front's position (3,) (m) where its peeled length first reaches PEEL_LENGTH_M and the
+    time (ticks, fractional) it did, both interpolated linearly between the two records around
+    it; None when it is not reached (or the front's position is not finite there)."""
+    peel = _peel(record)
+    if peel is None:
+        return None
+    ticks = np.asarray(record.channels["tissue/peel"][0], dtype=float)
+    length = np.nan_to_num(peel[:, 0], nan=0.0)
+    reached = np.flatnonzero(length >= PEEL_LENGTH_M)
+    if not reached.size:
+        return None
+    k = int(reached[0])
+    if k == 0:
+        point, tick = peel[0, FRONT_COLUMNS], ticks[0]
+    else:
+        w = (PEEL_LENGTH_M - length[k - 1]) / (length[k] - length[k - 1])
+        point = peel[k - 1, FRONT_COLUMNS] + w * (peel[k, FRONT_COLUMNS] - peel[k - 1, FRONT_COLUMNS])
+        tick = ticks[k - 1] + w * (ticks[k] - ticks[k - 1])
+    return (point, float(tick)) if np.isfinite(point).all() else None
 
 
 def _offset(record: TrialRecord, point: np.ndarray) -> float:
     spec = steering_spec(record)
-    return float((point - spec.path.start) @ soft_side(spec))
+    side = soft_side(spec)
+    return math.nan if side is None else float((point - spec.path.start) @ side)
 
 
 def front_lateral_deviation(record: TrialRecord) -> float:
-    """The front's last position's signed offset from the centreline (m), + toward the soft side."""
-    peel = _peel(record)
-    if peel is None or not np.isfinite(peel[-1, FRONT_COLUMNS]).all():
-        return math.nan
-    return _offset(record, peel[-1, FRONT_COLUMNS])
+    """The front's signed offset (m) from the centreline when its peeled length reaches
+    PEEL_LENGTH_M, + toward the soft side; NaN when it does not, or without a side."""
+    reached = _at_peel_length(record)
+    return math.nan if reached is None else _offset(record, reached[0])
 
 
 def tip_lateral_deviation(record: TrialRecord) -> float:
-    """The tip's last position's signed offset from the centreline (m), + toward the soft side."""
-    if _peel(record) is None or "tip/position" not in record.channels:
+    """The tip's signed offset (m) from the centreline at the time the front's peeled length
+    reaches PEEL_LENGTH_M (the tip's track interpolated there), + toward the soft side; NaN
+    when it does not, or without a side."""
+    reached = _at_peel_length(record)
+    if reached is None or "tip/position" not in record.channels:
         return math.nan
-    tip = np.asarray(record.channels["tip/position"][1], dtype=float).reshape(-1, 3)
-    finite = tip[np.isfinite(tip).all(axis=1)]
-    return _offset(record, finite[-1]) if len(finite) else math.nan
+    ticks, values = record.channels["tip/position"]
+    ticks = np.asarray(ticks, dtype=float)
+    tip = np.asarray(values, dtype=float).reshape(-1, 3)
+    keep = np.isfinite(tip).all(axis=1)
+    ticks, tip = ticks[keep], tip[keep]
+    if not len(ticks) or not ticks[0] <= reached[1] <= ticks[-1]:
+        return math.nan
+    point = np.array([np.interp(reached[1], ticks, tip[:, i]) for i in range(3)])
+    return _offset(record, point)
 
 
 def time_to_peel(record: TrialRecord) -> float:
@@ -102,10 +148,13 @@ def outline(peel: np.ndarray) -> np.ndarray:
 
 def fit_circle(points: np.ndarray) -> tuple[np.ndarray, float]:
     """Kasa's least-squares circle through (K, 2) points: the centre (2,) and radius (m), from
-    x^2 + y^2 = 2 a x + 2 b y + c (linear least squares), r^2 = c + a^2 + b^2."""
+    x^2 + y^2 = 2 a x + 2 b y + c (linear least squares), r^2 = c + a^2 + b^2; NaN centre and
+    radius when the design is rank-deficient (collinear points fit no circle)."""
     x, y = points[:, 0], points[:, 1]
     design = np.column_stack((2.0 * x, 2.0 * y, np.ones_like(x)))
-    (a, b, c), *_ = np.linalg.lstsq(design, x * x + y * y, rcond=None)
+    (a, b, c), _, rank, _ = np.linalg.lstsq(design, x * x + y * y, rcond=None)
+    if rank < 3:  # collinear (or coincident) points: no circle
+        return np.array([math.nan, math.nan]), math.nan
     return np.array([a, b]), float(math.sqrt(max(c + a * a + b * b, 0.0)))
 
 

@@ -64,14 +64,14 @@ def axis_label(metric: str, show) -> str:
     return show.label(metric) + (f"\n{label}" if label else "")
 
 
-def _legend(axis, **where) -> None:
+def legend(axis, **where) -> None:
     """The axis's legend, only when it has labelled artists (matplotlib warns "No artists with
     labels" otherwise: an all-error plot has none)."""
     if axis.get_legend_handles_labels()[0]:
         axis.legend(**where)
 
 
-def _note_empty(axis, rows: Sequence[Mapping]) -> None:
+def note_empty(axis, rows: Sequence[Mapping]) -> None:
     """Say in the axis why it is empty: no finished trial, or none with a value."""
     text = "no values (every finished trial NaN)" if any(r["status"] == "ok" for r in rows) else ""
     axis.text(
@@ -85,7 +85,7 @@ def _note_empty(axis, rows: Sequence[Mapping]) -> None:
     )
 
 
-def _save(figure, path: Path) -> Path:
+def save_figure(figure, path: Path) -> Path:
     try:
         figure.tight_layout()
         figure.savefig(path, dpi=DPI)
@@ -128,12 +128,12 @@ def metric_plot(study, rows: Sequence[Mapping], metric: str, path: Path) -> Path
             spread = ((np.arange(d.size) % 7) - 3) * 0.05
             axis.plot(i + spread, d, "o", color="tab:blue", alpha=0.6, ms=4)
         if not filled:
-            _note_empty(axis, rows)
+            note_empty(axis, rows)
         _condition_ticks(axis, study)
         axis.set_xlim(-0.6, len(names) - 0.4)
         axis.set(ylabel=axis_label(metric, show), title=f"{metric} per condition ({study.name})")
         axis.grid(axis="y", alpha=0.3)
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def _cell(spec, x: str, hue: str | None, facet: str | None) -> dict[str, str | None]:
@@ -182,7 +182,7 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
                         fontsize=8,
                     )
             if not axis.patches:
-                _note_empty(axis, rows)
+                note_empty(axis, rows)
             axis.set_xticks(range(len(xs)), xs)
             axis.set(
                 xlabel=spec.x, ylim=(0.0, 112.0), title=f"{spec.facet} = {facet}" if spec.facet else None
@@ -193,7 +193,7 @@ def rate_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
         if handles:  # none in an all-error plot
             np.atleast_1d(axes)[-1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         figure.suptitle(f"share of trials with {spec.metric} > 0 ({study.name})")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def _numeric(study, factor: str) -> list[tuple[float, str]]:
@@ -242,11 +242,11 @@ def line_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             axis.set(xlabel=spec.x, title=f"{spec.facet} = {facet}" if spec.facet else None)
             axis.grid(alpha=0.3)
             if not axis.lines:
-                _note_empty(axis, rows)
-            _legend(axis)
+                note_empty(axis, rows)
+            legend(axis)
         np.atleast_1d(axes)[0].set_ylabel(axis_label(spec.metric, show))
         figure.suptitle(f"{spec.metric} against {spec.x}: mean and 95 % CI ({study.name})")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 PLOTS = {"rate": rate_plot, "line": line_plot, "outline": outline_plot}  # outline: issue 16 part 3

@@ -12,11 +12,36 @@ from pathlib import Path
 
 import numpy as np
 
-from teleop.study.metrics_peel import FRONT_COLUMNS, fit_circle, outline
+from core.config import ConfigError
+from teleop.study.metrics_peel import FRONT_COLUMNS, fit_circle, outline, steering_tissue
 from teleop.study.units import shown_in_rows
 
 MM = 1e3
 CIRCLE_POINTS = 181
+
+
+def check_outline_plots(study) -> None:
+    """Refuse, at study load, an outline plot it cannot draw: one with a hue or a facet (a panel
+    is one trace: nothing to split), or a study with a condition whose session has no steering
+    membrane (no front to draw; it would fail only after every trial ran)."""
+    from teleop.session.config import load_session_document
+
+    for index, spec in enumerate(study.plots):
+        if spec.kind != "outline":
+            continue
+        for axis in ("hue", "facet"):
+            if getattr(spec, axis) is not None:
+                raise ConfigError(
+                    study.file, f"plots[{index}].{axis}", getattr(spec, axis), "none on an outline plot"
+                )
+        for condition in study.conditions:
+            config = load_session_document(study.document(condition, None), condition.base, admit=False)
+            if steering_tissue(config.sim) is None:
+                raise ConfigError(
+                    study.file, f"plots[{index}].kind", "outline",
+                    f"a plot kind its sessions can draw: condition {condition.name}'s session has no"
+                    " unnamed membrane with a steering front (sim.tissue.path.steer)",
+                )  # fmt: skip
 
 
 def _traced(rows: Sequence[Mapping], factor: str, level: str) -> Mapping | None:
@@ -41,18 +66,23 @@ def _intended(study, condition: str) -> tuple[np.ndarray, float] | None:
     return None
 
 
-def _panel(axis, row: Mapping, circle) -> None:
+def _panel(axis, row: Mapping, circle) -> bool:
+    """Draw the kept trace's edge, tip path and intended circle; False (a note drawn instead)
+    when the trace has no steering front's record (no `tissue/peel` of its columns)."""
     from teleop.trace import read_trace
 
     channels = read_trace(row["trace"])
-    peel = np.asarray(channels["tissue/peel"][1], dtype=float)
-    tip = np.asarray(channels["tip/position"][1], dtype=float).reshape(-1, 3)
-    axis.plot(tip[:, 0] * MM, tip[:, 1] * MM, color="0.6", lw=0.8, label="tip")
-    if peel.ndim == 2 and peel.shape[1] >= FRONT_COLUMNS.stop:
-        edge = outline(peel) * MM
-        axis.plot(edge[:, 0], edge[:, 1], color="C3", lw=2.0, label="peeled edge (front)")
-        axis.plot(*edge[0], "o", color="C3", ms=5)
-    if circle is not None:
+    peel = np.asarray(channels["tissue/peel"][1], dtype=float) if "tissue/peel" in channels else None
+    if peel is None or peel.ndim != 2 or peel.shape[1] < FRONT_COLUMNS.stop or not len(peel):
+        axis.text(0.5, 0.5, "no steering front", transform=axis.transAxes, ha="center", va="center")
+        return False
+    if "tip/position" in channels:
+        tip = np.asarray(channels["tip/position"][1], dtype=float).reshape(-1, 3)
+        axis.plot(tip[:, 0] * MM, tip[:, 1] * MM, color="0.6", lw=0.8, label="tip")
+    edge = outline(peel) * MM
+    axis.plot(edge[:, 0], edge[:, 1], color="C3", lw=2.0, label="peeled edge (front)")
+    axis.plot(*edge[0], "o", color="C3", ms=5)
+    if circle is not None and np.isfinite(circle[1]):
         angle = np.linspace(0.0, 2.0 * np.pi, CIRCLE_POINTS)
         (cx, cy), radius = circle
         axis.plot(
@@ -64,6 +94,7 @@ def _panel(axis, row: Mapping, circle) -> None:
             label="intended circle",
         )
         axis.plot(cx * MM, cy * MM, "+", color="C0", ms=8)
+    return True
 
 
 def outline_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
@@ -71,7 +102,7 @@ def outline_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
     (x, y in mm, equal axes), titled with the level's `spec.metric` of the drawn trial."""
     import matplotlib.pyplot as plt
 
-    from teleop.study.plots import STYLE, _legend, _note_empty, _save, factor_levels
+    from teleop.study.plots import STYLE, factor_levels, legend, note_empty, save_figure
 
     levels = factor_levels(study, spec.x)
     show = shown_in_rows(spec.metric, rows)
@@ -80,10 +111,12 @@ def outline_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
         for axis, level in zip(axes[0], levels, strict=True):
             row = _traced(rows, spec.x, level)
             if row is None:
-                _note_empty(axis, rows)
+                note_empty(axis, rows)
                 axis.set_title(f"{spec.x} = {level}")
                 continue
-            _panel(axis, row, _intended(study, row["condition"]))
+            if not _panel(axis, row, _intended(study, row["condition"])):
+                axis.set_title(f"{spec.x} = {level} (seed {row['seed']})", fontsize=10)
+                continue
             value = row.get(spec.metric)
             figure_text = (
                 "" if value is None else f"\n{show.label(spec.metric)} {float(value) * show.factor:.4g}"
@@ -91,6 +124,6 @@ def outline_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             axis.set_title(f"{spec.x} = {level} (seed {row['seed']}){figure_text}", fontsize=10)
             axis.set(xlabel="x [mm]", ylabel="y [mm]", aspect="equal")
             axis.grid(alpha=0.3)
-            _legend(axis, loc="lower left", fontsize=8)
+            legend(axis, loc="lower left", fontsize=8)
         figure.suptitle(f"peeled outline per {spec.x} ({study.name})")
-    return _save(figure, path)
+    return save_figure(figure, path)
