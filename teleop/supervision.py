@@ -3,7 +3,8 @@ show, watched every cycle and made loud (one event at onset, one at recovery, a 
 summary), and the verdict of the run: the violations `teleop run` exits with code 3 for.
 
 Violations (docs/safety.md): the sensed tip force (filtered) over (1 + margin) f_max for longer
-than `VIOLATION_TIME`, a tracking hold, a dead sensor.
+than `VIOLATION_TIME`, a tracking hold, a dead sensor, the measured tip faster than the robot's
+speed bound (`OVER_SPEED_FACTOR` x it).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ _REACTIONS = {
     "force_over_limit": "the limiter backs the tip off",
     "speed_saturation": "the tip twist is scaled down to the robot's speed bound",
     "step_speed_saturation": "the controller's joint step is scaled down to the robot's speed bound",
+    "tip_over_speed": "the measured tip moved faster than the robot's speed bound: nothing slowed it",
     "non_finite_slave_command": "the intent is replaced by a hold",
     "non_finite_joint_step": "the joint step is not sent: the slave holds",
     "slave_watchdog": "the slave's controller ran no cycle: its servos hold the last setpoint",
@@ -38,7 +40,11 @@ _FREEHAND = {
     "tip_sensor_bias": "an injected bias on the tip readings (nothing acts on them in freehand)",
     "tip_sensor_saturated": "the reading is clipped at full scale",
 }
-_ERRORS = ("tip_sensor_dead", "handle_sensor_dead", "tracking_hold", "force_over_limit")
+_ERRORS = ("tip_sensor_dead", "handle_sensor_dead", "tracking_hold", "force_over_limit", "tip_over_speed")
+# The measured tip may outrun the bound by this factor before it is a fault: the servos track
+# the interpolated setpoint with a lag, so a tick's motion can exceed the commanded step a little
+# (docs/safety.md, "Faults"); the shipped sessions' tips stay below 0.21 of their bound.
+OVER_SPEED_FACTOR = 1.1
 SLAVE_WATCHDOG_TICKS = 10  # ticks past its period without a controller cycle (10 ms)
 
 
@@ -104,6 +110,7 @@ class Supervisor:
         self._non_finite_step, self._slave_watchdog = get("non_finite_joint_step"), get("slave_watchdog")
         self._relaxed, self._held = get("controller_relaxed"), get("controller_held")
         self._tracking = get("tracking_hold")
+        self._over_speed = get("tip_over_speed")
 
     def sensed(self, tick: int, status: ScalerStatus, tip: SensorModel) -> None:
         """After the scaler read the tip: a dead or saturated sensor, the force over its limit."""
@@ -162,6 +169,16 @@ class Supervisor:
         if cut or self._step_speed.active:
             self._step_speed.update(tick, cut, speed)
 
+    @property
+    def over_speed_active(self) -> bool:
+        """An over-speed episode is open (the pipeline then reports every tick until it clears)."""
+        return self._over_speed.active
+
+    def moved(self, tick: int, over: bool, speed: float) -> None:
+        """The measured tip's speed this tick (m/s), `over` the robot's bound x OVER_SPEED_FACTOR."""
+        if over or self._over_speed.active:
+            self._over_speed.update(tick, over, speed)
+
     def slave_cycle(self, tick: int, ticks_since: int, period: int) -> None:
         """Every tick: the ticks since the slave's controller last ran, against its period."""
         late = ticks_since > period + SLAVE_WATCHDOG_TICKS
@@ -185,7 +202,7 @@ class Supervisor:
                     f"sensed tip force over {1 + SAFETY_MARGIN:g} x f_max for {longest * self.tick_s:.3f} s"
                     f" (more than {VIOLATION_TIME:g} s)"
                 )
-        for kind in ("tracking_hold", "tip_sensor_dead", "handle_sensor_dead"):
+        for kind in ("tracking_hold", "tip_sensor_dead", "handle_sensor_dead", "tip_over_speed"):
             episode = self.episodes.get(kind)
             if episode is not None and episode.onsets:
                 found.append(f"{kind} ({episode.onsets} episode{'s' if episode.onsets > 1 else ''})")

@@ -348,3 +348,29 @@ def test_a_bias_belongs_to_the_bias_fault_alone(tmp_path: Path, entry: dict, key
     path = session_variant(tmp_path, "membrane_peel", {"faults": [entry]})
     with pytest.raises(SessionConfigError, match=re.escape(key)):
         load_session(path)
+
+
+def test_a_measured_tip_faster_than_the_bound_is_a_violation(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The plant's own motion is watched, not only the commands: the measured tip shifted 2 mm
+    between ticks 399 and 400 (2 m/s against the peel's 50 mm/s bound, x 1.1) is one
+    `tip_over_speed` episode from tick 400, cleared at 401 (it moves no more), and it makes the
+    run unsafe."""
+    from teleop.session.pipeline import RobotPipeline
+
+    record_row = RobotPipeline.record
+
+    def shifted(self, k, hand, tip_xyz, tip_quaternion):
+        if k >= 400:
+            tip_xyz = (tip_xyz[0] + 0.002, tip_xyz[1], tip_xyz[2])
+        record_row(self, k, hand, tip_xyz, tip_quaternion)
+
+    path = session_variant(tmp_path, "membrane_peel", {})
+    nominal, _, _ = run(path, tmp_path, 0.6)
+    assert nominal["faults"]["tip_over_speed"] == 0 and nominal["safety_violations"] == []
+    monkeypatch.setattr(RobotPipeline, "record", shifted)
+    summary, _, events = run(path, tmp_path, 0.6)
+    assert episode(events, "tip_over_speed") == (400, 401)
+    assert summary["faults"]["tip_over_speed"] == 1
+    assert summary["safety_violations"] == ["tip_over_speed (1 episode)"]

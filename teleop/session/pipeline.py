@@ -19,7 +19,9 @@ from teleop.controller import ControlSolution, SolveStatus, Targets
 from teleop.session.anatomy import tool_axis
 from teleop.session.build import Session
 from teleop.session.channels import STATUS_CODE
+from teleop.session.config import TICK_S
 from teleop.session.stopwatch import Stopwatch
+from teleop.supervision import OVER_SPEED_FACTOR
 from teleop.trace_rows import row_writer
 
 CEILING_EVENTS = 20  # the hand-force-ceiling episodes given an event each
@@ -174,6 +176,9 @@ class RobotPipeline(Pipeline):
         self.clearance_row: tuple[float, ...] = (math.nan,) if self.boundaries else ()
         self.boundary_row: tuple[float, ...] = (0.0, 0.0) if self.boundaries else ()  # rows, us
         self._target = Targets(tip=self.target_tip)  # the tip target updated in place
+        # The measured tip's motion over one tick, squared, past which it outran the speed bound.
+        self._over_speed = (config.sim.max_tip_speed * OVER_SPEED_FACTOR * TICK_S) ** 2
+        self._measured_tip = self.robot.tip_xyz()  # the last tick's (before physics)
 
     def control(self, k: int) -> None:
         """A controller cycle on its ticks (none while the slave stalls): the QP's joint step,
@@ -225,6 +230,7 @@ class RobotPipeline(Pipeline):
 
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:
         """The tick's row of every-tick channels (in the order of `channels.frame_layout`)."""
+        self.watch_speed(k, tip_xyz)
         self.record_tissue(k)
         status, solution, slave, operator = self.scaler.status, self.solution, self.slave, self.operator
         exact = slave.tip_wrench
@@ -257,6 +263,17 @@ class RobotPipeline(Pipeline):
         )
         if not k % self.scene_every:
             self.session.scene.record(k, row, self.q)
+
+    def watch_speed(self, k: int, tip_xyz: tuple[float, float, float]) -> None:
+        """The measured tip's speed since the last tick against the robot's bound: the bounds on
+        the command (`bounded`, the scaler's) do not see what the plant does (a servo limit
+        cycle, a contact pushing the tool), so the plant's own motion is watched too."""
+        (x, y, z), (px, py, pz) = tip_xyz, self._measured_tip
+        self._measured_tip = tip_xyz
+        moved = (x - px) * (x - px) + (y - py) * (y - py) + (z - pz) * (z - pz)
+        over = moved > self._over_speed
+        if over or self.supervisor.over_speed_active:
+            self.supervisor.moved(k, over, math.sqrt(moved) / TICK_S)
 
     def set_target(self, twist: Sequence[float]) -> None:
         """The controller's tip target: the twist (6 values, m/s and rad/s) over one controller
