@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 
 import numpy as np
 
@@ -68,10 +69,13 @@ class ScriptedOperator:
         seed: int,
         dt: float = 0.001,
         force_gain: float = 0.0,
+        failures: Callable[[], float] | None = None,
     ) -> None:
         """`force_gain`: the handle force per unit tip force a force protocol's level holds (the
-        cooperative session's gamma; 0: none)."""
+        cooperative session's gamma; 0: none); `failures`: the tissues' failure count (tears)
+        now, which the hand sees during a protocol (None: it sees none)."""
         self.params, self.dt, self.force_gain = params, dt, force_gain
+        self._failures = failures
         self.plan = Plan(script, start, params, dt)
         rng = np.random.default_rng([_NOISE_STREAM, seed])
         tremor = Tremor(params.tremor_amplitude, dt, np.random.default_rng(rng.integers(2**63)))
@@ -131,6 +135,8 @@ class ScriptedOperator:
         handle = _floats(handle_position)
         self._look(handle if tip_position is None else _floats(tip_position))
         plan = self.plan
+        if plan.kind == "force" and self._failures is not None:
+            plan.failures = self._failures()  # a tear ends the protocol (sims/plan.py)
         plan.advance(self.slow, self.seen_tip)
         kind = plan.kind
         self.clutch = kind == "clutch"
@@ -148,8 +154,11 @@ class ScriptedOperator:
             self.ceiling_bound = False
             return _NO_WRENCH
         if kind == "force":
+            if plan.finished:  # the protocol's plan is over: the hand holds no force (and no place)
+                self.ceiling_bound = False
+                return _NO_WRENCH
             gain = self.force_gain
-            gx, gy, gz = plan.segment.force.tolist()
+            gx, gy, gz = plan.segment.force_xyz
             return self._ceiling(gain * gx, gain * gy, gain * gz)
         k, b = self.params.stiffness, self.params.damping
         (px, py, pz), (vx, vy, vz) = handle, _floats(handle_velocity)
@@ -157,7 +166,7 @@ class ScriptedOperator:
         fy = k * (ry + cy + ny - py) + b * (uy + wy + sy - vy)
         fz = k * (rz + cz + nz - pz) + b * (uz + wz + sz - vz)
         if kind == "push":
-            gx, gy, gz = plan.segment.force.tolist()
+            gx, gy, gz = plan.segment.force_xyz
             fx, fy, fz = fx + gx, fy + gy, fz + gz
         return self._ceiling(fx, fy, fz)
 

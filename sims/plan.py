@@ -11,7 +11,8 @@ release, clutch) keep r and end after their duration. A `force` level (a force p
 sims/force_protocol.py) sets r to the seen tip, since the hand holds a force, not a place, so
 the segment after the protocol starts where the tool is; it ends after its dwell, or, with the
 protocol's remaining levels, once the seen tip moved its `distance` (the protocol's travel)
-from where the protocol's first level began.
+from where the protocol's first level began, or the tissue failed (`failures`, the tears the
+operator sets each tick of a level, rose since then).
 """
 
 from __future__ import annotations
@@ -52,6 +53,8 @@ class Plan:
         self.index, self._ticks, self._start = 0, 0, 0
         self._force_from: Vec3 | None = None  # the seen tip where the force protocol began
         self._skip_levels = False  # the protocol ended early: its remaining levels are skipped
+        self.failures = 0.0  # the tissues' failures (tears) the hand sees, set during a protocol
+        self._failures_from = 0.0  # ... where the protocol began
         self.kind = segments[0].kind  # the current segment's
         self.finished = False
         # `operator/segment`: the current segment's index as a float (the number of segments once
@@ -140,12 +143,14 @@ class Plan:
 
     def _step_force(self, segment: Segment, seen: Vec3) -> bool:
         """A force level: r at the seen tip; True after the dwell, or once the seen tip moved
-        farther than the protocol's travel from where it began (its other levels skipped)."""
+        farther than the protocol's travel from where it began or the tissue failed (tore)
+        since then (its other levels skipped)."""
         if self._force_from is None:
-            self._force_from = seen
+            self._force_from, self._failures_from = seen, self.failures
         self.position, self.velocity = seen, (0.0, 0.0, 0.0)
         (x0, y0, z0), (x, y, z) = self._force_from, seen
-        if math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2) > segment.distance:
+        moved = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
+        if moved > segment.distance or self.failures > self._failures_from:
             self._skip_levels = True
             return True
         return (self._ticks - self._start) * self.dt >= segment.duration

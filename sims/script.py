@@ -41,7 +41,8 @@ class Segment:
     `direction` and seen `distance`, m, end it), `hold`, `push` (`force` N added), `release`,
     `clutch`, each for `duration` s; `force` (one level of a force protocol: the tip force
     `force` N along the unit `direction`, for `duration` s, or until the seen tip moved `distance`
-    m from where the protocol began)."""
+    m from where the protocol began). `force_xyz` is `force` as 3 floats, made once: the hand
+    reads it every tick of a push or a level."""
 
     kind: str
     target: np.ndarray | None = None
@@ -51,6 +52,10 @@ class Segment:
     points: np.ndarray | None = None
     direction: np.ndarray | None = None
     distance: float | None = None
+    force_xyz: tuple[float, float, float] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force_xyz", tuple(float(x) for x in np.asarray(self.force).ravel()[:3]))
 
 
 @dataclass(frozen=True)
@@ -335,7 +340,46 @@ def script_schema() -> js.Schema:
 def read_script(reader: Reader, data: object, key: str = "operator.script") -> Script:
     """The script from YAML (the module docstring lists the segments)."""
     entries = reader.sequence(data, key, "segments", empty=False)
-    return Script(tuple(SEGMENTS.read_keyed(reader, entry, f"{key}[{i}]") for i, entry in enumerate(entries)))
+    steps = tuple(SEGMENTS.read_keyed(reader, entry, f"{key}[{i}]") for i, entry in enumerate(entries))
+    _check_protocol_order(reader, steps, key)
+    return Script(steps)
+
+
+# placed from where the hand is at load: after a protocol (the tool moved by its travel) they
+# would start from before it
+_RELATIVE = ("move_by", *PATHS)
+
+
+def _check_protocol_order(reader: Reader, steps: tuple[ScriptStep, ...], key: str) -> None:
+    """A force protocol (sims/force_protocol.py) is the script's only one, not its last step (a
+    finished plan holds no force: the step after it says what the hand does next), and no step
+    after it is placed relative to the hand's start (move_by, peel, trace_path, approach: the
+    protocol moves the tool by up to its travel, so they would start from before it)."""
+    protocols = [i for i, step in enumerate(steps) if step.kind == "force_steps"]
+    if not protocols:
+        return
+    first = protocols[0]
+    if len(protocols) > 1:
+        raise reader.fail(
+            f"{key}[{protocols[1]}].force_steps",
+            "a second protocol",
+            f"one force_steps protocol a script (the first is {key}[{first}]): a study varies it instead",
+        )
+    if first == len(steps) - 1:
+        raise reader.fail(
+            f"{key}[{first}].force_steps",
+            "the script's last step",
+            "a step after the protocol (e.g. {release: 1.0}): a finished plan holds no force",
+        )
+    for i in range(first + 1, len(steps)):
+        if steps[i].kind in _RELATIVE:
+            raise reader.fail(
+                f"{key}[{i}].{steps[i].kind}",
+                steps[i].kind,
+                f"an absolute step (move_to, follow, hold, release, clutch, push) after the force"
+                f" protocol at {key}[{first}]: a relative one is placed from before the protocol,"
+                f" which moved the tool",
+            )
 
 
 def parse_script(

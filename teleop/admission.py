@@ -58,9 +58,8 @@ class Admission:
 
 def admit(config: SessionConfig) -> Admission:
     """Check `config`; raise SessionConfigError naming the key and the reason, or admit it."""
-    check_force_protocols(
-        config
-    )  # a force protocol's levels, every mode (docs/study_tissue_characterization.md)
+    # a force protocol's levels, every mode (docs/study_tissue_characterization.md)
+    check_force_protocols(config)
     if config.freehand is not None:
         return _admit_freehand(config)
     _check_filters_see_the_noise(config)

@@ -8,9 +8,10 @@
 # there is 6.9 mN for this 2 mm flap on its 4 mN adhesion, below its 9 mN tensile strength:
 # docs/tissue.md), so the characteristic curve shows the toe (to 2 mN), the linear region and
 # failure (the front peels, or the flap tears). The tip-force limit lies above the top level:
-# 15 mN holds the estimate to 13.3 mN (its guard, docs/safety.md); a limit that would hold it
-# below 10 mN is refused at load. After the protocol, or once it ended early (the tip moved
-# 5 mm: the flap gave way), the hand lets go.
+# 17 mN holds the estimate to 15.5 mN (its guard, docs/safety.md), and a level to 10.9 mN (less
+# 4 estimate SDs over the pull's axis share, 1/sqrt(2)); a limit that would cut the 10 mN level
+# is refused at load. After the protocol, or once it ended early (the tip moved 5 mm, or the
+# flap tore: the flap gave way), the hand lets go.
 session:
   name: tissue_force_protocol
   mode: cooperative
@@ -32,7 +33,7 @@ sim:
 scaling:
   mode: cooperative
   admittance: {alpha: 0.002, gamma: 250.0}
-  limit: {f_max: 0.015, f_spring: 0.0015, spring_speed: 0.005}
+  limit: {f_max: 0.017, f_spring: 0.0015, spring_speed: 0.005}
 controller:
   objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.1}, joint_motion: {weight: 0.01}}
 operator:

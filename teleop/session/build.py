@@ -148,7 +148,13 @@ class Session:
         # A force protocol's level holds gamma x its tip force at the handle (sims/operator.py).
         gain = config.scaling.admittance.gamma if config.mode == "cooperative" else 0.0
         segments = config.script.place(start, seen)
-        return ScriptedOperator(segments, start, config.hand, self.seed, TICK_S, force_gain=gain)
+
+        def failures() -> float:  # a tear (a tissue's failure) ends the protocol: read when it runs
+            return float(sum(tissue.faults for tissue in self.tissues))
+
+        return ScriptedOperator(
+            segments, start, config.hand, self.seed, TICK_S, force_gain=gain, failures=failures
+        )
 
     def _build(self, config: SessionConfig, sim, seed: int, admission: Admission) -> None:
         # What holds the tool: the file's robot, or the hand (freehand: no robot).

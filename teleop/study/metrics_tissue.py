@@ -13,7 +13,7 @@ import numpy as np
 
 from sims.config import MembraneSpec
 from teleop.study.record import TrialRecord
-from teleop.study.tissue_curve import SETTLE_FRACTION, SETTLED_DRIFT, Dwell, Regions, regions
+from teleop.study.tissue_curve import ALONG_FLAP, SETTLE_FRACTION, SETTLED_DRIFT, Dwell, Regions, regions
 
 
 def _protocol(config) -> tuple[int, object] | None:
@@ -26,12 +26,16 @@ def _protocol(config) -> tuple[int, object] | None:
     return None
 
 
-def _gauge(config, start: np.ndarray) -> float:
-    """L_0 (m): the first membrane's free length, from its grasp (the tip at start) to its front."""
+def _gauge(config, start: np.ndarray, direction: np.ndarray) -> float:
+    """L_0 (m): the first membrane's free length, from its grasp (the tip at start) to its front;
+    NaN without one, or when the pull `direction` does not lie along it (d . e < ALONG_FLAP)."""
     for spec in config.sim.tissues:
         if isinstance(spec, MembraneSpec):
             grasp = start if spec.grasp is None else spec.grasp
-            return float(np.linalg.norm(np.asarray(grasp) - spec.path.start))
+            span = np.asarray(grasp, dtype=float) - spec.path.start
+            length = float(np.linalg.norm(span))
+            along = float(direction @ span) / length if length > 0.0 else math.nan
+            return length if along >= ALONG_FLAP else math.nan
     return math.nan
 
 
@@ -63,20 +67,25 @@ def curve(channels: Mapping, config, tick_s: float) -> list[Dwell]:
     segment = segment.reshape(len(ticks))
     position = np.asarray(channels["tip/position"][1], dtype=float).reshape(len(ticks), 3)
     sensed = np.asarray(channels["tip/force_sensed"][1], dtype=float).reshape(len(ticks), 3)
-    tears = np.asarray(channels["tissue/peel"][1], dtype=float).reshape(len(ticks), -1)[:, 3]
+    peel = channels.get("tissue/peel")  # no membrane's channel: no tears
+    tears = (
+        np.zeros(len(ticks))
+        if peel is None
+        else np.asarray(peel[1], dtype=float).reshape(len(ticks), -1)[:, 3]
+    )
     direction = np.asarray(step.vector, dtype=float)
     in_protocol = (segment >= first) & (segment < first + len(step.levels))
     if not in_protocol.any():
         return []
     start = position[np.argmax(in_protocol)]
-    strain = (position - start) @ direction / _gauge(config, position[0])
+    strain = (position - start) @ direction / _gauge(config, position[0], direction)
     along = sensed @ direction
     dwells = []
     for i, level in enumerate(step.levels):
         rows = np.flatnonzero(segment == first + i)
-        if rows.size < 2:
-            break  # not reached (the protocol ended before it)
         full = rows.size >= round(step.duration / tick_s)
+        if rows.size < 2 or (not full and rows[-1] == len(ticks) - 1):
+            break  # not reached (the protocol ended before it, or the session's end cut it)
         torn = bool(tears[rows[-1]] > tears[0])
         dwells.append(_dwell(level, ticks[rows], strain[rows], along[rows], full, torn, tick_s))
     return dwells

@@ -10,7 +10,13 @@ measured part (its second half: the first SETTLE_FRACTION is its settling time),
   L_0 = |grasp - front| (the gauge length; the tip at start is the grasp). Before the front
   moves, with d along the flap, this is the flap's strain l / L - 1 (sims/membrane.py); once it
   peels it grows with the peeled length, as the tool's position shows it (slide 95: "a corrected
-  position allows us to observe tissue strain").
+  position allows us to observe tissue strain"). It is the flap's strain only when the pull
+  lies along the flap, d . e >= ALONG_FLAP with e = (grasp - front) / L_0 (from the config);
+  otherwise the strain is NaN (the tip's displacement along d is not the flap's stretch), and
+  with it every region.
+A dwell the session's end cut (its last row is the trace's last tick before its dwell was
+held) was not reached and is left out; one the protocol ended (travel or tear) is kept, not
+full.
 Its creep is the least-squares slope of eps against time over the measured part (1/s), its
 drift the creep times the measured part's duration (the strain it gained there). A dwell is
 *settled* when it held its whole dwell (the protocol did not end in it), the flap did not tear
@@ -19,10 +25,13 @@ by its end (`tissue/peel` tears), and |drift| <= SETTLED_DRIFT.
 **The rule** (`regions`). The points are the origin (0, 0), the unloaded flap, then the settled
 dwells up to the first unsettled one. Between consecutive points j - 1 and j the incremental
 stiffness is k_j = dF / d eps (N per unit strain).
-- *Linear*: the longest run of at least MIN_LINEAR consecutive increments whose every k_j lies
-  within LINEAR_TOLERANCE of the run's median (the later run on a tie: the toe lies below it);
-  its points are the linear region and its stiffness is the least-squares slope of F against
-  eps through them.
+- *Linear*: among the windows of MIN_LINEAR consecutive increments whose every k_j lies within
+  LINEAR_TOLERANCE of the window's median, the one of the highest median stiffness (the later
+  on a tie): the toe's stiffness rises to the line's and failure's falls from it, so the
+  stiffest window lies in the linear region even where a long, flat toe makes a longer run
+  (the longest run would pick it). The run is that window grown to the longest run within
+  LINEAR_TOLERANCE of its median that holds it (the later on a tie); its points are the linear
+  region and its stiffness is the least-squares slope of F against eps through them.
 - *Toe*: the points before the run's first point (where the stiffness still rises).
 - *Failure*: every dwell after the run's last point: softer (the front starting to peel) or
   not settled (the strain does not settle at constant force: the front peels, or the flap tore).
@@ -46,6 +55,7 @@ SETTLE_FRACTION = 0.5  # of a dwell: its settling time (the loop settles in abou
 SETTLED_DRIFT = 0.01
 LINEAR_TOLERANCE = 0.15  # the linear region's increments within 15 % of its median stiffness
 MIN_LINEAR = 2  # increments (3 points) make a linear region
+ALONG_FLAP = 0.99  # d . e: the pull within 8 degrees of the flap (its strain then within 1 %)
 
 
 @dataclass(frozen=True)
@@ -86,11 +96,31 @@ class Regions:
         return dwell.force, dwell.strain
 
 
-def _longest_run(stiffness: list[float]) -> tuple[int, int] | None:
-    """(a, b), the increments a..b (inclusive) of the longest run within LINEAR_TOLERANCE of its
-    median (the later on a tie), at least MIN_LINEAR long; None without one."""
-    best: tuple[int, int] | None = None
-    for a in range(len(stiffness)):
+def _within(stiffness: list[float], a: int, b: int) -> bool:
+    """Whether the increments a..b (inclusive) are positive, finite and within LINEAR_TOLERANCE
+    of their median."""
+    run = stiffness[a : b + 1]
+    if not all(k > 0.0 and math.isfinite(k) for k in run):
+        return False
+    median = float(np.median(run))
+    return min(run) >= (1 - LINEAR_TOLERANCE) * median and max(run) <= (1 + LINEAR_TOLERANCE) * median
+
+
+def _linear_run(stiffness: list[float]) -> tuple[int, int] | None:
+    """(a, b), the increments a..b (inclusive) of the linear run: the stiffest window of
+    MIN_LINEAR increments within LINEAR_TOLERANCE of its median (the later on a tie), grown to
+    the longest run within the tolerance that holds it (the later on a tie); None without one."""
+    windows = [
+        (float(np.median(stiffness[a : a + MIN_LINEAR])), a)
+        for a in range(len(stiffness) - MIN_LINEAR + 1)
+        if _within(stiffness, a, a + MIN_LINEAR - 1)
+    ]
+    if not windows:
+        return None
+    _, wa = max(windows)
+    wb = wa + MIN_LINEAR - 1
+    best = (wa, wb)
+    for a in range(wa + 1):
         run: list[float] = []
         for b in range(a, len(stiffness)):
             if not stiffness[b] > 0.0 or not math.isfinite(stiffness[b]):
@@ -100,8 +130,7 @@ def _longest_run(stiffness: list[float]) -> tuple[int, int] | None:
             median = run[middle] if len(run) % 2 else 0.5 * (run[middle - 1] + run[middle])
             if run[0] < (1 - LINEAR_TOLERANCE) * median or run[-1] > (1 + LINEAR_TOLERANCE) * median:
                 break
-            size = b - a + 1
-            if size >= MIN_LINEAR and (best is None or size >= best[1] - best[0] + 1):
+            if b >= wb and b - a >= best[1] - best[0]:
                 best = (a, b)
     return best
 
@@ -115,7 +144,7 @@ def regions(dwells: list[Dwell]) -> Regions:
     strain = np.r_[0.0, [d.strain for d in dwells[:settled]]]
     with np.errstate(divide="ignore", invalid="ignore"):
         stiffness = (np.diff(force) / np.diff(strain)).tolist()
-    run = _longest_run(stiffness)
+    run = _linear_run(stiffness)
     if run is None:
         labels = tuple("toe" if i < settled else "failure" for i in range(len(dwells)))
         return Regions(labels, None, None, math.nan)
