@@ -35,6 +35,9 @@ class Needle:
     mount: float = 0.0
     center_offset: np.ndarray = field(init=False, repr=False, compare=False)
     point_offset: np.ndarray = field(init=False, repr=False, compare=False)
+    # The named frames' offsets and the axis as an array, made once (read every tick).
+    _offsets: dict = field(init=False, repr=False, compare=False)
+    _axis: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.radius, float | int) and 0.0 < self.radius < math.inf):
@@ -51,11 +54,22 @@ class Needle:
         mount = _rotation(axis, self.mount)
         center = mount @ np.array([0.0, 0.0, float(self.radius)])
         point = center + _rotation(axis, self.arc) @ (-center)
+        for array in (axis, center, point):
+            array.flags.writeable = False  # shared with every caller: read-only
         object.__setattr__(self, "center_offset", center)
         object.__setattr__(self, "point_offset", point)
+        object.__setattr__(self, "_offsets", {"tip": _ORIGIN, "center": center, "point": point})
+        object.__setattr__(self, "_axis", axis)
 
     def frame_offset(self, frame: str) -> np.ndarray:
         """The tip-frame offset (m) of a named needle frame: `tip` (the butt), `center`, `point`."""
+        offset = self._offsets.get(frame)
+        if offset is None:
+            raise ValueError(f"needle frame {frame!r}: expected one of {', '.join(self._offsets)}")
+        return offset
+
+    def reference_frame_offset(self, frame: str) -> np.ndarray:
+        """The readable form of `frame_offset` (the tests check they agree)."""
         offsets = {"tip": np.zeros(3), "center": self.center_offset, "point": self.point_offset}
         if frame not in offsets:
             raise ValueError(f"needle frame {frame!r}: expected one of {', '.join(offsets)}")
@@ -67,7 +81,7 @@ class Needle:
 
     def world_axis(self, tip_pose: np.ndarray) -> np.ndarray:
         """The needle's axis (unit, world)."""
-        return tip_pose[:3, :3] @ np.asarray(self.axis, dtype=float)
+        return tip_pose[:3, :3] @ self._axis
 
     def point_jacobian(
         self, tip_pose: np.ndarray, tip_jacobian: np.ndarray, frame: str = "point"
@@ -76,6 +90,10 @@ class Needle:
         J_v - [R o]x J_w."""
         arm = tip_pose[:3, :3] @ self.frame_offset(frame)
         return tip_jacobian[:3] - skew(arm) @ tip_jacobian[3:]
+
+
+_ORIGIN = np.zeros(3)
+_ORIGIN.flags.writeable = False
 
 
 def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:

@@ -25,6 +25,9 @@ from sims.contact import HuntCrossleyParams
 from sims.needle_pad import NeedlePad
 
 ON_SURFACE_M = 1e-6  # m: the marked points may lie this far off the surface (rounding of a file)
+# m: the shortest entry-exit distance: ten times the fixtures' default band (0.1 mm), so that
+# the marked points are told apart by the fixtures that hold the needle to them
+MIN_CHORD_M = 1e-3
 _CONTACT = ("stiffness", "exponent", "damping")
 
 
@@ -68,8 +71,9 @@ def _needle(reader: Reader, value: object, key: str) -> Needle:
 
 
 def read_needle_pad(reader: Reader, table: dict, key: str) -> NeedlePadSpec:
-    """The entry; the marked points must lie on the surface and within the needle's reach (their
-    distance below its diameter)."""
+    """The entry; the marked points must lie on the surface, at least MIN_CHORD_M apart and
+    within the needle's reach (their distance below its diameter), and the needle's arc must
+    span the bite (above 2 asin(d / 2 r))."""
     normal = reader.direction(table["normal"], f"{key}.normal")
     point = reader.vector(table["point"], f"{key}.point", unit="m")
     needle = _needle(reader, table.get("needle"), f"{key}.needle")
@@ -82,10 +86,17 @@ def read_needle_pad(reader: Reader, table: dict, key: str) -> NeedlePadSpec:
                 f"{key}.{name}", table[name], f"a point on the pad's surface (it is {off:.3g} m off)"
             )
     chord = float(np.linalg.norm(marked["exit"] - marked["entry"]))
-    if not 0.0 < chord < 2.0 * needle.radius:
-        what = f"a point 0 < d < 2 r = {2 * needle.radius:g} m from the entry (the needle's reach)"
-        what += f"; d = {chord:.4g} m"
+    if not MIN_CHORD_M <= chord < 2.0 * needle.radius:
+        what = f"a point {MIN_CHORD_M:g} m <= d < 2 r = {2 * needle.radius:g} m from the entry"
+        what += f" (the needle's reach); d = {chord:.4g} m"
         raise reader.fail(f"{key}.exit", table["exit"], what)
+    # The point goes in at the entry and out at the exit only if the needle spans the chord's
+    # arc of its circle, 2 asin(d / 2 r) (slide 66: the bite's circle of the needle's radius).
+    bite = 2.0 * math.asin(chord / (2.0 * needle.radius))
+    if not needle.arc > bite:
+        what = f"an arc above {math.degrees(bite):.4g} deg, the bite's 2 asin(d / 2 r) for d = {chord:.4g} m"
+        what += f" and r = {needle.radius:g} m"
+        raise reader.fail(f"{key}.needle.arc_deg", math.degrees(needle.arc), what)
     params = reader.params(HuntCrossleyParams, {k: table[k] for k in _CONTACT if k in table}, key)
     return NeedlePadSpec(point, normal, marked["entry"], marked["exit"], needle, params)
 
@@ -94,7 +105,7 @@ FIELDS: dict[str, js.Schema] = {
     "point": js.vector(unit="m", note="A point on the surface."),
     "normal": js.direction("Outward."),
     "entry": js.vector(unit="m", note="On the surface: where the needle should enter."),
-    "exit": js.vector(unit="m", note="On the surface: where it should leave (closer than 2 r to the entry)."),
+    "exit": js.vector(unit="m", note="On the surface: where it should leave (1 mm to 2 r from the entry)."),
     "needle": js.mapping(
         {
             "radius": js.number(positive=True, maximum=0.05, unit="m", note="Default 0.008."),

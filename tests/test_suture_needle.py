@@ -12,9 +12,11 @@ import pinocchio as pin
 import pytest
 
 from core.needle import Needle, bite_geometry
+from core.so3 import skew
 from sims.robots import ARM_HOME
 from sims.urdf import iiwa_tool_urdf
 from teleop.controller.constraints import Constraint, MoveAlongLine, RotateAboutLine, StayOnPoint
+from teleop.controller.constraints.base import FixedRows
 from teleop.controller.constraints.frame import OnToolPoint, PhaseConstraints
 from teleop.controller.state import CycleState
 
@@ -120,6 +122,8 @@ class _Bare(Constraint):  # no fixed form
 
 
 def test_phase_constraints_switch_rows_without_reallocating(arm) -> None:
+    """Phase 0 (a line: 4 rows) then phase 1 (a point and a rotation: 6 + 4): each write gives
+    its phase's rows exactly (the constraints' own rows in order), in the same buffers."""
     model, tip = arm
     state = CycleState(model, tip)
     state.update(ARM_HOME)
@@ -129,11 +133,73 @@ def test_phase_constraints_switch_rows_without_reallocating(arm) -> None:
     phases = PhaseConstraints("task", [(line,), (stay, rotate)])
     assert phases.row_count == 10 and phases.variable_rows
     coefficients, bound = np.zeros((10, 6)), np.zeros(10)
+    buffers = (coefficients.ctypes.data, bound.ctypes.data)
     assert phases.write(state, coefficients, bound) == 4 and phases.labels() == line.labels()
-    before = coefficients.copy()
+    own = line.rows(state)
+    assert np.array_equal(coefficients[:4], own.coefficients) and np.array_equal(bound[:4], own.bound)
     phases.select(1)
     assert phases.write(state, coefficients, bound) == 10
     assert phases.labels() == stay.labels() + rotate.labels()
-    assert not np.array_equal(before, coefficients)
+    first, second = stay.rows(state), rotate.rows(state)
+    assert np.array_equal(coefficients, np.vstack((first.coefficients, second.coefficients)))
+    assert np.array_equal(bound, np.concatenate((first.bound, second.bound)))
+    assert (coefficients.ctypes.data, bound.ctypes.data) == buffers
     with pytest.raises(ValueError, match="phase 2"):
         phases.select(2)
+
+
+class _Mixed(FixedRows):
+    """Rows with both a linear and an angular part (C_v, C_w both nonzero)."""
+
+    name = "mixed"
+
+    def __init__(self, coefficients: np.ndarray) -> None:
+        self._fix(coefficients, np.array([1e-4, -2e-4, 3e-4]), coefficients[:, :3], ["a", "b", "c"])
+
+
+def test_on_tool_point_rows_with_an_angular_part(arm) -> None:
+    """A RotateAboutLine on a tool point: its rows have no linear part, so the arm changes
+    nothing (the rows are the inner ones). Rows with both parts: C [dp_tip; dtheta] (times
+    the norm) is the inner row's C_v dp_point + C_w dtheta with dp_point = dp_tip + dtheta x
+    (R o), for random twists; and the loop's write equals its readable reference."""
+    model, tip = arm
+    needle = Needle(axis=(1.0, 0.0, 0.0), mount=0.4)
+    state = CycleState(model, tip)
+    state.update(ARM_HOME + 0.07)
+    rotate = RotateAboutLine("turn", np.array([0.3, -0.4, 0.866]), 1e-6)
+    on_point = OnToolPoint(rotate, needle.point_offset, "point")
+    assert np.array_equal(on_point.rows(state).coefficients, rotate.rows(state).coefficients)
+    assert np.array_equal(on_point.rows(state).bound, rotate.rows(state).bound)
+    rng = np.random.default_rng(5)
+    inner = _Mixed(rng.normal(size=(3, 6)))
+    mixed = OnToolPoint(inner, needle.center_offset, "center")
+    rows = mixed.rows(state)
+    form = inner.fixed()
+    arm_vector = state.tip_rotation @ needle.center_offset
+    norms = np.linalg.norm(
+        np.hstack(
+            (form.coefficients[:, :3], form.coefficients[:, 3:] - form.coefficients[:, :3] @ skew(arm_vector))
+        ),
+        axis=1,
+    )
+    for _ in range(5):
+        dp, dtheta = rng.normal(size=3), rng.normal(size=3)
+        point_motion = dp + np.cross(dtheta, arm_vector)
+        expected = form.coefficients[:, :3] @ point_motion + form.coefficients[:, 3:] @ dtheta
+        assert np.allclose(norms * (rows.coefficients @ np.concatenate((dp, dtheta))), expected, atol=1e-12)
+    assert np.allclose(norms * rows.bound, form.offsets - form.gain @ (state.tip_position + arm_vector))
+    for constraint in (on_point, mixed):
+        fast = (np.zeros((constraint.row_count, 6)), np.zeros(constraint.row_count))
+        slow = (np.zeros((constraint.row_count, 6)), np.zeros(constraint.row_count))
+        constraint.write(state, *fast)
+        constraint.reference_write(state, *slow)
+        assert np.allclose(fast[0], slow[0], rtol=0, atol=1e-15) and np.allclose(fast[1], slow[1], atol=1e-18)
+
+
+def test_needle_frames_are_precomputed_as_their_reference() -> None:
+    needle = Needle(axis=(1.0, 0.0, 0.0), mount=0.4)
+    for frame in ("tip", "center", "point"):
+        assert np.array_equal(needle.frame_offset(frame), needle.reference_frame_offset(frame))
+    assert not needle.frame_offset("point").flags.writeable  # shared: nobody may change it
+    with pytest.raises(ValueError, match="needle frame 'butt'"):
+        needle.frame_offset("butt")

@@ -8,6 +8,7 @@ from typing import Any
 from teleop.session.build import Session
 from teleop.session.config import TICK_S
 from teleop.session.pipeline import Pipeline
+from teleop.task.sequence import task_figures
 
 
 def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dict[str, Any]:
@@ -35,6 +36,8 @@ def summary(session: Session, pipeline: Pipeline, tick: int, wall: float) -> dic
         "spring_speed_m_s": session.admission.spring_speed,
         "force_loop_gain_margin": None if margin is None else round(margin, 3),
         **tissue_figures(session.tissues),
+        # a task sequence's final phase and whether it is the last (null: no task; teleop/task/)
+        **task_figures(getattr(session, "task", None)),
         # the largest contact force of a phantom in the physics on the tip bead (which the tip
         # sensor measures) and on the shaft and handle (the handle sensor's only); null: none
         **_phantom_figures(session.slave, pipeline),

@@ -4,10 +4,10 @@ needle (docs/study_suturing.md).
     task:
       kind: suture               # the one kind: teleop/task/suture.py
       button_segment: 6          # the script segment at which the operator presses the button
-      band: 5.0e-5               # m: the fixtures' tolerance
-      reach: 1.0e-4              # m: a frame this near its point has reached it
+      band: 1.0e-4               # m: the fixtures' tolerance (at least the reach)
+      reach: 5.0e-5              # m: a frame this near its point has reached it
       align_deg: 0.5             # the needle plane's alignment tolerance
-      puncture_force: 0.002      # N: the sensed tip force that ends the puncture
+      puncture_force: 0.002      # N: the tip-force estimate (filtered) that ends the puncture
 
 It needs the sim's `needle_pad` tissue (the marked points and the needle).
 """
@@ -51,12 +51,17 @@ def parse_task(reader: Reader, value: object, tissues: tuple, segments: int) -> 
     if button >= segments:
         raise reader.fail("task.button_segment", button, f"a segment of the script (0 to {segments - 1})")
     numbers = {
-        "band": reader.number(table.get("band", 5e-5), "task.band", positive=True, maximum=0.01, unit="m"),
-        "reach": reader.number(table.get("reach", 1e-4), "task.reach", positive=True, maximum=0.01, unit="m"),
+        "band": reader.number(table.get("band", 1e-4), "task.band", positive=True, maximum=0.01, unit="m"),
+        "reach": reader.number(table.get("reach", 5e-5), "task.reach", positive=True, maximum=0.01, unit="m"),
         "puncture_force": reader.number(
             table.get("puncture_force", 0.002), "task.puncture_force", positive=True, maximum=10.0, unit="N"
         ),
     }
+    if not numbers["band"] >= numbers["reach"]:
+        # a stay band narrower than the reach would snap the frame onto its point at the switch
+        expected = f"a band at least the reach ({numbers['reach']:g} m)"
+        expected += ": the stay fixtures hold what reaching allows"
+        raise reader.fail("task.band", numbers["band"], expected)
     align = reader.number(
         table.get("align_deg", 0.5), "task.align_deg", positive=True, maximum=45.0, unit="deg"
     )
@@ -75,8 +80,10 @@ def _schema() -> js.Schema:
             "button_segment": js.integer(
                 minimum=0, note="The script segment at which the button is pressed."
             ),
-            "band": js.number(positive=True, maximum=0.01, unit="m", note="Default 5e-5."),
-            "reach": js.number(positive=True, maximum=0.01, unit="m", note="Default 1e-4."),
+            "band": js.number(
+                positive=True, maximum=0.01, unit="m", note="Default 1e-4; at least the reach."
+            ),
+            "reach": js.number(positive=True, maximum=0.01, unit="m", note="Default 5e-5."),
             "align_deg": js.number(positive=True, maximum=45.0, unit="deg", note="Default 0.5."),
             "puncture_force": js.number(positive=True, maximum=10.0, unit="N", note="Default 0.002."),
         },

@@ -2,11 +2,14 @@
 each with its own constraint set and the condition that ends it.
 
 Conditions read a `TaskView` of the tick: the tool's frames (world, m), the needle's axis, the
-sensed tip force and the operator's script segment. Kinds:
+tip-force estimate (the scaler's filtered force: not one noisy reading) and the operator's script
+segment. Kinds:
 - `Reached(frame, point, tolerance)`: the frame within `tolerance` m of `point`;
-- `Aligned(directions, tolerance)`: the needle's axis perpendicular to each direction within
-  `tolerance` rad (the needle plane then contains them);
-- `ForceAbove(threshold)`: the sensed tip force's norm above `threshold` N;
+- `Aligned(target, tolerance)`: the needle's axis within `tolerance` rad of the signed unit
+  `target` (axis . target >= cos(tolerance)): the needle plane then holds the points, and the
+  needle faces the way the bite turns (a reversed needle, axis = -target, does not count);
+- `ForceAbove(threshold, ticks)`: the tip-force estimate's norm above `threshold` N on `ticks`
+  consecutive observations (a plain class: it counts them);
 - `Pressed(segment)`: the operator's button, pressed when its script reaches segment `segment`
   (0-based; `operator/segment`).
 
@@ -31,7 +34,7 @@ class TaskView:
     def __init__(self, needle: Needle | None) -> None:
         self.needle = needle
         self.tip_pose = np.eye(4)
-        self.force = 0.0  # N: |sensed tip force|
+        self.force = 0.0  # N: |the tip-force estimate| (the scaler's filtered force)
         self.segment = 0.0  # the operator's script segment (`operator/segment`)
 
     def update(self, tip_pose: np.ndarray, force: float, segment: float) -> None:
@@ -73,29 +76,43 @@ class Reached(Condition):
         return f"{self.frame} within {self.tolerance * 1e3:g} mm of ({x:.5f}, {y:.5f}, {z:.5f}) m"
 
 
-@dataclass(frozen=True)
 class Aligned(Condition):
-    directions: tuple[tuple[float, float, float], ...]
-    tolerance: float
+    """The needle's axis within `tolerance` rad of the signed unit `target` (world)."""
+
+    def __init__(self, target: Sequence[float], tolerance: float) -> None:
+        target = np.asarray(target, dtype=float)
+        if target.shape != (3,) or not abs(float(np.linalg.norm(target)) - 1.0) <= 1e-9:
+            raise ValueError(f"Aligned: target {target.tolist()!r}: expected a unit 3-vector")
+        if not 0.0 < tolerance < math.pi:
+            raise ValueError(f"Aligned: tolerance {tolerance!r} rad: expected (0, pi)")
+        self.target, self.tolerance = tuple(target.tolist()), float(tolerance)
+        self._target, self._cosine = target, math.cos(tolerance)  # once, not per tick
 
     def holds(self, view: TaskView) -> bool:
-        axis, limit = view.axis(), math.sin(self.tolerance)
-        return all(abs(float(axis @ d)) <= limit for d in np.asarray(self.directions, dtype=float))
+        return float(view.axis() @ self._target) >= self._cosine
 
     def describe(self) -> str:
-        degrees = math.degrees(self.tolerance)
-        return f"needle axis across the entry-exit line and the normal within {degrees:g} deg"
+        x, y, z = self.target
+        return f"needle axis within {math.degrees(self.tolerance):g} deg of ({x:.4f}, {y:.4f}, {z:.4f})"
 
 
-@dataclass(frozen=True)
 class ForceAbove(Condition):
-    threshold: float
+    """The tip-force estimate above `threshold` N on `ticks` consecutive observations (its run
+    restarts at a tick at or below)."""
+
+    def __init__(self, threshold: float, ticks: int = 1) -> None:
+        if not threshold > 0.0 or isinstance(ticks, bool) or not isinstance(ticks, int) or ticks < 1:
+            raise ValueError(f"ForceAbove: threshold {threshold!r} N > 0 and ticks {ticks!r} >= 1 expected")
+        self.threshold, self.ticks = threshold, ticks
+        self.run = 0  # consecutive observations above
 
     def holds(self, view: TaskView) -> bool:
-        return view.force > self.threshold
+        self.run = self.run + 1 if view.force > self.threshold else 0
+        return self.run >= self.ticks
 
     def describe(self) -> str:
-        return f"tip force above {self.threshold * 1e3:g} mN"
+        more = "" if self.ticks == 1 else f" for {self.ticks} ticks"
+        return f"tip force above {self.threshold * 1e3:g} mN{more}"
 
 
 @dataclass(frozen=True)
@@ -144,3 +161,23 @@ class TaskSequence:
             return None
         self.index += 1
         return f"task: {self.phases[self.index - 1].name} -> {self.phase.name} ({until.describe()})"
+
+    @property
+    def completed(self) -> bool:
+        """Whether the sequence is in its last phase."""
+        return self.index == len(self.phases) - 1
+
+    def unmet(self) -> str | None:
+        """The warning text of a sequence stopped short of its last phase (None: completed)."""
+        until = self.phase.until
+        if until is None:
+            return None
+        return f"task: stopped in phase {self.phase.name!r}, its condition unmet: {until.describe()}"
+
+
+def task_figures(task: TaskSequence | None) -> dict[str, str | bool | None]:
+    """The run summary's `task_phase` (the final phase's name) and `task_completed` (whether it
+    is the last phase); null without a task."""
+    if task is None:
+        return {"task_phase": None, "task_completed": None}
+    return {"task_phase": task.phase.name, "task_completed": task.completed}

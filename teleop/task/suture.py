@@ -8,13 +8,23 @@ through e and x in the plane of u and n):
 - approach (slide 64, "0"): the needle point moves along the line through e along n, the tool
   rotates about n only; ends when the point is within reach of e;
 - yaw (64, "1"): the point stays at e, rotation about n only; ends when the needle's axis is
-  across u and n (the needle plane holds e, x and n);
+  within the alignment tolerance of a* itself (a reversed needle, axis -a*, would bite
+  backwards: it does not count): the needle plane holds e, x and n;
 - pitch (65, "2"): the point stays at e, rotation about a* only; ends when the centre is within
   sqrt(3) band + reach of c*;
-- puncture (65, "3"): the centre stays at c*, rotation about a* only; ends when the tip force
-  passes the threshold;
-- bite (66, "4"): the same fixtures: the point on the ideal circle; ends with the button;
-- done: as the bite (the last phase: the operator lets go).
+- puncture (65, "3": "stay at the point, pushing through, with a force threshold"): the point
+  stays on the line through e along t, the ideal circle's tangent at e (t = a* x (e - c*) / r:
+  the way the bite moves it), the centre stays at c* and the rotation is about a* only; the
+  point may then advance along t only as far as the circle stays within the line's band (the
+  circle leaves its tangent by s^2 / 2 r after an arc s): the push, not the bite; ends when
+  the tip-force estimate (filtered) is above the threshold for `puncture_ticks` ticks;
+- bite (66, "4"): the centre stays at c*, rotation about a* only: the point on the ideal
+  circle; ends with the button;
+- done: the needle held: the centre at c*, no rotation (the last phase: the operator lets go).
+
+Every switch is snap-free: each phase's end condition and its own fixtures put the frames
+within the next phase's bands (the stays' bands hold the reach; the puncture's line band holds
+the stay's corner, sqrt(3) band), so the next rows hold at zero motion (tests/test_task_sequence.py).
 """
 
 from __future__ import annotations
@@ -27,23 +37,24 @@ import numpy as np
 from core.needle import bite_geometry
 from sims.needle_pad_spec import NeedlePadSpec
 from teleop.controller.constraints import MoveAlongLine, RotateAboutLine, StayOnPoint
-from teleop.controller.constraints.frame import OnToolPoint, PhaseConstraints
+from teleop.controller.constraints.frame import HoldOrientation, OnToolPoint, PhaseConstraints
 from teleop.task.sequence import Aligned, ForceAbove, Phase, Pressed, Reached, TaskSequence
 
 
 @dataclass(frozen=True)
 class SutureParams:
     """`band` (m): the stay fixtures' tolerance (>= reach); `reach` (m): how near a frame counts
-    as at its point;
-    `align` (rad): the needle plane's alignment tolerance; `puncture_force` (N): the force that
-    ends the puncture; `button_segment`: the script segment at which the operator presses the
-    button that ends the bite; `rotation_band` (rad per cycle): the rotate-about-line tolerance."""
+    as at its point; `align` (rad): the needle plane's alignment tolerance; `puncture_force`
+    (N): the tip-force estimate that ends the puncture, held `puncture_ticks` ticks;
+    `button_segment`: the script segment at which the operator presses the button that ends
+    the bite; `rotation_band` (rad per cycle): the rotate-about-line tolerance."""
 
     button_segment: int
-    band: float = 5e-5
-    reach: float = 1e-4
+    band: float = 1e-4
+    reach: float = 5e-5
     align: float = 0.0087  # rad: 0.5 degree
     puncture_force: float = 0.002
+    puncture_ticks: int = 5  # 5 ms at 1 kHz: a run of estimates, not one
     rotation_band: float = 1e-6
 
     def __post_init__(self) -> None:
@@ -55,7 +66,7 @@ def suture_task(pad: NeedlePadSpec, params: SutureParams) -> tuple[TaskSequence,
     """The phase machine and the constraint sets of the suture, phase by phase."""
     needle, entry, normal = pad.needle, pad.entry, pad.normal
     center, axis = bite_geometry(needle, entry, pad.exit, normal)
-    along = (pad.exit - entry) / np.linalg.norm(pad.exit - entry)
+    tangent = np.cross(axis, entry - center) / needle.radius  # the bite's way at e
     point, middle = needle.point_offset, needle.center_offset
     band, turn = params.band, params.rotation_band
 
@@ -83,12 +94,19 @@ def suture_task(pad: NeedlePadSpec, params: SutureParams) -> tuple[TaskSequence,
         at_entry("yaw", normal),
         at_entry("pitch", axis),
     ]
-    sets += [about_center("puncture"), about_center("bite"), about_center("done")]
+    # The puncture's line holds the pitch's point (within band per axis of e: sqrt(3) band).
+    push = OnToolPoint(MoveAlongLine("puncture_line", entry, tangent, math.sqrt(3.0) * band), point, "point")
+    hold = OnToolPoint(StayOnPoint("done_stay", center, center_reach), middle, "center")
+    sets += [
+        (push, *about_center("puncture")),
+        about_center("bite"),
+        (hold, HoldOrientation("done_hold", turn)),
+    ]
     phases = (
         Phase("approach", Reached("point", entry, params.reach)),
-        Phase("yaw", Aligned((tuple(along.tolist()), tuple(normal.tolist())), params.align)),
+        Phase("yaw", Aligned(axis, params.align)),
         Phase("pitch", Reached("center", center, center_reach)),
-        Phase("puncture", ForceAbove(params.puncture_force)),
+        Phase("puncture", ForceAbove(params.puncture_force, params.puncture_ticks)),
         Phase("bite", Pressed(params.button_segment)),
         Phase("done", None),
     )
