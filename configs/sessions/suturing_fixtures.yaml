@@ -31,7 +31,7 @@ scaling:
   limit: {f_max: 0.08, f_spring: 0.02}
 controller:
   # A light hold on the orientation: the fixtures turn the push into rotation about a 5-16 mm lever.
-  objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.001}, joint_motion: {weight: 0.01}}
+  objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.01}, joint_motion: {weight: 0.01}}
 # The button: at the last hold (segment 16; a follow counts a segment per point).
 task: {kind: suture, button_segment: 16, puncture_force: 0.005, band: 1.0e-4, reach: 5.0e-5}
 operator:
