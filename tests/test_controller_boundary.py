@@ -49,11 +49,15 @@ def walk(seed: int, cycles: int) -> list[tuple[np.ndarray, np.ndarray]]:
 
 def reference_rows(boundary: MeshBoundary, tip: np.ndarray, axis: np.ndarray) -> tuple:
     """The rows written from `reference_features`, plainly: [n, d n^T [axis]x] / norm and
-    (margin - clearance) / norm; with the triangles."""
+    (margin - clearance) / norm at the end of the sample's segment [d, d + 2 mm] (cut at the
+    shaft's end) where the plane is nearest: d + 2 mm where n . axis > 0; with the triangles."""
     triangles, distances, points = boundary.reference_features(
         SimpleNamespace(tip_position=tip, tool_axis=axis)
     )
     normals = boundary.mesh.face_normals[triangles]
+    toward = normals @ axis > 0.0
+    shift = np.minimum(0.002, boundary.samples[-1] - distances) * toward  # spacing 2 mm: a multiple
+    distances, points = distances + shift, points - shift[:, None] * axis
     rows = np.hstack((normals, distances[:, None] * (normals @ skew(axis))))
     norms = np.linalg.norm(rows, axis=1)
     clearance = np.einsum("ij,ij->i", normals, points) - boundary.mesh.face_offsets[triangles]

@@ -1,10 +1,23 @@
 """The sinus boundary's safety promise (issue 16, "Done when"): with the anatomy boundary on, the
-tool pushed as hard as the study pushes (4 N) toward the nearest wall (the floor) and along +x
-(the study's deepest: past the true wall, the registered one lying beyond it there), under
-the base session's registration error, never goes past the TRUE wall (`anatomy/clearance`) by
-more than the registration's target error (its largest over the walls) plus the boundary's
-margin. The same push without the boundary does go past it by more (the test can fail), and the
-study's metrics read the trace as defined (docs/study_sinus_boundary.md)."""
+tool pushed as hard as the study pushes (4 N) toward the nearest wall (the floor), along +x
+(the registered wall lying beyond the true one there) and along -x (where the shaft, 31 mm up,
+meets the roof beside the port: the case a boundary over only the shaft's first 30 mm, and a
+controller's model closed at the port, let 0.686 mm past the true wall), under the base
+session's registration error, keeps the shaft's SURFACE (`anatomy/clearance`) within
+
+    margin - r - TRE_max - (v_max + d_in w_max) T
+
+of the TRUE wall, i.e. about -0.26 mm (0.5 - 0.45 - 0.222 - 0.085 mm). Why each term: the
+boundary's rows hold each point of the shaft's AXIS (each sample's segment: its row is written
+where the segment is nearest the plane) `margin` off the wall the controller knows; the
+shaft's surface is r (its radius) nearer; the known wall lies within TRE_max (the
+registration's largest error over the walls) of the true one; and the rows are written for the
+pose measured at the cycle, while between two cycles the robot moves one step, which the speed
+bound caps at v_max T for the tip and at (v_max + d w_max) T for a shaft point d behind it
+(T the control period, 1 ms; v_max 0.05 m/s, w_max 1 rad/s: sim.max_tip_speed,
+max_tip_angular_speed), d_in the longest shaft inside the cavity (from its floor to the port's
+plane, 35 mm). The same push without the boundary does go past it by more (the test can fail),
+and the study's metrics read the trace as defined (docs/study_sinus_boundary.md)."""
 
 from __future__ import annotations
 
@@ -15,6 +28,7 @@ from conftest import session_variant
 from core.mesh import MeshQuery
 from teleop.session import load_session, run_session
 from teleop.session.anatomy import anatomy_clearance
+from teleop.session.config import TICK_S
 from teleop.study.metrics import compute_metrics
 from teleop.study.record import TrialRecord
 from teleop.trace import read_trace
@@ -22,6 +36,7 @@ from teleop.trace import read_trace
 PUSH_N = 4.0  # the study's strongest push
 DURATION_S = 0.35  # 0.1 s of hold, then the push (at 4 N the tool meets the floor within 0.2 s)
 LATERAL_S = 0.8  # along +x the tool slides along the wall and crosses the true one after 0.7 s
+PORT_SIDE_S = 0.85  # along -x the shaft meets the roof beside the port after 0.75 s
 
 
 def _nearest_wall(tmp_path) -> np.ndarray:
@@ -57,20 +72,38 @@ def pushes(tmp_path_factory):
     return {
         "nearest": _run(tmp_path, toward, "nearest"),
         "lateral": _run(tmp_path, (1.0, 0.0, 0.0), "lateral", duration=LATERAL_S),
+        "port side": _run(tmp_path, (-1.0, 0.0, 0.0), "port_side", duration=PORT_SIDE_S),
         "unguided": _run(tmp_path, toward, "unguided", boundary=False),
     }
 
 
-@pytest.mark.parametrize("push", ["nearest", "lateral"])
-def test_the_boundary_keeps_the_tool_within_the_registration_error_of_the_true_wall(pushes, push) -> None:
+def _allowed_depth(config) -> float:
+    """margin - r - (v_max + d_in w_max) T (m; the module's docstring), without the TRE: the
+    shaft surface's least true clearance the boundary promises, plus the registration's error."""
+    (boundary,) = [c for c in config.controller.constraints if getattr(c, "kind", "") == "phantom_boundary"]
+    sim = config.sim
+    port = sim.phantom.port
+    axis = np.asarray(port.axis) / np.linalg.norm(port.axis)
+    inside = float(np.asarray(port.point) @ axis - (sim.phantom_geometry()["vertices"] @ axis).min())
+    step = (sim.max_tip_speed + inside * sim.max_tip_angular_speed) * TICK_S * config.control_every
+    return boundary.params["margin"] - sim.tool.shaft_diameter / 2 - step
+
+
+@pytest.mark.parametrize("push", ["nearest", "lateral", "port side"])
+def test_the_boundary_keeps_the_shaft_within_the_registration_error_of_the_true_wall(
+    pushes, push, tmp_path
+) -> None:
     summary, channels = pushes[push]
+    config = load_session(session_variant(tmp_path, "sinus_boundary_push", {}, "bound"))
     margin = 0.0005  # the base session's phantom_boundary margin
     tre = summary["registration_tre_max_m"]
     assert 0.0 < tre < 0.001  # a registration with error, as stated
+    allowed = _allowed_depth(config)
+    assert -0.0001 < allowed < 0.0  # 0.05 mm - 0.085 mm, by the figures in the docstring
     true = channels["anatomy/clearance"][1][:, 0]
     known = channels["controller/clearance"][1][:, 0]
     assert np.nanmin(known) < margin + 0.0001  # the push reached the wall the controller knows
-    assert true.min() >= -(tre + margin)
+    assert true.min() >= allowed - tre
 
 
 def test_without_the_boundary_the_same_push_goes_through_the_wall(pushes) -> None:
@@ -114,3 +147,15 @@ def test_a_push_with_a_force_is_its_direction_scaled_to_it(tmp_path) -> None:
     with pytest.raises(ConfigError) as refused:
         load_session(session_variant(tmp_path, "sinus_boundary_push", {"operator.script": script}, "bad"))
     assert refused.value.key.endswith("force")
+
+
+def test_a_boundary_shorter_than_the_shaft_is_refused_at_its_key(tmp_path) -> None:
+    """A boundary over 30 mm of the 60 mm shaft would leave the rest unguarded inside the
+    cavity: refused at load, naming the key, the value and the shaft's length."""
+    from core.config import ConfigError
+
+    walls = {"kind": "phantom_boundary", "name": "walls", "shaft_length": 0.03}
+    with pytest.raises(ConfigError) as refused:
+        load_session(session_variant(tmp_path, "sinus_boundary_push", {"controller.constraints": [walls]}))
+    assert refused.value.key == "controller.constraints[0].shaft_length"
+    assert "0.06 m" in str(refused.value)

@@ -28,7 +28,8 @@ scaling:
 controller:
   objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.1}, joint_motion: {weight: 0.01}}
   constraints:
-    - {kind: phantom_boundary, name: walls, shaft_length: 0.03, threshold: 0.002, margin: 0.0005}
+    # the whole shaft (a shorter boundary is refused: the rest would go unguarded)
+    - {kind: phantom_boundary, name: walls, shaft_length: 0.06, threshold: 0.002, margin: 0.0005}
 operator:
   # the ceiling above the strongest push (4 N): the push is the hand's, uncut
   hand: {stiffness: 150.0, damping: 5.0, max_velocity: 0.01, force_ceiling: 6.0}

@@ -1,7 +1,8 @@
 # yaml-language-server: $schema=../schemas/session.schema.json
 # Steady-hand work inside the sinus-like cavity (327,680 triangles): anatomy boundary
-# constraints (seed slides 49-54) keep the shaft's 30 mm inside the cavity 0.5 mm off the walls
-# while the operator pushes down and sideways into them. The walls also push back in the
+# constraints (seed slides 49-54) keep the whole 60 mm shaft 0.5 mm off the walls inside the
+# cavity (its model opened at the port like the physics' copy; above the port's plane the shaft
+# is out of it) while the operator pushes down and sideways into them. The walls also push back in the
 # physics (collide: true, on a 20,480-triangle copy): the 60 mm shaft enters through a port
 # opened in the roof, and the handle stays above the cavity (phantom/contact: none).
 session:
@@ -23,7 +24,7 @@ scaling:
 controller:
   objectives: {tip_tracking: {position_weight: 1.0, orientation_weight: 0.1}, joint_motion: {weight: 0.01}}
   constraints:
-    - {kind: phantom_boundary, name: walls, shaft_length: 0.03, threshold: 0.002, margin: 0.0005}
+    - {kind: phantom_boundary, name: walls, shaft_length: 0.06, threshold: 0.002, margin: 0.0005}
 operator:
   hand: {stiffness: 150.0, damping: 5.0, max_velocity: 0.01}
   script:

@@ -81,8 +81,14 @@ class PhantomConstraint:
             )
         from teleop.controller.constraints.anatomy import MeshBoundary
 
+        # geometry["cut"]: the port's plane, where the mesh is open (teleop/session/anatomy.py)
         return MeshBoundary(
-            self.name, geometry["vertices"], geometry["triangles"], soft=self.soft, **self.params
+            self.name,
+            geometry["vertices"],
+            geometry["triangles"],
+            soft=self.soft,
+            cut=geometry.get("cut"),
+            **self.params,
         )
 
 

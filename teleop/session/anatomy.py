@@ -53,6 +53,21 @@ def _true_mesh(vertices: bytes, triangles: bytes, opening: tuple | None) -> Tria
     return mesh
 
 
+def controller_phantom(sim: SimConfig, known: dict[str, np.ndarray] | None) -> dict[str, np.ndarray] | None:
+    """The phantom as the controller's constraints take it: `known` (the true or registered
+    geometry, world frame), opened at the phantom's port as the physics' copy and the true mesh
+    are (the shaft's way in), with the port's plane as `cut` (point, axis: above it the shaft is
+    out of the anatomy, and a boundary puts no row there). A closed model would read the shaft
+    in the opening as behind the roof. Unchanged without a port."""
+    port = None if sim.phantom is None else sim.phantom.port
+    if known is None or port is None or "triangles" not in known:
+        return known
+    point, axis = np.asarray(port.point, dtype=float), np.asarray(port.axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    opened = open_port(TriangleMesh(known["vertices"], known["triangles"]), point, axis, port.radius)
+    return {**known, "triangles": opened.triangles, "cut": (point, axis)}
+
+
 def tool_axis(quaternion: tuple[float, float, float, float]) -> tuple[float, float, float]:
     """The tool's z axis (along the shaft, toward the tip) in the world, from the tip's rotation
     (x, y, z, w): the third column of its matrix."""

@@ -17,7 +17,7 @@ from teleop.controller.config import PhantomConstraint
 from teleop.fault_schedule import FaultSchedule
 from teleop.plot_channels import PATH_OUTPUTS, PlotDerivation, plot_channels
 from teleop.scene.session import SessionScene
-from teleop.session.anatomy import anatomy_clearance
+from teleop.session.anatomy import anatomy_clearance, controller_phantom
 from teleop.session.channels import FRAME, FREEHAND_FRAME, frame_layout, series_names
 from teleop.session.config import TICK_S, SessionConfig
 from teleop.session.derived import ChunkDerivation
@@ -177,7 +177,7 @@ class Session:
             kinematics.model,
             kinematics.tip_frame,
             self.control_dt,
-            known if config.controller.needs_phantom() else None,
+            controller_phantom(sim, known) if config.controller.needs_phantom() else None,
         )
         self.speed = SpeedBound(sim.max_tip_speed, sim.max_tip_angular_speed)
         self.model = kinematics.model  # the pipeline's commanded q is a configuration of this model

@@ -306,6 +306,18 @@ def _check_phantom_needs(reader: Reader, controller: ControllerConfig, sim: SimC
         )
     if "phantom_boundary" in needs and phantom_kind is None:
         raise reader.fail("sim.phantom", None, "a phantom: a phantom_boundary constraint needs its mesh")
+    # Refused, not warned: a boundary guards only the length it samples, and which part of the
+    # shaft is inside the anatomy changes as the tool moves along its axis; the whole shaft costs
+    # little more (points far from the walls need no query), a warning can go unread.
+    shaft = sim.tool.shaft_length
+    for i, spec in enumerate(controller.constraints):
+        if getattr(spec, "kind", None) == "phantom_boundary" and spec.params["shaft_length"] < shaft:
+            raise reader.fail(
+                f"controller.constraints[{i}].shaft_length",
+                spec.params["shaft_length"],
+                f"at least the tool's shaft, {shaft:g} m (sim.robot.tool.shaft_length): the boundary"
+                " would leave the rest of the shaft unguarded inside the anatomy",
+            )
 
 
 def _hand(reader: Reader, operator: dict) -> tuple[int | None, HandParams]:

@@ -13,6 +13,7 @@ from typing import Any
 from teleop.study import report, stats
 from teleop.study.config import StudyConfig
 from teleop.study.executor import Executor, ExecutorError, LocalExecutor, RayExecutor
+from teleop.study.folder_lock import exclusive
 from teleop.study.progress import Progress
 from teleop.study.results import Results
 from teleop.study.trial import Trial, expand_trials, run_trial, worker_died
@@ -113,18 +114,19 @@ def run_study(
         executor if isinstance(executor, Executor) else make_executor(executor, workers, ray_address)
     )
     results = Results(out, config)
-    removed = results.claim(trials, force=force)
-    done = results.done()
-    pending = [trial for trial in trials if trial.key not in done]
-    retried = _retried(results, pending, log)
-    kept = trace_paths(trials, out, trace_every)
-    bar = Progress(len(trials), len(trials) - len(pending), enabled=progress)
-    bar.show()
-    failed = _run(pool, pending, kept, config.metrics, results, bar)
-    rows = results.read(trials)
-    paths: dict[str, Any] = {"out": out, "study": out / "study.json", "trials": results.trials}
-    paths["traces"] = sorted(row["trace"] for row in rows if row["trace"])
-    table = _analyse(config, out, rows, paths)
+    with exclusive(out):  # one run per folder (teleop/study/folder_lock.py)
+        removed = results.claim(trials, force=force)
+        done = results.done()
+        pending = [trial for trial in trials if trial.key not in done]
+        retried = _retried(results, pending, log)
+        kept = trace_paths(trials, out, trace_every)
+        bar = Progress(len(trials), len(trials) - len(pending), enabled=progress)
+        bar.show()
+        failed = _run(pool, pending, kept, config.metrics, results, bar)
+        rows = results.read(trials)
+        paths: dict[str, Any] = {"out": out, "study": out / "study.json", "trials": results.trials}
+        paths["traces"] = sorted(row["trace"] for row in rows if row["trace"])
+        table = _analyse(config, out, rows, paths)
     extra = {"removed": [str(p) for p in removed], "retried": retried}
     return StudyResult(rows, paths, len(pending), len(trials) - len(pending), failed, table, extra)
 

@@ -6,8 +6,9 @@ Each cycle, for sample points along the shaft (tip first), coal's BVH gives the 
 `TriangleMesh.one_ring`) are candidate features: those whose plane lies within the threshold of
 the point. Near-duplicate planes are pruned (normals within `merge_angle`, offsets within
 `merge_distance`: the most restrictive survives), and each feature becomes a boundary row
-n^T (P_k + dP_k - c) >= margin for its shaft point P_k, n the triangle's normal (the mesh's
-triangles face the free space the tool moves in). At most `max_rows` rows, the most restrictive.
+n^T (P + dP - c) >= margin for the shaft point P where its plane is nearest over its sample's
+segment of shaft (`segment_ends`), n the triangle's normal (the mesh's triangles face the free
+space the tool moves in). At most `max_rows` rows, the most restrictive.
 
 `reference_features` computes that from scratch, the readable definition. The cycle
 (`features`) gives the same features incrementally, from what the last cycles found:
@@ -31,6 +32,12 @@ which also walks the tool fast and by jumps); the row count stays capped at `max
 Features far along the surface from every sample's nearest point are not collected: space the
 samples closer than the threshold (`sample_spacing`) so that each wall near the shaft is some
 sample's nearest.
+
+A `cut` plane (a port where the shaft enters the anatomy, open in the mesh: docs/study_sinus_boundary.md)
+bounds the anatomy: a sample point on its outer side is out of the cavity, where no side of the
+mesh is the free space, so its features give no row (a point above the roof, beside the opening,
+lies behind the roof's planes: a row would pull the tool down through the roof). Its distance
+still counts in `clearance` (a distance to the mesh, either side).
 """
 
 from __future__ import annotations
@@ -73,15 +80,21 @@ class MeshBoundary(Constraint):
         merge_distance: float = 0.0002,
         max_rows: int = 32,
         soft: Softness | None = None,
+        cut: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
-        """`max_rows` caps the rows per cycle (the most restrictive features are kept)."""
+        """`max_rows` caps the rows per cycle (the most restrictive features are kept); `cut`:
+        (point, unit normal) of a plane (m, the mesh's frame): points x with (x - point) . normal
+        > 0 are outside the anatomy (the module's docstring)."""
         self.name = name
+        # (point, normal) as six floats: `outside` runs on the hot path
+        self._cut = None if cut is None else tuple(np.ravel(np.asarray(cut, dtype=float)).tolist())
         self.max_rows = max_rows
         self.mesh = TriangleMesh(vertices, triangles)
         self.threshold, self.margin = threshold, margin
         self._checked_below = threshold + _ROUNDING  # `_hot_queries`' test, conservative
         self.soft = soft
         self.samples = np.arange(0.0, shaft_length + 1e-12, sample_spacing)
+        self._spacing, self._length = float(sample_spacing), float(shaft_length)
         self._sample_column = self.samples[:, None]
         # One tracking query per sample (each warm-starts from its own last answer), one BVH.
         self._queries = [MeshQuery(self.mesh) for _ in self.samples]
@@ -123,6 +136,8 @@ class MeshBoundary(Constraint):
         triangles: list[np.ndarray] = []
         samples: list[np.ndarray] = []
         for k, point in enumerate(points):
+            if self.outside(point):
+                continue
             self._cold.forget()
             nearest, triangle = self._cold.closest_triangle(point)
             if np.linalg.norm(point - nearest) >= self.threshold:
@@ -168,13 +183,25 @@ class MeshBoundary(Constraint):
         found = self._hot_queries(tip, axis) if self._travel < self._calm else None
         if found is None:
             found = self._all_queries(tip - self._sample_column * axis)
-        near = [(k, point, candidates) for k, point, candidates in found if candidates is not None]
+        near = [
+            (k, point, candidates)
+            for k, point, candidates in found
+            if candidates is not None and not (self._cut is not None and self.outside(point))
+        ]
         if len(near) == 1:  # one point near the wall: the common case, in plain Python
             return self._single(*near[0])
         points = self.sample_points(state)
         triangles = [ring[indices] for _, _, (ring, indices, _, _) in near]
         samples = [np.full(len(indices), k) for k, _, (_, indices, _, _) in near]
         return self.merge(points, triangles, samples)
+
+    def outside(self, point: np.ndarray) -> bool:
+        """Whether `point` (m) lies on the outer side of the cut (False without one)."""
+        if self._cut is None:
+            return False
+        cx, cy, cz, nx, ny, nz = self._cut
+        px, py, pz = point.tolist()
+        return (px - cx) * nx + (py - cy) * ny + (pz - cz) * nz > 0.0
 
     def _motion(self, tip: np.ndarray, axis: np.ndarray) -> float:
         """A bound on how far any sample point has moved since the last cycle (inf at the first):
@@ -311,13 +338,15 @@ class MeshBoundary(Constraint):
         return k
 
     def build(self, state: CycleState, coefficients: np.ndarray, bound: np.ndarray) -> int:
-        """n^T (P_k + dP_k - c) >= margin per feature, normalized; returns the row count."""
+        """n^T (P + dP - c) >= margin per feature, normalized, P its sample's segment end
+        (`segment_ends`); returns the row count."""
         triangles, distances, points = self.features(state)
         k = len(triangles)
         key = tuple(triangles.tolist())
         self._labels = self._row_labels(key)
         if not k:
             return 0
+        distances, points = self.segment_ends(triangles, distances, points, state.tool_axis)
         on_tip = not any(distances.tolist())
         cached = self._tip_rows.get(key) if on_tip else None
         if cached is None:
@@ -334,6 +363,22 @@ class MeshBoundary(Constraint):
             clearance = np.einsum("ij,ij->i", normals, points) - offsets
             bound[:k] = (self.margin - clearance) / norms
         return k
+
+    def segment_ends(
+        self, triangles: np.ndarray, distances: np.ndarray, points: np.ndarray, axis: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each feature's row point (its distance behind the tip, m, and the point): a sample d
+        behind the tip stands for the shaft up to the next, [d, d + spacing] (the last: to the
+        shaft's end), and its plane's clearance along it, n . (tip - x axis - c), is linear in
+        x, least at one end: at d + spacing where n . axis > 0 (the shaft runs toward the
+        plane), else at d. So the row holds the whole segment, not only the sample, off the
+        plane (a wall oblique to the shaft, the roof beside the port, would otherwise lie
+        between two samples up to spacing |n . axis| closer than the margin)."""
+        slope = self.mesh.face_normals[triangles] @ axis
+        if not (slope > 0.0).any():
+            return distances, points
+        shift = np.where(slope > 0.0, np.minimum(self._spacing, self._length - distances), 0.0)
+        return distances + shift, points - shift[:, None] * axis
 
     @staticmethod
     def _coefficients(
