@@ -88,6 +88,7 @@ class PhantomConstraint:
             geometry["triangles"],
             soft=self.soft,
             cut=geometry.get("cut"),
+            mesh=geometry.get("mesh"),
             **self.params,
         )
 

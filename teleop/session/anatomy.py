@@ -40,16 +40,19 @@ def anatomy_clearance(sim: SimConfig, geometry: dict[str, np.ndarray] | None) ->
     return ToolClearance(mesh, tool.shaft_length, tool.shaft_diameter / 2, tool.bead_radius, cut=cut)
 
 
-@functools.lru_cache(maxsize=1)
+@functools.lru_cache(maxsize=2)
 def _true_mesh(vertices: bytes, triangles: bytes, opening: tuple | None) -> TriangleMesh:
-    """The true mesh (its arrays' bytes: the cache's key), opened at the port (point, axis,
-    radius; None: closed), its BVH built."""
+    """A mesh (its arrays' bytes: the cache's key), opened at the port (point, axis, radius;
+    None: closed), its BVH and vertex -> triangle map built: the true one and the controller's
+    (registered) one of a study's trials. Shared only read-only: the queries' state is their
+    own (`MeshQuery`)."""
     corners = np.frombuffer(triangles, dtype=np.int64).reshape(-1, 3)
     mesh = TriangleMesh(np.frombuffer(vertices).reshape(-1, 3), corners)
     if opening is not None:
         point, axis, radius = opening
         mesh = open_port(mesh, np.asarray(point), np.asarray(axis), radius)
     mesh.bvh  # noqa: B018 (built once here, not in the first tick)
+    mesh.one_ring(0)  # its vertex -> triangle map (0.2 s at 327,680 triangles)
     return mesh
 
 
@@ -57,15 +60,18 @@ def controller_phantom(sim: SimConfig, known: dict[str, np.ndarray] | None) -> d
     """The phantom as the controller's constraints take it: `known` (the true or registered
     geometry, world frame), opened at the phantom's port as the physics' copy and the true mesh
     are (the shaft's way in), with the port's plane as `cut` (point, axis: above it the shaft is
-    out of the anatomy, and a boundary puts no row there). A closed model would read the shaft
-    in the opening as behind the roof. Unchanged without a port."""
+    out of the anatomy, and a boundary puts no row there) and the opened `mesh` (its BVH built:
+    kept for the process's next session of the same geometry, as `_true_mesh`). A closed model
+    would read the shaft in the opening as behind the roof. Unchanged without a port."""
     port = None if sim.phantom is None else sim.phantom.port
     if known is None or port is None or "triangles" not in known:
         return known
     point, axis = np.asarray(port.point, dtype=float), np.asarray(port.axis, dtype=float)
     axis = axis / np.linalg.norm(axis)
-    opened = open_port(TriangleMesh(known["vertices"], known["triangles"]), point, axis, port.radius)
-    return {**known, "triangles": opened.triangles, "cut": (point, axis)}
+    vertices = np.ascontiguousarray(known["vertices"], dtype=float).tobytes()
+    triangles = np.ascontiguousarray(known["triangles"], dtype=np.int64).tobytes()
+    opened = _true_mesh(vertices, triangles, (tuple(point.tolist()), tuple(axis.tolist()), port.radius))
+    return {**known, "triangles": opened.triangles, "cut": (point, axis), "mesh": opened}
 
 
 def tool_axis(quaternion: tuple[float, float, float, float]) -> tuple[float, float, float]:

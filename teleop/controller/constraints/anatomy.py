@@ -81,15 +81,19 @@ class MeshBoundary(Constraint):
         max_rows: int = 32,
         soft: Softness | None = None,
         cut: tuple[np.ndarray, np.ndarray] | None = None,
+        mesh: TriangleMesh | None = None,
     ) -> None:
         """`max_rows` caps the rows per cycle (the most restrictive features are kept); `cut`:
         (point, unit normal) of a plane (m, the mesh's frame): points x with (x - point) . normal
-        > 0 are outside the anatomy (the module's docstring)."""
+        > 0 are outside the anatomy (the module's docstring); `mesh`: the TriangleMesh of
+        `vertices` and `triangles` already built (its BVH kept across sessions), else built."""
         self.name = name
         # (point, normal) as six floats: `outside` runs on the hot path
         self._cut = None if cut is None else tuple(np.ravel(np.asarray(cut, dtype=float)).tolist())
         self.max_rows = max_rows
-        self.mesh = TriangleMesh(vertices, triangles)
+        if mesh is None or not (mesh.triangles is triangles or np.array_equal(mesh.triangles, triangles)):
+            mesh = TriangleMesh(vertices, triangles)
+        self.mesh = mesh
         self.threshold, self.margin = threshold, margin
         self._checked_below = threshold + _ROUNDING  # `_hot_queries`' test, conservative
         self.soft = soft
