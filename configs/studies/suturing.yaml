@@ -19,6 +19,7 @@ conditions:
 metrics:
   - entry_error_m
   - exit_error_m
+  - task_completed
   - controller_failures
   - safety_events
 comparisons:
