@@ -232,6 +232,22 @@ def test_a_seed_column_spread_must_be_one_of_the_studys_metrics(tmp_path: Path) 
     assert load_study(accepted).seed_table.columns["path_error_mean_m"] == ("e", 1000.0, "path_error_sd_m")
 
 
+def test_the_seeds_figures_name_the_studys_metrics(tmp_path: Path) -> None:
+    figures = (
+        "seed_figures: {slide: 57, source: seed, figures: [{what: rows, seed: 20-39, ours: [rows_mean]}]}\n"
+    )
+    path = study_file(tmp_path, "conditions: {a: {}}\n" + METRICS + figures)
+    assert error_of(path).startswith(f"{path}: seed_figures.figures.0.ours: got ['rows_mean'], expected")
+    accepted = study_file(
+        tmp_path, "conditions: {a: {}}\n" + METRICS + figures.replace("rows_mean", "path_error_mean_m")
+    )
+    assert load_study(accepted).seed_figures.figures == (("rows", "20-39", ("path_error_mean_m",)),)
+    empty = study_file(
+        tmp_path, "conditions: {a: {}}\n" + METRICS + "seed_figures: {slide: 57, source: s, figures: []}\n"
+    )
+    assert error_of(empty).startswith(f"{empty}: seed_figures.figures: got [], expected a non-empty list")
+
+
 @pytest.mark.parametrize("name", ["path_tracing", "peel_limiting", "loop_rate"])
 def test_the_shipped_studies_load(name: str) -> None:
     study = load_study(ROOT / "configs" / "studies" / f"{name}.yaml")

@@ -13,6 +13,7 @@ import matplotlib.image
 import pytest
 
 from teleop.study import plots
+from teleop.study.config import SeedFigures
 from teleop.study.report import main_table, write_report
 from teleop.study.stats import compare, summarize
 from teleop.study.units import Shown, shown, shown_in_rows
@@ -51,6 +52,7 @@ class Study:
     factors: tuple[str, ...] = ()
     plots: tuple[PlotSpec, ...] = ()
     seed_table: SeedTable | None = None
+    seed_figures: SeedFigures | None = None
 
 
 PATH_STUDY = Study(
@@ -286,3 +288,16 @@ def test_our_n_beside_the_seeds_is_sorted_as_numbers(tmp_path: Path) -> None:
     summaries = summarize(rows, ["freehand", "guided"], PATH_STUDY.metrics)
     text = write_report(tmp_path, PATH_STUDY, rows, summaries, [])[0].read_text()
     assert "| 26.611 ± 1.863 | 20 ± 0 | 9/10 |" in text
+
+
+def test_the_seeds_figures_that_are_no_table_sit_beside_ours_over_every_trial(tmp_path: Path) -> None:
+    """A range and an "about" (the sinus's slides 57-58): ours over every ok trial with a value,
+    least, mean and largest in the metric's shown unit: freehand 1, 1.5, 2 mm and guided 0.4,
+    0.6, 0.5 mm (the failed trial left out) are least 0.4, mean 1.0, largest 2 mm of 6."""
+    figures = SeedFigures(57, "M. Li et al.", (("error per trial", "about 1 mm", ("path_error_mean_m",)),))
+    study = Study(**{**PATH_STUDY.__dict__, "seed_table": None, "seed_figures": figures})
+    rows = path_rows()
+    summaries = summarize(rows, ["freehand", "guided"], study.metrics)
+    text = write_report(tmp_path, study, rows, summaries, [])[0].read_text()
+    assert "## Beside the seed's figures (slide 57)" in text and "Source: M. Li et al.." in text
+    assert "| error per trial | about 1 mm | path_error_mean_m [mm] | 0.4 | 1 | 2 | 6 |" in text

@@ -10,7 +10,8 @@
 # of hold, then 1.0 s of push.
 # The seed (slides 57-58): "typically 20 to 39 constraints", "6 ms/iteration on 2GHz Pentium 4
 # PC", "the average time in each control loop for the boundary searching is ~6ms": a range and
-# an "about", no mean and SD, so they are beside our table in docs/study_sinus_boundary.md.
+# an "about", no mean and SD: `seed_figures` puts them in the report beside ours (and
+# docs/study_sinus_boundary.md beside our table).
 study:
   name: sinus_boundary
   base: ../sessions/sinus_boundary_push.yaml
@@ -43,6 +44,12 @@ metrics:
   - boundary_time_max_s
   - controller_failures
   - safety_events
+seed_figures:
+  slide: 57
+  source: "M. Li et al., seed slides 57-58 (the sinus, 2 GHz Pentium 4)"
+  figures:
+    - {what: "constraints per cycle", seed: "typically 20 to 39", ours: [boundary_rows_mean, boundary_rows_max, active_rows_max]}
+    - {what: "boundary search time per cycle", seed: "~6 ms (6 ms an iteration)", ours: [boundary_time_mean_s, boundary_time_max_s]}
 plots:
   - {kind: line, metric: penetration_depth_m, x: force, hue: boundary, facet: direction}
   - {kind: line, metric: true_clearance_min_m, x: force, hue: boundary, facet: direction}

@@ -30,7 +30,7 @@ PLOT_KINDS = (
     "outline",
     "tissue_curve",
 )  # issue 16: outline (plots_peel.py), tissue_curve (plots_tissue.py)
-_TOP = ("study", "metrics", "conditions", "factors", "comparisons", "plots", "seed_table")
+_TOP = ("study", "metrics", "conditions", "factors", "comparisons", "plots", "seed_table", "seed_figures")
 # Names become folders (DIR/traces/<condition>/) and columns: no '/', no spaces.
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
 
@@ -91,6 +91,17 @@ class SeedTable:
 
 
 @dataclass(frozen=True)
+class SeedFigures:
+    """The seed's figures that are not a table of mean ± SD per condition (a range, an "about"):
+    its slide, the citation, and per figure (what it is, the seed's words, the study metrics ours
+    are in), shown in the report beside our tables."""
+
+    slide: int
+    source: str
+    figures: tuple[tuple[str, str, tuple[str, ...]], ...]
+
+
+@dataclass(frozen=True)
 class StudyConfig:
     name: str
     file: str
@@ -103,6 +114,7 @@ class StudyConfig:
     comparisons: tuple[tuple[str, str], ...]
     plots: tuple[PlotSpec, ...] = ()
     seed_table: SeedTable | None = None
+    seed_figures: SeedFigures | None = None
 
     def condition(self, name: str) -> Condition:
         for condition in self.conditions:
@@ -158,6 +170,7 @@ def load_study(path: str | Path) -> StudyConfig:
         comparisons=_comparisons(reader, top.get("comparisons", []), names),
         plots=_plots(reader, top.get("plots", []), metrics, factors, conditions),
         seed_table=_seed_table(reader, top.get("seed_table"), metrics, names),
+        seed_figures=_seed_figures(reader, top.get("seed_figures"), metrics),
     )
     _check_owned(reader, study)
     validate_sessions(study)
@@ -446,6 +459,32 @@ def _plots(reader: Reader, value: object, metrics: tuple, factors: tuple, condit
     return tuple(plots)
 
 
+def _seed_figures(reader: Reader, value: object, metrics: tuple) -> SeedFigures | None:
+    """`seed_figures: {slide, source, figures: [{what, seed, ours: [metric, ...]}, ...]}`."""
+    if value is None:
+        return None
+    table = reader.mapping(value, "seed_figures", ("slide", "source", "figures"))
+    items = table["figures"]
+    if not isinstance(items, list) or not items:
+        raise reader.fail("seed_figures.figures", items, "a non-empty list of {what, seed, ours}")
+    figures = []
+    for i, item in enumerate(items):
+        key = f"seed_figures.figures.{i}"
+        figure = reader.mapping(item, key, ("what", "seed", "ours"))
+        ours = figure["ours"]
+        if not isinstance(ours, list) or not ours or any(m not in metrics for m in ours):
+            raise reader.fail(
+                f"{key}.ours", ours, f"a non-empty list of the study's metrics: {', '.join(metrics)}"
+            )
+        what, seed = (
+            reader.string(figure["what"], f"{key}.what"),
+            reader.string(figure["seed"], f"{key}.seed"),
+        )
+        figures.append((what, seed, tuple(ours)))
+    slide = reader.integer(table["slide"], "seed_figures.slide", minimum=1)
+    return SeedFigures(slide, reader.string(table["source"], "seed_figures.source"), tuple(figures))
+
+
 def _seed_table(reader: Reader, value: object, metrics: tuple, names: tuple) -> SeedTable | None:
     if value is None:
         return None
@@ -510,6 +549,7 @@ __all__ = [
     "Condition",
     "Override",
     "PlotSpec",
+    "SeedFigures",
     "SeedTable",
     "StudyConfig",
     "load_study",

@@ -95,6 +95,33 @@ def comparison_table(comparisons: Sequence[Comparison], units: Mapping[str, Show
     return [*lines, *_table(header, body), ""]
 
 
+def seed_figures(study, rows: Sequence[Mapping], units: Mapping[str, Shown]) -> list[str]:
+    """The seed's figures that are no table (a range, an "about") beside ours: each figure's
+    metrics over all the study's ok trials that have a value (least, mean, largest)."""
+    figures = study.seed_figures
+    if figures is None:
+        return []
+    lines = [f"## Beside the seed's figures (slide {figures.slide})", "", f"Source: {figures.source}.", ""]
+    lines += ["Ours: over every trial of the study that has a value.", ""]
+    header = ["figure", "seed", "ours: metric", "least", "mean", "largest", "n"]
+    body = []
+    for what, seed, metrics in figures.figures:
+        for metric in metrics:
+            values = [
+                float(row[metric]) for row in rows if row["status"] == "ok" and row.get(metric) is not None
+            ]
+            values = [value for value in values if math.isfinite(value)]
+            show = units[metric] if metric in units else shown_in_rows(metric, rows)
+            cells = (
+                [number(v * show.factor) for v in (min(values), sum(values) / len(values), max(values))]
+                if values
+                else ["-"] * 3
+            )
+            body.append([what, seed, show.label(metric), *cells, str(len(values))])
+            what = seed = ""  # once per figure
+    return [*lines, *_table(header, body), ""]
+
+
 def seed_table(study, summaries: Summaries) -> list[str]:
     """The seed's table row for row beside ours: its label, its mean ± sd and ours in its unit."""
     table = study.seed_table
@@ -169,7 +196,8 @@ def write_report(
     # a metric's unit over all its values, the same in the tables and the plots (units.py)
     units = {metric: shown_in_rows(metric, rows) for metric in study.metrics}
     units |= {c.metric: shown_in_rows(c.metric, rows) for c in comparisons if c.metric not in units}
-    lines += ["", *seed_table(study, summaries), *condition_tables(study, summaries, units)]
+    lines += ["", *seed_table(study, summaries), *seed_figures(study, rows, units)]
+    lines += condition_tables(study, summaries, units)
     lines += [*comparison_table(comparisons, units), *failures(rows), "## Plots", ""]
     lines += [f"![{image.stem}]({image.name})" for image in images]
     report = out / "report.md"
