@@ -11,6 +11,7 @@ import pytest
 
 from teleop.cli import EXIT_USAGE, main
 from teleop.study.folder_lock import LOCK_NAME, FolderBusyError, exclusive
+from teleop.study.results import ResultsFolderError
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "configs" / "sessions" / "skull_path_tracing.yaml"
@@ -33,4 +34,11 @@ def test_a_second_run_into_a_held_folder_is_refused_and_runs_nothing(tmp_path: P
         with pytest.raises(FolderBusyError), exclusive(out):
             pass
     with exclusive(out):  # released with its holder's block
+        pass
+
+
+def test_a_folder_whose_lock_cannot_be_opened_is_refused_not_run_unguarded(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    (out / LOCK_NAME).mkdir(parents=True)  # the lock's name taken by a folder: open() fails
+    with pytest.raises(ResultsFolderError, match=f"--out {out}: cannot open its lock"), exclusive(out):
         pass

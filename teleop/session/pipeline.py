@@ -267,7 +267,10 @@ class RobotPipeline(Pipeline):
     def watch_speed(self, k: int, tip_xyz: tuple[float, float, float]) -> None:
         """The measured tip's speed since the last tick against the robot's bound: the bounds on
         the command (`bounded`, the scaler's) do not see what the plant does (a servo limit
-        cycle, a contact pushing the tool), so the plant's own motion is watched too."""
+        cycle, a contact pushing the tool), so the plant's own motion is watched too. The pose is
+        the one before this tick's physics: tick k reports tick k-1's motion (the run's last
+        physics step is not checked). The linear speed only: the angular bound is not watched
+        on the plant (docs/safety.md)."""
         (x, y, z), (px, py, pz) = tip_xyz, self._measured_tip
         self._measured_tip = tip_xyz
         moved = (x - px) * (x - px) + (y - py) * (y - py) + (z - pz) * (z - pz)

@@ -44,8 +44,11 @@ class TaskPipeline(CooperativePipeline):
         session.trace.event(0, f"task: {self.task.phase.name}", "INFO")
 
     def control(self, k: int) -> None:
-        """The task's phase (step 5), then the controller cycle with its fixtures."""
-        self.advance_task(k)
+        """The task's phase (step 5), then the controller cycle with its fixtures. A stalled slave
+        delivers no reading: the phase waits (a stale estimate must not count toward a force
+        condition's persistence)."""
+        if not self.schedule.slave_stall:
+            self.advance_task(k)
         super().control(k)
 
     def record(self, k: int, hand, tip_xyz, tip_quaternion) -> None:

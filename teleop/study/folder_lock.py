@@ -25,14 +25,19 @@ class FolderBusyError(ResultsFolderError):
 
 @contextlib.contextmanager
 def exclusive(out: Path) -> Iterator[None]:
-    """Hold `out`'s lock for the block; FolderBusyError if another run holds it. An `out` that
-    is not a folder, or cannot be made, is left to `Results.claim` to refuse (its messages)."""
+    """Hold `out`'s lock for the block; FolderBusyError if another run holds it, ResultsFolderError
+    if the folder's lock file cannot be opened. An `out` that is not a folder, or cannot be made,
+    is left to `Results.claim` to refuse (its messages). flock excludes runs on one host (and
+    across NFSv4 clients; not over NFSv3 without its lock manager)."""
     try:
         out.mkdir(parents=True, exist_ok=True)
-        handle = open(out / LOCK_NAME, "a+")  # noqa: SIM115 (held for the block, closed below)
     except OSError:
         yield
         return
+    try:
+        handle = open(out / LOCK_NAME, "a+")  # noqa: SIM115 (held for the block, closed below)
+    except OSError as error:  # a folder without its lock would run unguarded: refused, not skipped
+        raise ResultsFolderError(f"--out {out}: cannot open its lock {out / LOCK_NAME}: {error}") from None
     with handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
