@@ -96,7 +96,7 @@ def test_failures_in_the_set_up_and_in_the_loop_are_reported_with_their_trace(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     class Broken:
-        def __init__(self, *args: object) -> None:
+        def __init__(self, *args: object, **kwargs: object) -> None:  # ScriptedOperator's signature
             raise RuntimeError("no hand")
 
     with monkeypatch.context() as patch:
