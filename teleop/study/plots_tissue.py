@@ -150,9 +150,6 @@ def tissue_curve_plot(study, rows: Sequence[Mapping], spec, path: Path) -> Path:
             if c == 0:
                 axis.set_ylabel("tip force along the pull [mN]")
     figure.suptitle(f"{study.name}: characteristic curves (o toe, s linear, X failure; dashed: linear fit)")
-    try:
-        figure.tight_layout()
-        figure.savefig(path, dpi=DPI)
-    finally:
-        plt.close(figure)
-    return path
+    from teleop.study.plots import save_figure  # here: plots.py imports this module
+
+    return save_figure(figure, path)
