@@ -183,3 +183,62 @@ def test_ring_clearances_round_as_merge_rounds_them() -> None:
         np.testing.assert_array_equal(
             np.einsum("ij,j->i", normals, point), np.einsum("ij,ij->i", normals, repeated)
         )
+
+
+def holed_roof(radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """A roof 4 mm thick (two flat 1 mm grids, z = 0 and z = 0.004, 20 mm square), opened by
+    `open_port` around the z axis from (0, 0, -0.001) at `radius`: vertices and triangles."""
+    from core.mesh import TriangleMesh
+    from sims.phantoms import open_port
+
+    xs, ys = np.meshgrid(np.linspace(-0.01, 0.01, 21), np.linspace(-0.01, 0.01, 21))
+    grid = np.column_stack((xs.ravel(), ys.ravel(), np.zeros(xs.size)))
+    i, j = np.meshgrid(np.arange(20), np.arange(20))
+    a = (i * 21 + j).ravel()
+    faces = np.vstack((np.column_stack((a, a + 1, a + 22)), np.column_stack((a, a + 22, a + 21))))
+    vertices = np.vstack((grid, grid + [0.0, 0.0, 0.004]))
+    triangles = np.vstack((faces[:, ::-1], faces + len(grid)))  # the underside faces down
+    opened = open_port(
+        TriangleMesh(vertices, triangles), np.array([0.0, 0.0, -0.001]), np.array([0, 0, 1.0]), radius
+    )
+    return opened.vertices, opened.triangles
+
+
+def test_a_sample_in_the_port_band_gets_the_hand_computed_cylinder_row() -> None:
+    """The hole's band runs from the cut (z = -0.001) to the rim's top (z = 0.004: 5 mm along
+    the axis). The tip at (2, 0, 2) mm, the shaft rising (axis (0, 0, -1)): samples d = 0 and
+    2 mm lie in the band, 2 mm from the axis, clearance R - rho = 1 mm, R - rho - margin =
+    0.5 mm < threshold 2 mm: one cylinder row each, n = -rho_hat = (-1, 0, 0), at the sample (its
+    segment end as far from the axis; the one at d = 2 mm ends above the top). A shaft point d
+    behind the tip moves by dtip - d (w x axis): n . dP = -v_x - d w . (axis x n), axis x n =
+    (0, 1, 0), so the row is [-1, 0, 0, 0, -d, 0] / norm, its bound (margin - 1 mm) / norm.
+    Samples from d = 4 mm (z = 6 mm) are above the top: free; no mesh row (all past the cut)."""
+    vertices, triangles = holed_roof(0.003)
+    cut = (np.array([0.0, 0.0, -0.001]), np.array([0.0, 0.0, 1.0]))
+    boundary = MeshBoundary("roof", vertices, triangles, 0.01, cut=cut, port_radius=0.003)
+    assert boundary._hole[3] == pytest.approx(0.005, abs=1e-15)
+    state = SimpleNamespace(tip_position=np.array([0.002, 0.0, 0.002]), tool_axis=np.array([0.0, 0.0, -1.0]))
+    coefficients, bound = np.full((boundary.row_count, 6), np.nan), np.full(boundary.row_count, np.nan)
+    assert boundary.build(state, coefficients, bound) == 2
+    for row, d in enumerate((0.0, 0.002)):
+        norm = np.sqrt(1.0 + d * d)
+        np.testing.assert_allclose(coefficients[row], np.array([-1.0, 0, 0, 0, -d, 0]) / norm, atol=1e-15)
+        assert bound[row] == pytest.approx((0.0005 - 0.001) / norm, abs=1e-15)
+    assert boundary.labels() == ("roof[port hole]", "roof[port hole]")
+    # on the axis, R - rho - margin = 2.5 mm >= threshold: no row; without port_radius: none either
+    assert (
+        boundary.build(
+            SimpleNamespace(tip_position=np.zeros(3), tool_axis=state.tool_axis), coefficients, bound
+        )
+        == 0
+    )
+    plain = MeshBoundary("roof", vertices, triangles, 0.01, cut=cut)
+    assert plain.build(state, coefficients, bound) == 0
+
+
+def test_a_port_radius_the_mesh_was_not_opened_by_is_refused() -> None:
+    """Kept vertices 3 mm from the axis, in the band, lie inside a 3.5 mm cylinder."""
+    vertices, triangles = holed_roof(0.003)
+    cut = (np.array([0.0, 0.0, -0.001]), np.array([0.0, 0.0, 1.0]))
+    with pytest.raises(ValueError, match="inside port_radius"):
+        MeshBoundary("roof", vertices, triangles, 0.01, cut=cut, port_radius=0.0035)

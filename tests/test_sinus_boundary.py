@@ -27,7 +27,7 @@ from conftest import session_variant
 
 from core.mesh import MeshQuery
 from teleop.session import load_session, run_session
-from teleop.session.anatomy import anatomy_clearance
+from teleop.session.anatomy import anatomy_clearance, tool_axis
 from teleop.session.config import TICK_S
 from teleop.study.metrics import compute_metrics
 from teleop.study.record import TrialRecord
@@ -159,3 +159,54 @@ def test_a_boundary_shorter_than_the_shaft_is_refused_at_its_key(tmp_path) -> No
         load_session(session_variant(tmp_path, "sinus_boundary_push", {"controller.constraints": [walls]}))
     assert refused.value.key == "controller.constraints[0].shaft_length"
     assert "0.06 m" in str(refused.value)
+
+
+RAISED_M = 0.010  # the cavity (and its port) 10 mm lower: the shaft's band through the rim nearer the tip
+RIM_S = 1.0  # along +x the shaft reaches the rim of the opening after about 0.75 s
+
+
+def _above_cut_clearance(config, channels, every: int = 10) -> float:
+    """The least distance (m) from the shaft's axis points above the port's plane (every 0.5 mm,
+    every `every` ticks) to the TRUE cavity mesh, minus the shaft's radius: the rim of the
+    opening, which `anatomy/clearance` does not walk (above the cut it has coal's capsule
+    distance only, <= 0 on any touch, so a shaft through the rim reads about 0 there)."""
+    gauge = anatomy_clearance(config.sim, config.sim.phantom_geometry())
+    query = MeshQuery(gauge.mesh)
+    port = config.sim.phantom.port
+    point, axis = np.asarray(port.point, dtype=float), np.asarray(port.axis, dtype=float)
+    tips, rotations = channels["tip/position"][1], channels["tip/rotation_xyzw"][1]
+    least = np.inf
+    for tip, rotation in zip(tips[::every], rotations[::every], strict=True):
+        shaft = tip - np.arange(0.0, config.sim.tool.shaft_length + 1e-9, 0.0005)[:, None] * tool_axis(
+            tuple(rotation)
+        )
+        for p in shaft[(shaft - point) @ axis > 0.0]:
+            least = min(least, float(np.linalg.norm(p - query.closest_triangle(p)[0])))
+    return least - config.sim.tool.shaft_diameter / 2
+
+
+def test_a_sideways_push_keeps_the_shaft_off_the_rim_of_the_opening(tmp_path) -> None:
+    """The port's plane (the controller's cut) lies 7.4 mm below the top of the roof around the
+    opening: the shaft in that band meets the opening's rim, where the mesh gives no row (past
+    the cut). The band's cylinder rows (MeshBoundary's `port_radius`) hold the shaft's axis
+    within R - margin of the port's axis. Tool raised 10 mm in the cavity, pushed at 4 N along
+    +x: without those rows the shaft's axis went into the rim (its clearance above the cut
+    -0.443 mm; `anatomy/clearance` -0.053 mm); with them, +0.069 mm and +0.066 mm. Both stay
+    within the bound of the other pushes (module docstring)."""
+    low = 0.129802 - RAISED_M
+    changes = {
+        "operator.script": [
+            {"hold": 0.1},
+            {"push": [1.0, 0.0, 0.0], "force": PUSH_N, "duration": RIM_S - 0.1},
+        ],
+        "sim.phantom.position": [0.005689, 0.001136, low],
+        "sim.phantom.port": {"point": [0.0, 0.0, 0.143 - RAISED_M], "axis": [0, 0, 1], "radius": 0.009},
+    }
+    config = load_session(session_variant(tmp_path, "sinus_boundary_push", changes, "rim"))
+    summary = run_session(config, tmp_path / "rim.rrd", duration=RIM_S)
+    channels = read_trace(tmp_path / "rim.rrd")
+    floor = _allowed_depth(config) - summary["registration_tre_max_m"]
+    assert channels["anatomy/clearance"][1][:, 0].min() >= floor
+    rim = _above_cut_clearance(config, channels)
+    assert rim >= floor
+    assert rim < 0.0005  # the push did reach the rim (within the margin of it)

@@ -89,6 +89,7 @@ class PhantomConstraint:
             soft=self.soft,
             cut=geometry.get("cut"),
             mesh=geometry.get("mesh"),
+            port_radius=geometry.get("port_radius"),
             **self.params,
         )
 

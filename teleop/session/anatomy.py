@@ -58,11 +58,12 @@ def _true_mesh(vertices: bytes, triangles: bytes, opening: tuple | None) -> Tria
 
 def controller_phantom(sim: SimConfig, known: dict[str, np.ndarray] | None) -> dict[str, np.ndarray] | None:
     """The phantom as the controller's constraints take it: `known` (the true or registered
-    geometry, world frame), opened at the phantom's port as the physics' copy and the true mesh
-    are (the shaft's way in), with the port's plane as `cut` (point, axis: above it the shaft is
-    out of the anatomy, and a boundary puts no row there) and the opened `mesh` (its BVH built:
-    kept for the process's next session of the same geometry, as `_true_mesh`). A closed model
-    would read the shaft in the opening as behind the roof. Unchanged without a port."""
+        geometry, world frame), opened at the phantom's port as the physics' copy and the true mesh
+        are (the shaft's way in), with the port's plane as `cut` (point, axis: above it the shaft is
+        out of the anatomy, and a boundary puts no row there) and the opened `mesh` (its BVH built:
+        kept for the process's next session of the same geometry, as `_true_mesh`). A closed model
+        would read the shaft in the opening as behind the roof; `port_radius`, the hole's radius (its rim
+    above the cut: cylinder rows). Unchanged without a port."""
     port = None if sim.phantom is None else sim.phantom.port
     if known is None or port is None or "triangles" not in known:
         return known
@@ -71,7 +72,9 @@ def controller_phantom(sim: SimConfig, known: dict[str, np.ndarray] | None) -> d
     vertices = np.ascontiguousarray(known["vertices"], dtype=float).tobytes()
     triangles = np.ascontiguousarray(known["triangles"], dtype=np.int64).tobytes()
     opened = _true_mesh(vertices, triangles, (tuple(point.tolist()), tuple(axis.tolist()), port.radius))
-    return {**known, "triangles": opened.triangles, "cut": (point, axis), "mesh": opened}
+    # port_radius: the hole's cylinder, whose band above the cut gets cylinder rows (MeshBoundary)
+    cut = {"cut": (point, axis), "port_radius": float(port.radius)}
+    return {**known, "triangles": opened.triangles, **cut, "mesh": opened}
 
 
 def tool_axis(quaternion: tuple[float, float, float, float]) -> tuple[float, float, float]:

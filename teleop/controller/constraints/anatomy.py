@@ -38,6 +38,19 @@ bounds the anatomy: a sample point on its outer side is out of the cavity, where
 mesh is the free space, so its features give no row (a point above the roof, beside the opening,
 lies behind the roof's planes: a row would pull the tool down through the roof). Its distance
 still counts in `clearance` (a distance to the mesh, either side).
+
+The opening's rim stands above that plane: the roof around the port is thick, and the walls of
+the hole (the triangles `open_port` kept, each vertex at >= its radius R of the port's axis)
+reach up to the rim's top, the farthest kept vertex along the axis within R + threshold of it
+(computed once, here). A sample point in that band (past the cut, not past the top) gets no mesh
+row but a cylinder row when `port_radius` is given: with rho its distance from the port's axis
+and rho_hat its radial unit vector, the clearance is R - rho and the row
+(-rho_hat) . dP >= margin - (R - rho), in the mesh rows' form (n = -rho_hat), where
+R - rho - margin is below the threshold (docs/study_sinus_boundary.md). The cylinder is the
+hole's outer bound: its walls' vertices lie at >= R (the constructor checks), and its flat
+triangles' chords come inside it by at most e^2 / (8 R) (e the edge length: 0.3 um for 0.15 mm
+triangles in a 9 mm hole). Above the top the shaft is free. These rows do not depend on the
+incremental machinery (every band sample is evaluated every cycle: a few at most).
 """
 
 from __future__ import annotations
@@ -82,11 +95,13 @@ class MeshBoundary(Constraint):
         soft: Softness | None = None,
         cut: tuple[np.ndarray, np.ndarray] | None = None,
         mesh: TriangleMesh | None = None,
+        port_radius: float | None = None,
     ) -> None:
         """`max_rows` caps the rows per cycle (the most restrictive features are kept); `cut`:
         (point, unit normal) of a plane (m, the mesh's frame): points x with (x - point) . normal
         > 0 are outside the anatomy (the module's docstring); `mesh`: the TriangleMesh of
-        `vertices` and `triangles` already built (its BVH kept across sessions), else built."""
+        `vertices` and `triangles` already built, else built; `port_radius` (m): the radius the
+        mesh was opened by about the cut's axis, whose rim band gets cylinder rows (module doc)."""
         self.name = name
         # (point, normal) as six floats: `outside` runs on the hot path
         self._cut = None if cut is None else tuple(np.ravel(np.asarray(cut, dtype=float)).tolist())
@@ -103,15 +118,13 @@ class MeshBoundary(Constraint):
         # One tracking query per sample (each warm-starts from its own last answer), one BVH.
         self._queries = [MeshQuery(self.mesh) for _ in self.samples]
         self._cold = MeshQuery(self.mesh)  # the reference's: every query unseeded
-        self._cos_merge = math.cos(merge_angle)
-        self._merge_distance = merge_distance
+        self._cos_merge, self._merge_distance = math.cos(merge_angle), merge_distance
         self._offsets = self.mesh.face_offsets
         self.mesh.one_ring(0)  # its vertex -> triangle map now, not in a cycle (0.2 s at 327,680)
         # triangle -> (its one-ring, their normals (r, 3), plane offsets (r,), similar pairs)
         self._rings: dict[int, tuple] = {}
         self._labels: tuple[str, ...] = ()
         self._label_cache: dict[tuple[int, ...], tuple[str, ...]] = {}
-        self._clearance = math.nan
         self._reach = float(self.samples[-1])  # the farthest sample behind the tip, m
         self._last_pose: tuple[float, ...] | None = None  # the last cycle's tip and axis
         self._travel = math.inf  # m: a bound on any point's motion since the last full check
@@ -121,10 +134,10 @@ class MeshBoundary(Constraint):
         self._last_distances = np.full(len(self.samples), -np.inf)  # unknown: query first
         self._last_distance_list = self._last_distances.tolist()  # the same, as floats
         self._sample_list = self.samples.tolist()
-        # triangles -> their rows' coefficients, norms, normals and offsets, for rows all on the
-        # tip (d = 0: the coefficients [n, 0] / |[n, 0]| do not depend on the tool axis)
+        # triangles -> rows' coefficients, norms, normals, offsets, for rows all on the tip (d = 0)
         self._tip_rows: dict[tuple[int, ...], tuple[np.ndarray, ...]] = {}
-        self.rows_written = 0  # the last cycle's rows
+        self._hole = None if port_radius is None else self._port_hole(cut, float(port_radius))
+        self.rows_written, self._clearance = 0, math.nan  # the last cycle's rows; its clearance
         self.write_us = 0.0  # us: the last cycle's wall time building them (`write`)
 
     def sample_points(self, state: CycleState) -> np.ndarray:
@@ -345,11 +358,32 @@ class MeshBoundary(Constraint):
         """n^T (P + dP - c) >= margin per feature, normalized, P its sample's segment end
         (`segment_ends`); returns the row count."""
         triangles, distances, points = self.features(state)
+        hole = None if self._hole is None else self._hole_features(state)
+        if hole is not None and len(triangles) + len(hole[0]) > self.max_rows:
+            keep = max(self.max_rows - len(hole[0]), 0)  # the mesh's least restrictive give way
+            triangles, distances, points = triangles[:keep], distances[:keep], points[:keep]
         k = len(triangles)
         key = tuple(triangles.tolist())
         self._labels = self._row_labels(key)
-        if not k:
-            return 0
+        if k:
+            self._mesh_rows(state, triangles, distances, points, key, coefficients, bound)
+        if hole is None or not len(hole[0]):
+            return k
+        self._labels = self._labels + (f"{self.name}[port hole]",) * len(hole[0])
+        return k + self._hole_rows(state, hole, coefficients[k:], bound[k:])
+
+    def _mesh_rows(
+        self,
+        state: CycleState,
+        triangles: np.ndarray,
+        distances: np.ndarray,
+        points: np.ndarray,
+        key: tuple[int, ...],
+        coefficients: np.ndarray,
+        bound: np.ndarray,
+    ) -> int:
+        """The mesh features' rows into the first k rows (`build`); returns k."""
+        k = len(triangles)
         distances, points = self.segment_ends(triangles, distances, points, state.tool_axis)
         on_tip = not any(distances.tolist())
         cached = self._tip_rows.get(key) if on_tip else None
@@ -367,6 +401,61 @@ class MeshBoundary(Constraint):
             clearance = np.einsum("ij,ij->i", normals, points) - offsets
             bound[:k] = (self.margin - clearance) / norms
         return k
+
+    def _port_hole(self, cut, radius: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """(point, unit axis, R, top): the hole's cylinder, R = `radius`, and the rim's top (m
+        along the axis past the cut's point: the farthest kept vertex within R + threshold of
+        the axis, 0 when none). Raises ValueError when a kept vertex in the band (0, top] lies
+        inside R (the mesh was not opened by this radius) or without a cut."""
+        if cut is None:
+            raise ValueError("MeshBoundary: port_radius needs the cut (the port's point and axis)")
+        if not radius > 0.0:
+            raise ValueError(f"MeshBoundary: port_radius must be > 0 m, got {radius}")
+        point, axis = (np.asarray(v, dtype=float) for v in cut)
+        axis = axis / np.linalg.norm(axis)
+        offset = self.mesh.vertices[np.unique(self.mesh.triangles)] - point
+        along = offset @ axis
+        across = np.linalg.norm(offset - along[:, None] * axis, axis=1)
+        near = (along > 0.0) & (across < radius + self.threshold)
+        top = float(along[near].max()) if near.any() else 0.0
+        band = (along > 0.0) & (along <= top)
+        if band.any() and float(across[band].min()) < radius:
+            raise ValueError(
+                f"MeshBoundary: a kept vertex {float(across[band].min())} m from the port's axis,"
+                f" inside port_radius {radius} m: the mesh was not opened by that radius"
+            )
+        return point, axis, radius, top
+
+    def _hole_features(self, state: CycleState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The band's cylinder features: each sample's segment end farthest from the port's
+        axis (as `segment_ends`: the row holds the whole segment), where it lies in the band and
+        R - rho - margin < threshold: (distances (m,), rho_hat (m, 3), clearances R - rho (m,))
+        and the points (m, 3)."""
+        point, axis, radius, top = self._hole
+        tool = state.tool_axis
+        ends = np.minimum(self.samples + self._spacing, self._length)
+        distances = np.concatenate((self.samples, ends))
+        points = state.tip_position - distances[:, None] * tool - point
+        along = points @ axis
+        radial = points - along[:, None] * axis
+        rho = np.sqrt(np.einsum("ij,ij->i", radial, radial))
+        clearance = radius - rho
+        live = (along > 0.0) & (along <= top) & (clearance - self.margin < self.threshold) & (rho > 0.0)
+        count = len(self.samples)
+        # per sample, the end nearer the cylinder (its least clearance) among those live
+        pick = np.where(live[count:] & (~live[:count] | (clearance[count:] < clearance[:count])), 1, 0)
+        chosen = np.arange(count) + pick * count
+        chosen = chosen[live[chosen]]
+        return distances[chosen], radial[chosen] / rho[chosen, None], clearance[chosen], points[chosen]
+
+    def _hole_rows(self, state: CycleState, hole: tuple, coefficients: np.ndarray, bound: np.ndarray) -> int:
+        """The cylinder rows (-rho_hat) . dP >= margin - (R - rho), normalized as the mesh's,
+        into the first rows of `coefficients` and `bound`; returns their count."""
+        distances, radial, clearance, _ = hole
+        m = len(distances)
+        _, norms = self._coefficients(-radial, distances, state.tool_axis, coefficients[:m])
+        bound[:m] = (self.margin - clearance) / norms
+        return m
 
     def segment_ends(
         self, triangles: np.ndarray, distances: np.ndarray, points: np.ndarray, axis: np.ndarray
