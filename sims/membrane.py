@@ -116,6 +116,9 @@ class PeelableMembrane(Tissue):
 
     record = "peel"
     labels = ("peeled length [m]", "peeled area [m^2]", "tension [N]", "tears", "peel angle [rad]")
+    # G_c w read along the front's heading (its material direction) instead of the pull: a
+    # front that steers (sims/membrane_steer.py); a line or circle reads it along the pull
+    adhesion_along_heading = False
 
     def __init__(
         self, params: MembraneParams, path: FrontPath, grasp: np.ndarray, field: AdhesionField | None = None
@@ -285,13 +288,15 @@ class PeelableMembrane(Tissue):
         fx, fy, fz = front
         px, py, pz = tip[0] - fx, tip[1] - fy, tip[2] - fz
         distance = math.sqrt(px * px + py * py + pz * pz)
-        critical = self._critical(px, py, factor)
+        dx, dy, dz = tangent
+        # G_c w along the pull in the substrate plane; a steering front reads it along its heading
+        ax, ay = (dx, dy) if self.adhesion_along_heading else (px, py)
+        critical = self._critical(ax, ay, factor)
         strain = distance / (self.free_length + u) - 1.0
         tension, energy = self.law.tension_and_energy(strain)
         self._last = (px, py, pz, distance, strain, tension)
         if tension <= 0.0 or distance == 0.0:
             return 0.0, critical
-        dx, dy, dz = tangent
         cos_theta = -(px * dx + py * dy + pz * dz) / distance
         return tension * (1.0 + strain - cos_theta) - energy, critical
 

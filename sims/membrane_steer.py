@@ -155,6 +155,7 @@ class SteeringMembrane(PeelableMembrane):
     the front's position (m) and heading (rad) to the line front's five columns."""
 
     labels = (*PeelableMembrane.labels, *STEER_LABELS)
+    adhesion_along_heading = True  # the balance's G_c w along the heading, not the pull
 
     def __init__(
         self, params: MembraneParams, path: SteerPath, grasp: np.ndarray, field: AdhesionField | None = None
@@ -210,19 +211,3 @@ class SteeringMembrane(PeelableMembrane):
             dx, dy, _ = self._tangent
             cos_theta = -(px * dx + py * dy) / distance
             self.peel_angle = math.acos(max(-1.0, min(1.0, cos_theta)))
-
-    def _balance(self, tip: Vec3, u: float, front: Vec3, tangent: Vec3, factor: float) -> tuple[float, float]:
-        """The line front's balance with G_c w read along the heading d (the front's material
-        direction), not along the pull."""
-        fx, fy, fz = front
-        px, py, pz = tip[0] - fx, tip[1] - fy, tip[2] - fz
-        distance = math.sqrt(px * px + py * py + pz * pz)
-        dx, dy, dz = tangent
-        critical = self._critical(dx, dy, factor)
-        strain = distance / (self.free_length + u) - 1.0
-        tension, energy = self.law.tension_and_energy(strain)
-        self._last = (px, py, pz, distance, strain, tension)
-        if tension <= 0.0 or distance == 0.0:
-            return 0.0, critical
-        cos_theta = -(px * dx + py * dy + pz * dz) / distance
-        return tension * (1.0 + strain - cos_theta) - energy, critical
